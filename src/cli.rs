@@ -1,0 +1,163 @@
+//! The `safezones` command line. `main.rs` only parses and maps errors to exit codes:
+//! 0 success, 1 a check failed, 2 a usage or input error.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand};
+
+use crate::error::{Error, Result};
+use crate::math::{JointVec, N_JOINTS};
+use crate::robot::{
+    forward_kinematics, friction_torque, gravity_vector, inverse_dynamics, RneaData, RobotModel,
+};
+
+/// Command-line arguments.
+#[derive(Debug, Parser)]
+#[command(
+    name = "safezones",
+    version,
+    about = "Benchmark harness for dynamic safety zones in human-robot collaboration"
+)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Evaluate a robot description numerically: eq. (8) torques, gravity, friction and the
+    /// flange position for every state of a CSV file.
+    Dynamics {
+        /// Robot description (TOML).
+        #[arg(long, default_value = "robots/panda.toml")]
+        robot: PathBuf,
+        /// Input CSV with a header row and columns q1..q7, dq1..dq7, ddq1..ddq7 (rad, rad/s, rad/s²).
+        #[arg(long)]
+        input: PathBuf,
+        /// Output CSV (stdout when absent).
+        #[arg(long)]
+        output: Option<PathBuf>,
+    },
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Dynamics {
+            robot,
+            input,
+            output,
+        } => dynamics_command(&robot, &input, output.as_deref()),
+    }
+}
+
+/// One input row of `safezones dynamics`.
+struct StateRow {
+    q: JointVec,
+    dq: JointVec,
+    ddq: JointVec,
+}
+
+fn read_states(path: &Path) -> Result<Vec<StateRow>> {
+    let parse_err = |message: String| Error::Parse {
+        file: path.to_path_buf(),
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| parse_err(format!("cannot read: {e}")))?;
+    let headers = reader
+        .headers()
+        .map_err(|e| parse_err(format!("line 1: {e}")))?
+        .clone();
+    let mut columns = [[0usize; N_JOINTS]; 3];
+    for (g, prefix) in ["q", "dq", "ddq"].iter().enumerate() {
+        for j in 0..N_JOINTS {
+            let name = format!("{prefix}{}", j + 1);
+            columns[g][j] = headers.iter().position(|h| h == name).ok_or_else(|| {
+                parse_err(format!(
+                    "line 1: missing column `{name}`; the header must name q1..q7, dq1..dq7, ddq1..ddq7"
+                ))
+            })?;
+        }
+    }
+    let mut rows = Vec::new();
+    for (k, record) in reader.records().enumerate() {
+        let line = k + 2;
+        let record = record.map_err(|e| parse_err(format!("line {line}: {e}")))?;
+        if record.len() != headers.len() {
+            return Err(parse_err(format!(
+                "line {line}: {} fields, the header has {}",
+                record.len(),
+                headers.len()
+            )));
+        }
+        let mut groups = [JointVec::zeros(); 3];
+        for g in 0..3 {
+            for j in 0..N_JOINTS {
+                let col = columns[g][j];
+                let cell = &record[col];
+                groups[g][j] = cell
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        parse_err(format!(
+                            "line {line}: column `{}`: `{cell}` is not a finite number",
+                            &headers[col]
+                        ))
+                    })?;
+            }
+        }
+        rows.push(StateRow {
+            q: groups[0],
+            dq: groups[1],
+            ddq: groups[2],
+        });
+    }
+    Ok(rows)
+}
+
+fn dynamics_command(robot: &Path, input: &Path, output: Option<&Path>) -> Result<()> {
+    let model = RobotModel::from_file(robot)?;
+    let rows = read_states(input)?;
+    let mut text = String::new();
+    let names = ["tau", "g", "friction"];
+    let mut header: Vec<String> = names
+        .iter()
+        .flat_map(|n| (1..=N_JOINTS).map(move |j| format!("{n}{j}")))
+        .collect();
+    header.extend(["flange_x", "flange_y", "flange_z"].map(String::from));
+    text.push_str(&header.join(","));
+    text.push('\n');
+    let mut data = RneaData::default();
+    for row in &rows {
+        let tau = inverse_dynamics(&model, &mut data, &row.q, &row.dq, &row.ddq);
+        let g = gravity_vector(&model, &mut data, &row.q);
+        let f = friction_torque(&model, &row.dq);
+        let p = forward_kinematics(&model, &row.q).flange_position();
+        let cells: Vec<String> = tau
+            .iter()
+            .chain(g.iter())
+            .chain(f.iter())
+            .chain(p.iter())
+            .map(|v| format!("{v:e}"))
+            .collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    match output {
+        Some(path) => crate::io::write_atomic(path, text.as_bytes()),
+        None => std::io::stdout()
+            .write_all(text.as_bytes())
+            .map_err(|source| Error::Io {
+                file: PathBuf::from("<stdout>"),
+                action: "cannot write",
+                source,
+            }),
+    }
+}

@@ -1,0 +1,7 @@
+//! Geometry of bounding volumes: segments, capsules and their distances.
+
+pub mod capsule;
+pub mod segment_distance;
+
+pub use capsule::{capsule_clearance, Capsule, Segment};
+pub use segment_distance::{closest_parameters, closest_points, segment_distance};

@@ -1,0 +1,32 @@
+//! # safezones
+//!
+//! A physics-based benchmark harness for dynamic safety zones in human-robot collaboration,
+//! reproducing and extending Scalera, Giusti, Vidoni, Gasparetto (2022), *Enhancing fluency
+//! and productivity in human-robot collaboration through online scaling of dynamic safety
+//! zones* (Int J Adv Manuf Technol, doi:10.1007/s00170-022-09781-1).
+//!
+//! ## Module map (layers; each imports only from the ones below it)
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`cli`] | the `safezones` command line (clap): `dynamics`, … |
+//! | [`trajectory`] | quintic polynomials with general boundary conditions |
+//! | [`robot`] | [`robot::RobotModel`] from TOML; forward kinematics, point velocities, RNEA, CRBA, friction |
+//! | [`io`] | atomic file output |
+//! | [`geometry`] | segments, capsules, segment–segment closest points and distances |
+//! | [`math`], [`error`] | fixed-size types (`JointVec`, …) and typed errors |
+//!
+//! Algorithms are free functions over an immutable model and a mutable work buffer
+//! (`rnea(&model, &mut data, q, dq, ddq, terms)`), allocation-free, in f64.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod geometry;
+pub mod io;
+pub mod math;
+pub mod robot;
+pub mod trajectory;
+
+pub use error::{Error, Result};
+pub use math::{JointMat, JointVec, Vec3, N_JOINTS};

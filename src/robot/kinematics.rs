@@ -1,0 +1,85 @@
+//! Forward kinematics of every Craig frame and the flange, capsule end points, and linear
+//! velocities of points attached to links (analytic, from joint velocities).
+
+use super::model::{Attachment, RobotModel, FLANGE, N_ROBOT_CAPSULES};
+use crate::geometry::Segment;
+use crate::math::{rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+
+/// Poses of frames 0..7 and the flange (index [`FLANGE`]) in the base frame.
+#[derive(Debug, Clone, Copy)]
+pub struct FramePoses {
+    /// Rotation of frame k in the base frame.
+    pub rot: [Mat3; N_JOINTS + 2],
+    /// Origin of frame k in the base frame [m].
+    pub pos: [Vec3; N_JOINTS + 2],
+}
+
+impl Default for FramePoses {
+    fn default() -> Self {
+        FramePoses {
+            rot: [Mat3::identity(); N_JOINTS + 2],
+            pos: [Vec3::zeros(); N_JOINTS + 2],
+        }
+    }
+}
+
+impl FramePoses {
+    /// Position in the base frame of a point attached to a frame [m].
+    pub fn point(&self, at: &Attachment) -> Vec3 {
+        self.pos[at.frame] + self.rot[at.frame] * at.offset
+    }
+
+    /// Flange position in the base frame [m].
+    pub fn flange_position(&self) -> Vec3 {
+        self.pos[FLANGE]
+    }
+}
+
+/// Forward kinematics: poses of all frames and the flange at `q`.
+pub fn forward_kinematics(model: &RobotModel, q: &JointVec) -> FramePoses {
+    let mut poses = FramePoses::default();
+    for i in 0..N_JOINTS {
+        let j = &model.joints[i];
+        let parent_rot = poses.rot[i];
+        poses.pos[i + 1] = poses.pos[i] + parent_rot * j.origin;
+        poses.rot[i + 1] = parent_rot * j.rot_alpha * rot_z(q[i] + j.theta_offset);
+    }
+    poses.pos[FLANGE] = poses.pos[N_JOINTS] + poses.rot[N_JOINTS] * model.flange_origin;
+    poses.rot[FLANGE] = poses.rot[N_JOINTS] * model.flange_rot;
+    poses
+}
+
+/// Linear velocity [m/s], in the base frame, of the point `p` (base-frame position) rigidly
+/// attached to `frame`: the sum over the joints j that move that frame of dq_j z_j × (p − o_j).
+pub fn point_velocity(poses: &FramePoses, frame: usize, p: &Vec3, dq: &JointVec) -> Vec3 {
+    let moving = frame.min(N_JOINTS);
+    let mut v = Vec3::zeros();
+    for j in 0..moving {
+        let z = poses.rot[j + 1].column(2).into_owned();
+        v += z.cross(&(p - poses.pos[j + 1])) * dq[j];
+    }
+    v
+}
+
+/// Segments (end points a, b) of the four robot capsules in the base frame.
+pub fn capsule_segments(model: &RobotModel, poses: &FramePoses) -> [Segment; N_ROBOT_CAPSULES] {
+    std::array::from_fn(|k| {
+        let c = &model.capsules[k];
+        Segment::new(poses.point(&c.a), poses.point(&c.b))
+    })
+}
+
+/// Velocities [m/s] of the four capsules' end points (a, b) in the base frame.
+pub fn capsule_endpoint_velocities(
+    model: &RobotModel,
+    poses: &FramePoses,
+    dq: &JointVec,
+) -> [(Vec3, Vec3); N_ROBOT_CAPSULES] {
+    std::array::from_fn(|k| {
+        let c = &model.capsules[k];
+        (
+            point_velocity(poses, c.a.frame, &poses.point(&c.a), dq),
+            point_velocity(poses, c.b.frame, &poses.point(&c.b), dq),
+        )
+    })
+}

@@ -1,0 +1,164 @@
+//! Recursive Newton–Euler inverse dynamics in the Craig link frames (Craig, ch. 6), and the
+//! quantities derived from it: the gravity vector g(q), C(q,dq)·dq, and eq. (8) of the paper.
+
+use super::friction::friction_torque;
+use super::model::RobotModel;
+use crate::math::{rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+
+/// Which terms of `tau = M ddq + C dq + g + tau_f` an RNEA call includes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Terms {
+    /// Include g(q).
+    pub gravity: bool,
+    /// Include tau_f(dq).
+    pub friction: bool,
+}
+
+impl Terms {
+    /// Eq. (8): everything on.
+    pub const ALL: Terms = Terms {
+        gravity: true,
+        friction: true,
+    };
+    /// Rigid body with gravity, no friction.
+    pub const RIGID: Terms = Terms {
+        gravity: true,
+        friction: false,
+    };
+    /// Rigid body without gravity or friction.
+    pub const INERTIAL: Terms = Terms {
+        gravity: false,
+        friction: false,
+    };
+}
+
+/// Per-call work buffers of RNEA (Model vs Data: the model stays immutable).
+#[derive(Debug, Clone)]
+pub struct RneaData {
+    rot: [Mat3; N_JOINTS],
+    omega: [Vec3; N_JOINTS],
+    domega: [Vec3; N_JOINTS],
+    dv: [Vec3; N_JOINTS],
+    force: [Vec3; N_JOINTS],
+    moment: [Vec3; N_JOINTS],
+    /// Result of the last call [N·m].
+    pub tau: JointVec,
+}
+
+impl Default for RneaData {
+    fn default() -> Self {
+        let z = [Vec3::zeros(); N_JOINTS];
+        RneaData {
+            rot: [Mat3::identity(); N_JOINTS],
+            omega: z,
+            domega: z,
+            dv: z,
+            force: z,
+            moment: z,
+            tau: JointVec::zeros(),
+        }
+    }
+}
+
+/// Recursive Newton–Euler: joint torques [N·m] that produce `ddq` [rad/s²] at (`q`, `dq`),
+/// including the terms selected by `terms`. Allocation-free.
+pub fn rnea<'a>(
+    model: &RobotModel,
+    data: &'a mut RneaData,
+    q: &JointVec,
+    dq: &JointVec,
+    ddq: &JointVec,
+    terms: Terms,
+) -> &'a JointVec {
+    let z = Vec3::z();
+    // Forward pass: velocities and accelerations of each frame, in that frame. The base's
+    // acceleration is +g along z, which adds gravity to every link (fictitious upward accel.).
+    let mut omega = Vec3::zeros();
+    let mut domega = Vec3::zeros();
+    let mut dv = if terms.gravity {
+        Vec3::new(0.0, 0.0, model.gravity)
+    } else {
+        Vec3::zeros()
+    };
+    for i in 0..N_JOINTS {
+        let j = &model.joints[i];
+        let rot = j.rot_alpha * rot_z(q[i] + j.theta_offset); // R_{i-1,i}
+        let rt = rot.transpose();
+        let p = &j.origin;
+        let dv_next = rt * (domega.cross(p) + omega.cross(&omega.cross(p)) + dv);
+        let omega_parent = rt * omega;
+        let omega_next = omega_parent + z * dq[i];
+        let domega_next = rt * domega + omega_parent.cross(&(z * dq[i])) + z * ddq[i];
+        data.rot[i] = rot;
+        data.omega[i] = omega_next;
+        data.domega[i] = domega_next;
+        data.dv[i] = dv_next;
+        omega = omega_next;
+        domega = domega_next;
+        dv = dv_next;
+    }
+    // Link forces and moments about each frame origin, from the inertia about the origin:
+    // F = m dv + domega × h + omega × (omega × h),  N = I_o domega + omega × I_o omega + h × dv.
+    for i in 0..N_JOINTS {
+        let l = &model.links[i];
+        let (w, dw, a) = (&data.omega[i], &data.domega[i], &data.dv[i]);
+        let h = &l.first_moment;
+        data.force[i] = a * l.mass + dw.cross(h) + w.cross(&w.cross(h));
+        data.moment[i] = l.inertia_origin * dw + w.cross(&(l.inertia_origin * w)) + h.cross(a);
+    }
+    // Backward pass: accumulate child wrenches into the parent frame.
+    let mut f = Vec3::zeros();
+    let mut n = Vec3::zeros();
+    for i in (0..N_JOINTS).rev() {
+        if i + 1 < N_JOINTS {
+            let rot_child = &data.rot[i + 1];
+            let f_child = rot_child * f;
+            n = rot_child * n + model.joints[i + 1].origin.cross(&f_child);
+            f = f_child;
+        }
+        f += data.force[i];
+        n += data.moment[i];
+        data.tau[i] = n.z;
+    }
+    if terms.friction {
+        data.tau += friction_torque(model, dq);
+    }
+    &data.tau
+}
+
+/// Eq. (8) of the paper: `tau = M(q) ddq + C(q,dq) dq + g(q) + tau_f(dq)` [N·m].
+pub fn inverse_dynamics(
+    model: &RobotModel,
+    data: &mut RneaData,
+    q: &JointVec,
+    dq: &JointVec,
+    ddq: &JointVec,
+) -> JointVec {
+    *rnea(model, data, q, dq, ddq, Terms::ALL)
+}
+
+/// Gravity vector g(q) [N·m].
+pub fn gravity_vector(model: &RobotModel, data: &mut RneaData, q: &JointVec) -> JointVec {
+    let zero = JointVec::zeros();
+    *rnea(model, data, q, &zero, &zero, Terms::RIGID)
+}
+
+/// Coriolis and centrifugal torques C(q,dq)·dq [N·m] (unique, unlike the matrix C).
+pub fn coriolis_vector(
+    model: &RobotModel,
+    data: &mut RneaData,
+    q: &JointVec,
+    dq: &JointVec,
+) -> JointVec {
+    *rnea(model, data, q, dq, &JointVec::zeros(), Terms::INERTIAL)
+}
+
+/// Bias torques C(q,dq)·dq + g(q) [N·m] (no friction), one RNEA call.
+pub fn bias_torque(
+    model: &RobotModel,
+    data: &mut RneaData,
+    q: &JointVec,
+    dq: &JointVec,
+) -> JointVec {
+    *rnea(model, data, q, dq, &JointVec::zeros(), Terms::RIGID)
+}

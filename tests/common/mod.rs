@@ -1,0 +1,61 @@
+//! Shared helpers of the integration tests: the reference cases and small random generators.
+#![allow(dead_code)]
+
+use safezones::JointVec;
+use serde::Deserialize;
+
+/// One case of `tests/data/panda_dynamics_cases.json` (a copy of the shared reference).
+#[derive(Debug, Deserialize)]
+pub struct Case {
+    pub id: serde_json::Value,
+    pub q: [f64; 7],
+    pub dq: [f64; 7],
+    pub ddq: [f64; 7],
+    pub g: [f64; 7],
+    #[serde(rename = "M")]
+    pub m: [[f64; 7]; 7],
+    #[serde(rename = "Cdq")]
+    pub cdq: [f64; 7],
+    pub friction: [f64; 7],
+    pub tau_rigid: [f64; 7],
+    pub tau: [f64; 7],
+    pub flange_position: [f64; 3],
+    pub flange_rotation: [[f64; 3]; 3],
+}
+
+#[derive(Debug, Deserialize)]
+struct Cases {
+    cases: Vec<Case>,
+}
+
+pub fn reference_cases() -> Vec<Case> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/panda_dynamics_cases.json"
+    ))
+    .unwrap();
+    serde_json::from_str::<Cases>(&text).unwrap().cases
+}
+
+/// A small deterministic generator (SplitMix64) so tests need no extra crate.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    pub fn joint_vec(&mut self, lo: &JointVec, hi: &JointVec) -> JointVec {
+        JointVec::from_fn(|i, _| self.uniform(lo[i], hi[i]))
+    }
+    pub fn symmetric(&mut self, bound: &JointVec) -> JointVec {
+        JointVec::from_fn(|i, _| self.uniform(-bound[i], bound[i]))
+    }
+}
