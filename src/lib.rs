@@ -10,6 +10,7 @@
 //! | module | what it holds |
 //! |---|---|
 //! | [`cli`] | the `safezones` command line (clap): `dynamics`, … |
+//! | [`sim`] | plants (rapier multibody, native forward dynamics), computed-torque controller, reference tracking |
 //! | [`trajectory`] | quintic polynomials with general boundary conditions |
 //! | [`robot`] | [`robot::RobotModel`] from TOML; forward kinematics, point velocities, RNEA, CRBA, friction |
 //! | [`io`] | atomic file output |
@@ -26,6 +27,7 @@ pub mod geometry;
 pub mod io;
 pub mod math;
 pub mod robot;
+pub mod sim;
 pub mod trajectory;
 
 pub use error::{Error, Result};

@@ -1,5 +1,7 @@
-//! Joint-space trajectories: quintic polynomials (and, later, random waypoint tasks).
+//! Joint-space trajectories: quintic polynomials and sequences of them.
 
+pub mod piecewise;
 pub mod quintic;
 
+pub use piecewise::PiecewiseQuintic;
 pub use quintic::{JointState, Quintic};
