@@ -4,9 +4,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use safezones::geometry::{segment_distance, Segment};
-use safezones::robot::{
-    capsule_segments, crba, forward_kinematics, inverse_dynamics, CrbaData, RneaData, RobotModel,
-};
+use safezones::robot::{capsule_segments, crba, forward_kinematics, inverse_dynamics, CrbaData, RneaData, RobotModel};
 use safezones::{JointVec, Vec3};
 
 fn state() -> (JointVec, JointVec, JointVec) {
@@ -22,15 +20,7 @@ fn bench(c: &mut Criterion) {
     let (q, dq, ddq) = state();
     let mut data = RneaData::default();
     c.bench_function("rnea (eq. 8, with gravity and friction)", |b| {
-        b.iter(|| {
-            inverse_dynamics(
-                &model,
-                &mut data,
-                black_box(&q),
-                black_box(&dq),
-                black_box(&ddq),
-            )
-        })
+        b.iter(|| inverse_dynamics(&model, &mut data, black_box(&q), black_box(&dq), black_box(&ddq)))
     });
     let mut cd = CrbaData::default();
     c.bench_function("crba", |b| b.iter(|| *crba(&model, &mut cd, black_box(&q))));
@@ -43,10 +33,7 @@ fn bench(c: &mut Criterion) {
     let robot = capsule_segments(&model, &forward_kinematics(&model, &q));
     let human: [Segment; 6] = std::array::from_fn(|j| {
         let x = 0.6 + 0.05 * j as f64;
-        Segment::new(
-            Vec3::new(x, -0.2 + 0.08 * j as f64, -0.3),
-            Vec3::new(x + 0.02, 0.1, 0.5),
-        )
+        Segment::new(Vec3::new(x, -0.2 + 0.08 * j as f64, -0.3), Vec3::new(x + 0.02, 0.1, 0.5))
     });
     c.bench_function("24 segment distances", |b| {
         b.iter(|| {

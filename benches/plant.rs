@@ -23,36 +23,18 @@ fn bench(c: &mut Criterion) {
     for substeps in [1u32, 2, 4] {
         let mut plants: Vec<Box<dyn Plant>> = vec![
             Box::new(RapierPlant::new(&model, 1e-3, substeps, PlantEffects::ALL)),
-            Box::new(NativePlant::new(
-                &model,
-                1e-3,
-                substeps,
-                Integrator::SemiImplicitEuler,
-                PlantEffects::ALL,
-            )),
-            Box::new(NativePlant::new(
-                &model,
-                1e-3,
-                substeps,
-                Integrator::Rk4,
-                PlantEffects::ALL,
-            )),
+            Box::new(NativePlant::new(&model, 1e-3, substeps, Integrator::SemiImplicitEuler, PlantEffects::ALL)),
+            Box::new(NativePlant::new(&model, 1e-3, substeps, Integrator::Rk4, PlantEffects::ALL)),
         ];
         for plant in &mut plants {
             plant.reset(&q, &dq);
-            group.bench_function(format!("{} x{substeps}", plant.name()), |b| {
-                b.iter(|| plant.step(black_box(&tau)))
-            });
+            group.bench_function(format!("{} x{substeps}", plant.name()), |b| b.iter(|| plant.step(black_box(&tau))));
         }
     }
     group.finish();
     let mut plant = RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL);
     let mut controller = TrackingController::new(&ControllerSpec::default());
-    let reference = JointState {
-        q,
-        dq,
-        ddq: JointVec::zeros(),
-    };
+    let reference = JointState { q, dq, ddq: JointVec::zeros() };
     plant.reset(&q, &dq);
     c.bench_function("control step (controller + rapier step)", |b| {
         b.iter(|| {

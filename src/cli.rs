@@ -8,9 +8,7 @@ use clap::{Parser, Subcommand};
 
 use crate::error::{Error, Result};
 use crate::math::{JointVec, N_JOINTS};
-use crate::robot::{
-    forward_kinematics, friction_torque, gravity_vector, inverse_dynamics, RneaData, RobotModel,
-};
+use crate::robot::{forward_kinematics, friction_torque, gravity_vector, inverse_dynamics, RneaData, RobotModel};
 
 /// Command-line arguments.
 #[derive(Debug, Parser)]
@@ -41,16 +39,25 @@ pub enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Describe a human file: lap timing and speed bound; optionally draw its top view.
+    Human {
+        /// Human description (TOML).
+        #[arg(long, default_value = "humans/operator-p95.toml")]
+        human: PathBuf,
+        /// Robot description (its reach is the workspace radius drawn).
+        #[arg(long, default_value = "robots/panda.toml")]
+        robot: PathBuf,
+        /// Write a top-view PNG here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
 }
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Dynamics {
-            robot,
-            input,
-            output,
-        } => dynamics_command(&robot, &input, output.as_deref()),
+        Command::Dynamics { robot, input, output } => dynamics_command(&robot, &input, output.as_deref()),
+        Command::Human { human, robot, plot } => human_command(&human, &robot, plot.as_deref()),
     }
 }
 
@@ -62,26 +69,18 @@ struct StateRow {
 }
 
 fn read_states(path: &Path) -> Result<Vec<StateRow>> {
-    let parse_err = |message: String| Error::Parse {
-        file: path.to_path_buf(),
-        message,
-    };
+    let parse_err = |message: String| Error::Parse { file: path.to_path_buf(), message };
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
         .map_err(|e| parse_err(format!("cannot read: {e}")))?;
-    let headers = reader
-        .headers()
-        .map_err(|e| parse_err(format!("line 1: {e}")))?
-        .clone();
+    let headers = reader.headers().map_err(|e| parse_err(format!("line 1: {e}")))?.clone();
     let mut columns = [[0usize; N_JOINTS]; 3];
     for (g, prefix) in ["q", "dq", "ddq"].iter().enumerate() {
         for j in 0..N_JOINTS {
             let name = format!("{prefix}{}", j + 1);
             columns[g][j] = headers.iter().position(|h| h == name).ok_or_else(|| {
-                parse_err(format!(
-                    "line 1: missing column `{name}`; the header must name q1..q7, dq1..dq7, ddq1..ddq7"
-                ))
+                parse_err(format!("line 1: missing column `{name}`; the header must name q1..q7, dq1..dq7, ddq1..ddq7"))
             })?;
         }
     }
@@ -90,34 +89,19 @@ fn read_states(path: &Path) -> Result<Vec<StateRow>> {
         let line = k + 2;
         let record = record.map_err(|e| parse_err(format!("line {line}: {e}")))?;
         if record.len() != headers.len() {
-            return Err(parse_err(format!(
-                "line {line}: {} fields, the header has {}",
-                record.len(),
-                headers.len()
-            )));
+            return Err(parse_err(format!("line {line}: {} fields, the header has {}", record.len(), headers.len())));
         }
         let mut groups = [JointVec::zeros(); 3];
         for g in 0..3 {
             for j in 0..N_JOINTS {
                 let col = columns[g][j];
                 let cell = &record[col];
-                groups[g][j] = cell
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        parse_err(format!(
-                            "line {line}: column `{}`: `{cell}` is not a finite number",
-                            &headers[col]
-                        ))
-                    })?;
+                groups[g][j] = cell.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                    parse_err(format!("line {line}: column `{}`: `{cell}` is not a finite number", &headers[col]))
+                })?;
             }
         }
-        rows.push(StateRow {
-            q: groups[0],
-            dq: groups[1],
-            ddq: groups[2],
-        });
+        rows.push(StateRow { q: groups[0], dq: groups[1], ddq: groups[2] });
     }
     Ok(rows)
 }
@@ -127,10 +111,7 @@ fn dynamics_command(robot: &Path, input: &Path, output: Option<&Path>) -> Result
     let rows = read_states(input)?;
     let mut text = String::new();
     let names = ["tau", "g", "friction"];
-    let mut header: Vec<String> = names
-        .iter()
-        .flat_map(|n| (1..=N_JOINTS).map(move |j| format!("{n}{j}")))
-        .collect();
+    let mut header: Vec<String> = names.iter().flat_map(|n| (1..=N_JOINTS).map(move |j| format!("{n}{j}"))).collect();
     header.extend(["flange_x", "flange_y", "flange_z"].map(String::from));
     text.push_str(&header.join(","));
     text.push('\n');
@@ -140,24 +121,51 @@ fn dynamics_command(robot: &Path, input: &Path, output: Option<&Path>) -> Result
         let g = gravity_vector(&model, &mut data, &row.q);
         let f = friction_torque(&model, &row.dq);
         let p = forward_kinematics(&model, &row.q).flange_position();
-        let cells: Vec<String> = tau
-            .iter()
-            .chain(g.iter())
-            .chain(f.iter())
-            .chain(p.iter())
-            .map(|v| format!("{v:e}"))
-            .collect();
+        let cells: Vec<String> =
+            tau.iter().chain(g.iter()).chain(f.iter()).chain(p.iter()).map(|v| format!("{v:e}")).collect();
         text.push_str(&cells.join(","));
         text.push('\n');
     }
     match output {
         Some(path) => crate::io::write_atomic(path, text.as_bytes()),
-        None => std::io::stdout()
-            .write_all(text.as_bytes())
-            .map_err(|source| Error::Io {
-                file: PathBuf::from("<stdout>"),
-                action: "cannot write",
-                source,
-            }),
+        None => std::io::stdout().write_all(text.as_bytes()).map_err(|source| Error::Io {
+            file: PathBuf::from("<stdout>"),
+            action: "cannot write",
+            source,
+        }),
     }
+}
+
+fn human_command(human: &Path, robot: &Path, plot: Option<&Path>) -> Result<()> {
+    let model = crate::human::HumanModel::from_file(human)?;
+    let robot = RobotModel::from_file(robot)?;
+    println!("{}: {}", human.display(), model.name);
+    let horizon = match &model.motion {
+        crate::human::Motion::Path(p) => {
+            println!(
+                "path: {} sides, lap {:.3} s, peak speed {} m/s, acceleration {:.4} m/s², turn {:.2} s",
+                p.sides.len(),
+                p.lap_time,
+                p.speed,
+                p.acceleration,
+                p.turn_time
+            );
+            for (k, s) in p.sides.iter().enumerate() {
+                println!("  side {k}: {:.3} m in {:.4} s from t = {:.4} s", s.length, s.duration, s.t_start);
+            }
+            p.lap_time
+        }
+        crate::human::Motion::Stationary { .. } => {
+            println!("stationary");
+            1.0
+        }
+    };
+    let fastest = (0..=(horizon * 1000.0) as usize).map(|i| model.max_point_speed(i as f64 * 1e-3)).fold(0.0, f64::max);
+    println!("fastest capsule point over one lap (1 ms samples): {fastest:.4} m/s");
+    if let Some(path) = plot {
+        let times: Vec<f64> = (0..10).map(|i| i as f64 * horizon / 10.0).collect();
+        crate::report::human_plot::draw_human_top_view(&model, robot.reach, &times, path)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
 }

@@ -42,16 +42,8 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     /// Shorthand for [`Error::Invalid`].
-    pub fn invalid(
-        file: impl Into<PathBuf>,
-        key: impl Into<String>,
-        message: impl Into<String>,
-    ) -> Self {
-        Error::Invalid {
-            file: file.into(),
-            key: key.into(),
-            message: message.into(),
-        }
+    pub fn invalid(file: impl Into<PathBuf>, key: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Invalid { file: file.into(), key: key.into(), message: message.into() }
     }
 }
 
@@ -68,8 +60,6 @@ pub fn read_toml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Resu
 
 /// Parses TOML text (already read from `path`) into a strict serde structure.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &std::path::Path, text: &str) -> Result<T> {
-    toml::from_str(text).map_err(|e| Error::Parse {
-        file: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
-    })
+    toml::from_str(text)
+        .map_err(|e| Error::Parse { file: path.to_path_buf(), message: e.to_string().trim_end().to_string() })
 }

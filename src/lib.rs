@@ -10,6 +10,8 @@
 //! | module | what it holds |
 //! |---|---|
 //! | [`cli`] | the `safezones` command line (clap): `dynamics`, … |
+//! | [`report`] | plots (plotters, embedded font) |
+//! | [`human`] | [`human::HumanModel`] from TOML: capsules, closed-path motion, workspace and speed queries |
 //! | [`sim`] | plants (rapier multibody, native forward dynamics), computed-torque controller, reference tracking |
 //! | [`trajectory`] | quintic polynomials with general boundary conditions |
 //! | [`robot`] | [`robot::RobotModel`] from TOML; forward kinematics, point velocities, RNEA, CRBA, friction |
@@ -24,8 +26,10 @@
 pub mod cli;
 pub mod error;
 pub mod geometry;
+pub mod human;
 pub mod io;
 pub mod math;
+pub mod report;
 pub mod robot;
 pub mod sim;
 pub mod trajectory;

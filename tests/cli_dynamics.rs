@@ -18,11 +18,7 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn header() -> String {
-    ["q", "dq", "ddq"]
-        .iter()
-        .flat_map(|p| (1..=7).map(move |j| format!("{p}{j}")))
-        .collect::<Vec<_>>()
-        .join(",")
+    ["q", "dq", "ddq"].iter().flat_map(|p| (1..=7).map(move |j| format!("{p}{j}"))).collect::<Vec<_>>().join(",")
 }
 
 #[test]
@@ -31,12 +27,7 @@ fn reproduces_reference_torques_and_flange_positions() {
     let dir = temp_dir("dyn-ok");
     let mut csv = header() + "\n";
     for c in &cases {
-        let row: Vec<String> =
-            c.q.iter()
-                .chain(&c.dq)
-                .chain(&c.ddq)
-                .map(|v| format!("{v:e}"))
-                .collect();
+        let row: Vec<String> = c.q.iter().chain(&c.dq).chain(&c.ddq).map(|v| format!("{v:e}")).collect();
         csv += &(row.join(",") + "\n");
     }
     let input = dir.join("states.csv");
@@ -58,45 +49,20 @@ fn reproduces_reference_torques_and_flange_positions() {
         .chain(["flange_x", "flange_y", "flange_z"].map(String::from))
         .collect();
     assert_eq!(lines.next().unwrap(), expected_header.join(","));
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), cases.len());
     for (row, c) in rows.iter().zip(&cases) {
         for j in 0..7 {
-            assert!(
-                (row[j] - c.tau[j]).abs() < 1e-9,
-                "case {}: tau{}",
-                c.id,
-                j + 1
-            );
-            assert!(
-                (row[7 + j] - c.g[j]).abs() < 1e-9,
-                "case {}: g{}",
-                c.id,
-                j + 1
-            );
-            assert!(
-                (row[14 + j] - c.friction[j]).abs() < 1e-9,
-                "case {}: friction{}",
-                c.id,
-                j + 1
-            );
+            assert!((row[j] - c.tau[j]).abs() < 1e-9, "case {}: tau{}", c.id, j + 1);
+            assert!((row[7 + j] - c.g[j]).abs() < 1e-9, "case {}: g{}", c.id, j + 1);
+            assert!((row[14 + j] - c.friction[j]).abs() < 1e-9, "case {}: friction{}", c.id, j + 1);
         }
         for k in 0..3 {
-            assert!(
-                (row[21 + k] - c.flange_position[k]).abs() < 1e-9,
-                "case {}: flange",
-                c.id
-            );
+            assert!((row[21 + k] - c.flange_position[k]).abs() < 1e-9, "case {}: flange", c.id);
         }
     }
     // Without --output the same bytes go to stdout.
-    let out = bin()
-        .args(["dynamics", "--input"])
-        .arg(&input)
-        .output()
-        .unwrap();
+    let out = bin().args(["dynamics", "--input"]).arg(&input).output().unwrap();
     assert!(out.status.success());
     assert_eq!(String::from_utf8(out.stdout).unwrap(), text);
 }
@@ -105,46 +71,24 @@ fn run_with(csv: &str, name: &str) -> (i32, String) {
     let dir = temp_dir(name);
     let input = dir.join("states.csv");
     std::fs::write(&input, csv).unwrap();
-    let out = bin()
-        .args(["dynamics", "--input"])
-        .arg(&input)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
+    let out = bin().args(["dynamics", "--input"]).arg(&input).output().unwrap();
+    (out.status.code().unwrap(), String::from_utf8(out.stderr).unwrap())
 }
 
 #[test]
 fn bad_input_is_a_clear_error_with_the_line() {
     let zeros = vec!["0"; 21].join(",");
-    let (code, err) = run_with(
-        &(header().replace("dq4,", "") + "\n" + &zeros[2..] + "\n"),
-        "dyn-missing",
-    );
+    let (code, err) = run_with(&(header().replace("dq4,", "") + "\n" + &zeros[2..] + "\n"), "dyn-missing");
     assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("states.csv") && err.contains("missing column `dq4`"),
-        "{err}"
-    );
+    assert!(err.contains("states.csv") && err.contains("missing column `dq4`"), "{err}");
 
-    let (code, err) = run_with(
-        &(header() + "\n" + &zeros + "\n" + &zeros[2..] + "\n"),
-        "dyn-count",
-    );
+    let (code, err) = run_with(&(header() + "\n" + &zeros + "\n" + &zeros[2..] + "\n"), "dyn-count");
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("line 3"), "{err}");
 
     let bad = zeros.replacen("0", "abc", 1);
-    let (code, err) = run_with(
-        &(header() + "\n" + &zeros + "\n" + &zeros + "\n" + &bad + "\n"),
-        "dyn-nan",
-    );
+    let (code, err) = run_with(&(header() + "\n" + &zeros + "\n" + &zeros + "\n" + &bad + "\n"), "dyn-nan");
     assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("line 4") && err.contains("`q1`") && err.contains("abc"),
-        "{err}"
-    );
+    assert!(err.contains("line 4") && err.contains("`q1`") && err.contains("abc"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }

@@ -5,8 +5,8 @@ mod common;
 use common::Rng;
 use safezones::math::Vec3;
 use safezones::robot::{
-    capsule_endpoint_velocities, capsule_segments, crba, forward_kinematics, friction_torque,
-    inverse_dynamics, point_velocity, rnea, CrbaData, RneaData, RobotModel, Terms,
+    capsule_endpoint_velocities, capsule_segments, crba, forward_kinematics, friction_torque, inverse_dynamics,
+    point_velocity, rnea, CrbaData, RneaData, RobotModel, Terms,
 };
 use safezones::trajectory::quintic::{
     acceleration_limited_duration, velocity_limited_duration, REST_TO_REST_PEAK_ACCELERATION,
@@ -17,11 +17,7 @@ use safezones::JointVec;
 
 fn random_state(rng: &mut Rng, model: &RobotModel) -> (JointVec, JointVec, JointVec) {
     let l = &model.limits;
-    (
-        rng.joint_vec(&l.q_min, &l.q_max),
-        rng.symmetric(&l.dq_max),
-        rng.symmetric(&l.ddq_max),
-    )
+    (rng.joint_vec(&l.q_min, &l.q_max), rng.symmetric(&l.dq_max), rng.symmetric(&l.ddq_max))
 }
 
 #[test]
@@ -61,16 +57,8 @@ fn point_velocities_equal_finite_differences_of_fk() {
             let fd_a = (plus[k].a - minus[k].a) / (2.0 * h);
             let fd_b = (plus[k].b - minus[k].b) / (2.0 * h);
             // Central differences: truncation O(h² |d³x/dt³|) ~ 1e-11, round-off ~ 1e-16/h = 1e-10.
-            assert!(
-                (fd_a - analytic[k].0).norm() < 1e-7,
-                "capsule {k} end a: {fd_a:?} vs {:?}",
-                analytic[k].0
-            );
-            assert!(
-                (fd_b - analytic[k].1).norm() < 1e-7,
-                "capsule {k} end b: {fd_b:?} vs {:?}",
-                analytic[k].1
-            );
+            assert!((fd_a - analytic[k].0).norm() < 1e-7, "capsule {k} end a: {fd_a:?} vs {:?}", analytic[k].0);
+            assert!((fd_b - analytic[k].1).norm() < 1e-7, "capsule {k} end b: {fd_b:?} vs {:?}", analytic[k].1);
         }
         // A point attached to every frame (the flange included), with an offset.
         for frame in 0..=8 {
@@ -92,11 +80,7 @@ fn energy(model: &RobotModel, cd: &mut CrbaData, q: &JointVec, dq: &JointVec) ->
     let kinetic = 0.5 * dq.dot(&(m * dq));
     let poses = forward_kinematics(model, q);
     let potential: f64 = (0..7)
-        .map(|i| {
-            model.links[i].mass
-                * model.gravity
-                * (poses.pos[i + 1] + poses.rot[i + 1] * model.links[i].com).z
-        })
+        .map(|i| model.links[i].mass * model.gravity * (poses.pos[i + 1] + poses.rot[i + 1] * model.links[i].com).z)
         .sum();
     kinetic + potential
 }
@@ -112,21 +96,11 @@ fn power_balance_holds_at_random_states() {
         let (q, dq, ddq) = random_state(&mut rng, &model);
         let tau = inverse_dynamics(&model, &mut data, &q, &dq, &ddq);
         let power = dq.dot(&(tau - friction_torque(&model, &dq)));
-        let mut e = |t: f64| {
-            energy(
-                &model,
-                &mut cd,
-                &(q + dq * t + ddq * (0.5 * t * t)),
-                &(dq + ddq * t),
-            )
-        };
+        let mut e = |t: f64| energy(&model, &mut cd, &(q + dq * t + ddq * (0.5 * t * t)), &(dq + ddq * t));
         let de_dt = (e(h) - e(-h)) / (2.0 * h);
         // Truncation O(h²·d³E/dt³) ≲ 1e-7 W; round-off ~ 1e-16·E/h ≲ 1e-10 W; powers reach ~1e3 W.
         let tol = 1e-6 * (1.0 + power.abs());
-        assert!(
-            (de_dt - power).abs() < tol,
-            "dE/dt = {de_dt} W, dqᵀ(tau − tau_f) = {power} W"
-        );
+        assert!((de_dt - power).abs() < tol, "dE/dt = {de_dt} W, dqᵀ(tau − tau_f) = {power} W");
     }
 }
 
@@ -140,12 +114,7 @@ fn friction_dissipates_and_vanishes_at_rest() {
         let f = friction_torque(&model, &dq);
         for j in 0..7 {
             // The sigmoid is increasing and zero at dq = 0, so f_j has the sign of dq_j.
-            assert!(
-                f[j] * dq[j] >= 0.0,
-                "joint {j}: tau_f = {} at dq = {}",
-                f[j],
-                dq[j]
-            );
+            assert!(f[j] * dq[j] >= 0.0, "joint {j}: tau_f = {} at dq = {}", f[j], dq[j]);
         }
     }
 }
@@ -155,16 +124,8 @@ fn quintic_meets_all_six_boundary_conditions() {
     let mut rng = Rng(5);
     let b = JointVec::repeat(2.0);
     for _ in 0..500 {
-        let start = JointState {
-            q: rng.symmetric(&b),
-            dq: rng.symmetric(&b),
-            ddq: rng.symmetric(&b),
-        };
-        let end = JointState {
-            q: rng.symmetric(&b),
-            dq: rng.symmetric(&b),
-            ddq: rng.symmetric(&b),
-        };
+        let start = JointState { q: rng.symmetric(&b), dq: rng.symmetric(&b), ddq: rng.symmetric(&b) };
+        let end = JointState { q: rng.symmetric(&b), dq: rng.symmetric(&b), ddq: rng.symmetric(&b) };
         let t = rng.uniform(0.01, 3.0);
         let p = Quintic::new(&start, &end, t);
         let (s, e) = (p.eval(0.0), p.eval(t));
@@ -177,24 +138,15 @@ fn quintic_meets_all_six_boundary_conditions() {
             (e.dq, end.dq, "dq(T)"),
             (e.ddq, end.ddq, "ddq(T)"),
         ] {
-            assert!(
-                (x - y).amax() < 1e-9 * scale,
-                "{what}: {x:?} vs {y:?} (T = {t})"
-            );
+            assert!((x - y).amax() < 1e-9 * scale, "{what}: {x:?} vs {y:?} (T = {t})");
         }
         // Derivatives are consistent: dq and ddq equal finite differences of q and dq.
         let (tm, h) = (0.37 * t, 1e-6 * t);
         let fd_dq = (p.eval(tm + h).q - p.eval(tm - h).q) / (2.0 * h);
         let fd_ddq = (p.eval(tm + h).dq - p.eval(tm - h).dq) / (2.0 * h);
         let mid = p.eval(tm);
-        assert!(
-            (fd_dq - mid.dq).amax() < 1e-5 * (1.0 + mid.dq.amax()),
-            "dq is the derivative of q"
-        );
-        assert!(
-            (fd_ddq - mid.ddq).amax() < 1e-5 * (1.0 + mid.ddq.amax()),
-            "ddq is the derivative of dq"
-        );
+        assert!((fd_dq - mid.dq).amax() < 1e-5 * (1.0 + mid.dq.amax()), "dq is the derivative of q");
+        assert!((fd_ddq - mid.ddq).amax() < 1e-5 * (1.0 + mid.ddq.amax()), "ddq is the derivative of dq");
     }
 }
 
@@ -215,36 +167,18 @@ fn rest_to_rest_peaks_match_the_closed_forms() {
     for j in 0..7 {
         let v = REST_TO_REST_PEAK_VELOCITY * span[j].abs() / t;
         let a = REST_TO_REST_PEAK_ACCELERATION * span[j].abs() / (t * t);
-        assert!(
-            (vmax[j] - v).abs() < 1e-9,
-            "joint {j}: peak velocity {} vs 1.875 Δq/T = {v}",
-            vmax[j]
-        );
-        assert!(
-            (amax[j] - a).abs() < 1e-6,
-            "joint {j}: peak acceleration {} vs 5.7735 Δq/T² = {a}",
-            amax[j]
-        );
+        assert!((vmax[j] - v).abs() < 1e-9, "joint {j}: peak velocity {} vs 1.875 Δq/T = {v}", vmax[j]);
+        assert!((amax[j] - a).abs() < 1e-6, "joint {j}: peak acceleration {} vs 5.7735 Δq/T² = {a}", amax[j]);
     }
     // The limit-based durations bring exactly one joint to its limit.
     let model = RobotModel::panda();
     let tv = velocity_limited_duration(&span, &model.limits.dq_max);
     let pv = Quintic::rest_to_rest(&q0, &q1, tv);
-    let peak = (0..7)
-        .map(|j| pv.eval(tv / 2.0).dq[j].abs() / model.limits.dq_max[j])
-        .fold(0.0, f64::max);
-    assert!(
-        (peak - 1.0).abs() < 1e-12,
-        "velocity-limited duration: peak ratio {peak}"
-    );
+    let peak = (0..7).map(|j| pv.eval(tv / 2.0).dq[j].abs() / model.limits.dq_max[j]).fold(0.0, f64::max);
+    assert!((peak - 1.0).abs() < 1e-12, "velocity-limited duration: peak ratio {peak}");
     let ta = acceleration_limited_duration(&span, &model.limits.ddq_max);
     let t_peak = ta / 2.0 - ta / (2.0 * 3f64.sqrt());
     let pa = Quintic::rest_to_rest(&q0, &q1, ta);
-    let peak = (0..7)
-        .map(|j| pa.eval(t_peak).ddq[j].abs() / model.limits.ddq_max[j])
-        .fold(0.0, f64::max);
-    assert!(
-        (peak - 1.0).abs() < 1e-9,
-        "acceleration-limited duration: peak ratio {peak}"
-    );
+    let peak = (0..7).map(|j| pa.eval(t_peak).ddq[j].abs() / model.limits.ddq_max[j]).fold(0.0, f64::max);
+    assert!((peak - 1.0).abs() < 1e-9, "acceleration-limited duration: peak ratio {peak}");
 }

@@ -26,20 +26,11 @@ fn table1() -> PiecewiseQuintic {
 
 fn random_state(rng: &mut Rng, model: &RobotModel) -> (JointVec, JointVec, JointVec) {
     let l = &model.limits;
-    (
-        rng.joint_vec(&l.q_min, &l.q_max),
-        rng.symmetric(&l.dq_max),
-        rng.symmetric(&l.tau_max),
-    )
+    (rng.joint_vec(&l.q_min, &l.q_max), rng.symmetric(&l.dq_max), rng.symmetric(&l.tau_max))
 }
 
 /// Acceleration a plant realises in one step: (dq⁺ − dq)/dt.
-fn one_step_acceleration(
-    plant: &mut dyn Plant,
-    q: &JointVec,
-    dq: &JointVec,
-    tau: &JointVec,
-) -> JointVec {
+fn one_step_acceleration(plant: &mut dyn Plant, q: &JointVec, dq: &JointVec, tau: &JointVec) -> JointVec {
     plant.reset(q, dq);
     plant.step(tau);
     (plant.state().1 - dq) / plant.dt()
@@ -49,17 +40,10 @@ fn one_step_acceleration(
 fn rapier_is_configured_as_the_model_says() {
     let model = RobotModel::panda();
     let plant = RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL);
-    assert!(
-        plant.joint_damping().iter().all(|&d| d == 0.0),
-        "joint damping {:?}",
-        plant.joint_damping()
-    );
+    assert!(plant.joint_damping().iter().all(|&d| d == 0.0), "joint damping {:?}", plant.joint_damping());
     assert!(!plant.any_body_sleeping());
     for i in 0..7 {
-        assert!(
-            (plant.link_mass(i) - model.links[i].mass).abs() < 1e-12,
-            "link {i} mass"
-        );
+        assert!((plant.link_mass(i) - model.links[i].mass).abs() < 1e-12, "link {i} mass");
     }
 }
 
@@ -76,13 +60,7 @@ fn one_rapier_step_matches_forward_dynamics() {
     for (k, dt) in [1e-3, 1e-4].into_iter().enumerate() {
         let mut rng = Rng(12);
         let mut rapier = RapierPlant::new(&model, dt, 1, PlantEffects::ALL);
-        let mut native = NativePlant::new(
-            &model,
-            dt,
-            1,
-            Integrator::SemiImplicitEuler,
-            PlantEffects::ALL,
-        );
+        let mut native = NativePlant::new(&model, dt, 1, Integrator::SemiImplicitEuler, PlantEffects::ALL);
         for _ in 0..200 {
             let (q, dq, tau) = random_state(&mut rng, &model);
             let a_exact = native.acceleration(&q, &dq, &tau);
@@ -96,26 +74,14 @@ fn one_rapier_step_matches_forward_dynamics() {
                     / (2.0 * h)
             });
             let minv_b = crba(&model, &mut cd, &q).cholesky().unwrap().inverse() * b;
-            let bound = dt
-                * minv_b
-                    .abs()
-                    .column_sum()
-                    .amax()
-                    .max(minv_b.abs().row_sum().amax())
-                * a_exact.amax();
+            let bound = dt * minv_b.abs().column_sum().amax().max(minv_b.abs().row_sum().amax()) * a_exact.amax();
             let err = (a - a_exact).amax();
-            assert!(
-                err <= bound,
-                "dt {dt}: |a_rapier − a| = {err:e} > dt·‖M⁻¹B‖·‖a‖ = {bound:e} at q {q:?}"
-            );
+            assert!(err <= bound, "dt {dt}: |a_rapier − a| = {err:e} > dt·‖M⁻¹B‖·‖a‖ = {bound:e} at q {q:?}");
             mean_err[k] += err / 200.0;
         }
     }
     // O(dt): ten times smaller dt, (at least five times) smaller difference.
-    assert!(
-        mean_err[1] < mean_err[0] / 5.0,
-        "errors {mean_err:?} do not shrink with dt"
-    );
+    assert!(mean_err[1] < mean_err[0] / 5.0, "errors {mean_err:?} do not shrink with dt");
 }
 
 #[test]
@@ -125,13 +91,7 @@ fn gravity_compensation_holds_the_arm_still() {
     let mut rd = RneaData::default();
     let mut plants: Vec<Box<dyn Plant>> = vec![
         Box::new(RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL)),
-        Box::new(NativePlant::new(
-            &model,
-            1e-3,
-            1,
-            Integrator::Rk4,
-            PlantEffects::ALL,
-        )),
+        Box::new(NativePlant::new(&model, 1e-3, 1, Integrator::Rk4, PlantEffects::ALL)),
     ];
     for plant in &mut plants {
         plant.reset(&q0, &JointVec::zeros());
@@ -140,11 +100,7 @@ fn gravity_compensation_holds_the_arm_still() {
             plant.step(&gravity_vector(&model, &mut rd, &q));
         }
         let drift = (plant.state().0 - q0).amax();
-        assert!(
-            drift < 1e-8,
-            "{}: drift {drift:e} rad over 2 s",
-            plant.name()
-        );
+        assert!(drift < 1e-8, "{}: drift {drift:e} rad over 2 s", plant.name());
     }
 }
 
@@ -155,20 +111,10 @@ fn table1_trajectory_is_tracked_without_saturation() {
     assert!((reference.duration() - 10.0).abs() < 1e-12);
     let mut plant = RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL);
     let mut controller = TrackingController::new(&ControllerSpec::default());
-    let trace = track_reference(
-        &model,
-        &mut plant,
-        &mut controller,
-        |t| reference.eval(t),
-        reference.duration(),
-    );
+    let trace = track_reference(&model, &mut plant, &mut controller, |t| reference.eval(t), reference.duration());
     let err = trace.max_tracking_error();
     assert!(err < 1e-3, "max |q − q_d| = {err:e} rad");
-    assert_eq!(
-        trace.saturated_steps, 0,
-        "torque saturated in {} steps",
-        trace.saturated_steps
-    );
+    assert_eq!(trace.saturated_steps, 0, "torque saturated in {} steps", trace.saturated_steps);
     let (q_end, dq_end) = plant.state();
     assert!(
         (q_end - JointVec::from(TABLE1[5])).amax() < 1e-3 && dq_end.amax() < 1e-2,
@@ -203,10 +149,7 @@ fn free_motion_conserves_energy_and_friction_dissipates_it() {
             let (q, dq) = free.state();
             worst = worst.max((kinetic_energy(&model, &mut cd, &q, &dq) - e0).abs() / e0);
         }
-        assert!(
-            worst < 0.01,
-            "free motion: relative kinetic-energy error {worst:e}"
-        );
+        assert!(worst < 0.01, "free motion: relative kinetic-energy error {worst:e}");
 
         let mut rk4 = NativePlant::new(&model, 1e-3, 1, Integrator::Rk4, PlantEffects::NONE);
         rk4.reset(&q0, &dq0);
@@ -215,15 +158,9 @@ fn free_motion_conserves_energy_and_friction_dissipates_it() {
         }
         let (q, dq) = rk4.state();
         let drift = (kinetic_energy(&model, &mut cd, &q, &dq) - e0).abs() / e0;
-        assert!(
-            drift < 1e-6,
-            "RK4 free motion: relative kinetic-energy drift {drift:e}"
-        );
+        assert!(drift < 1e-6, "RK4 free motion: relative kinetic-energy drift {drift:e}");
 
-        let effects = PlantEffects {
-            gravity: false,
-            friction: true,
-        };
+        let effects = PlantEffects { gravity: false, friction: true };
         let mut damped = RapierPlant::new(&model, 1e-3, 1, effects);
         damped.reset(&q0, &dq0);
         let mut e_prev = e0;
@@ -231,10 +168,7 @@ fn free_motion_conserves_energy_and_friction_dissipates_it() {
             damped.step(&zero);
             let (q, dq) = damped.state();
             let e = kinetic_energy(&model, &mut cd, &q, &dq);
-            assert!(
-                e < e_prev,
-                "step {step}: kinetic energy {e} did not decrease from {e_prev}"
-            );
+            assert!(e < e_prev, "step {step}: kinetic energy {e} did not decrease from {e_prev}");
             e_prev = e;
         }
     }
@@ -254,35 +188,12 @@ fn rapier_and_native_plants_agree_on_a_tracked_trajectory() {
         let mut controller = TrackingController::new(&ControllerSpec::default());
         track_reference(&model, plant, &mut controller, |t| reference.eval(t), 2.0)
     };
-    let native = run(&mut NativePlant::new(
-        &model,
-        1e-3,
-        1,
-        Integrator::Rk4,
-        PlantEffects::ALL,
-    ));
-    let max_diff = |a: &safezones::sim::TrackingTrace| {
-        a.q.iter()
-            .zip(&native.q)
-            .map(|(x, y)| (x - y).amax())
-            .fold(0.0, f64::max)
-    };
-    let one = max_diff(&run(&mut RapierPlant::new(
-        &model,
-        1e-3,
-        1,
-        PlantEffects::ALL,
-    )));
-    let ten = max_diff(&run(&mut RapierPlant::new(
-        &model,
-        1e-3,
-        10,
-        PlantEffects::ALL,
-    )));
+    let native = run(&mut NativePlant::new(&model, 1e-3, 1, Integrator::Rk4, PlantEffects::ALL));
+    let max_diff =
+        |a: &safezones::sim::TrackingTrace| a.q.iter().zip(&native.q).map(|(x, y)| (x - y).amax()).fold(0.0, f64::max);
+    let one = max_diff(&run(&mut RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL)));
+    let ten = max_diff(&run(&mut RapierPlant::new(&model, 1e-3, 10, PlantEffects::ALL)));
     println!("max |q_rapier − q_native|: {one:e} rad (1 substep), {ten:e} rad (10 substeps)");
     assert!(one < 5e-4, "plants differ by {one:e} rad");
-    assert!(
-        ten < one / 4.0,
-        "10 substeps: {ten:e} rad, 1 substep: {one:e} rad"
-    );
+    assert!(ten < one / 4.0, "10 substeps: {ten:e} rad, 1 substep: {one:e} rad");
 }

@@ -12,21 +12,14 @@ fn load(text: &str) -> Result<RobotModel, String> {
 
 #[test]
 fn shipped_panda_loads() {
-    let m = RobotModel::from_file(Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/robots/panda.toml"
-    )))
-    .unwrap();
+    let m = RobotModel::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda.toml"))).unwrap();
     assert_eq!(m.capsules.len(), 4);
     assert_eq!(m.links[0].mass, 4.970684);
 }
 
 #[test]
 fn unknown_key_is_rejected() {
-    let text = PANDA.replace(
-        "gravity_mps2 = 9.80665",
-        "gravity_mps2 = 9.80665\ngravity_direction = 1",
-    );
+    let text = PANDA.replace("gravity_mps2 = 9.80665", "gravity_mps2 = 9.80665\ngravity_direction = 1");
     let err = load(&text).unwrap_err();
     assert!(err.contains("robots/broken.toml"), "{err}");
     assert!(err.contains("gravity_direction"), "{err}");
@@ -45,10 +38,7 @@ fn negative_mass_is_rejected() {
 
 #[test]
 fn inverted_position_limits_are_rejected() {
-    let text = PANDA.replace(
-        "q_min_rad        = [-2.8973, -1.7628",
-        "q_min_rad        = [-2.8973, 1.7628",
-    );
+    let text = PANDA.replace("q_min_rad        = [-2.8973, -1.7628", "q_min_rad        = [-2.8973, 1.7628");
     let err = load(&text).unwrap_err();
     assert!(err.contains("robots/broken.toml"), "{err}");
     assert!(err.contains("limits.q_min_rad[1]"), "{err}");
@@ -63,31 +53,21 @@ fn non_physical_inertia_is_rejected() {
         "[0.001964, 0.000109, -0.001158, 0.004354, 0.000341, 0.05433]",
     );
     let err = load(&text).unwrap_err();
-    assert!(
-        err.contains("link[5].inertia_com_kgm2") && err.contains("triangle"),
-        "{err}"
-    );
+    assert!(err.contains("link[5].inertia_com_kgm2") && err.contains("triangle"), "{err}");
     let text = PANDA.replace("[0.012516, -0.000428", "[-0.012516, -0.000428");
     let err = load(&text).unwrap_err();
-    assert!(
-        err.contains("link[6].inertia_com_kgm2") && err.contains("positive definite"),
-        "{err}"
-    );
+    assert!(err.contains("link[6].inertia_com_kgm2") && err.contains("positive definite"), "{err}");
 }
 
 #[test]
 fn wrong_array_length_and_bad_frame_are_rejected() {
-    let err = load(&PANDA.replace(
-        "tau_max_nm       = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]",
-        "tau_max_nm = [87.0, 12.0]",
-    ))
+    let err = load(
+        &PANDA.replace("tau_max_nm       = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]", "tau_max_nm = [87.0, 12.0]"),
+    )
     .unwrap_err();
     assert!(err.contains("tau_max_nm") && err.contains("7"), "{err}");
     let err = load(&PANDA.replacen("frame = \"frame4\"", "frame = \"frame9\"", 1)).unwrap_err();
-    assert!(
-        err.contains("capsule[1].b.frame") && err.contains("flange"),
-        "{err}"
-    );
+    assert!(err.contains("capsule[1].b.frame") && err.contains("flange"), "{err}");
     let err = load(&PANDA.replace("radius_m = 0.060", "radius_m = -0.06")).unwrap_err();
     assert!(err.contains("capsule[2].radius_m"), "{err}");
 }

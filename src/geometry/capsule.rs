@@ -47,3 +47,12 @@ impl Capsule {
 pub fn capsule_clearance(a: &Capsule, b: &Capsule) -> f64 {
     segment_distance(&a.segment, &b.segment) - a.radius - b.radius
 }
+
+/// Horizontal (xy) distance from the z axis to the closest point of `segment` [m].
+pub fn horizontal_distance_to_z_axis(segment: &Segment) -> f64 {
+    let (a, b) = (segment.a.xy(), segment.b.xy());
+    let d = b - a;
+    let len2 = d.norm_squared();
+    let s = if len2 > 0.0 { (-a.dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (a + d * s).norm()
+}

@@ -3,5 +3,5 @@
 pub mod capsule;
 pub mod segment_distance;
 
-pub use capsule::{capsule_clearance, Capsule, Segment};
+pub use capsule::{capsule_clearance, horizontal_distance_to_z_axis, Capsule, Segment};
 pub use segment_distance::{closest_parameters, closest_points, segment_distance};

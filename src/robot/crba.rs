@@ -13,10 +13,7 @@ pub struct CrbaData {
 
 impl Default for CrbaData {
     fn default() -> Self {
-        CrbaData {
-            rot: [Mat3::identity(); N_JOINTS],
-            mass_matrix: JointMat::zeros(),
-        }
+        CrbaData { rot: [Mat3::identity(); N_JOINTS], mass_matrix: JointMat::zeros() }
     }
 }
 
@@ -39,8 +36,7 @@ pub fn crba<'a>(model: &RobotModel, data: &'a mut CrbaData, q: &JointVec) -> &'a
             let r = &data.rot[i + 1];
             let p = &model.joints[i + 1].origin;
             let hr = r * h;
-            inertia = r * inertia * r.transpose()
-                + Mat3::identity() * (2.0 * hr.dot(p) + mass * p.norm_squared())
+            inertia = r * inertia * r.transpose() + Mat3::identity() * (2.0 * hr.dot(p) + mass * p.norm_squared())
                 - hr * p.transpose()
                 - p * hr.transpose()
                 - p * p.transpose() * mass;

@@ -7,9 +7,7 @@ use crate::math::{JointVec, N_JOINTS};
 /// `tau_f,j = phi1/(1+exp(−phi2 (dq_j+phi3))) − phi1/(1+exp(−phi2 phi3))`, zero at rest.
 pub fn friction_torque(model: &RobotModel, dq: &JointVec) -> JointVec {
     let f = &model.friction;
-    JointVec::from_fn(|i, _| {
-        f.phi1[i] / (1.0 + (-f.phi2[i] * (dq[i] + f.phi3[i])).exp()) - f.offset[i]
-    })
+    JointVec::from_fn(|i, _| f.phi1[i] / (1.0 + (-f.phi2[i] * (dq[i] + f.phi3[i])).exp()) - f.offset[i])
 }
 
 /// d tau_f / d dq [N·m·s/rad], per joint (diagonal of the friction Jacobian).

@@ -16,10 +16,7 @@ pub struct FramePoses {
 
 impl Default for FramePoses {
     fn default() -> Self {
-        FramePoses {
-            rot: [Mat3::identity(); N_JOINTS + 2],
-            pos: [Vec3::zeros(); N_JOINTS + 2],
-        }
+        FramePoses { rot: [Mat3::identity(); N_JOINTS + 2], pos: [Vec3::zeros(); N_JOINTS + 2] }
     }
 }
 

@@ -46,6 +46,8 @@ pub mod spec {
         pub name: String,
         /// Gravity magnitude along −z0 [m/s²].
         pub gravity_mps2: f64,
+        /// Maximum horizontal reach from the base z axis [m] (the paper's r_ws).
+        pub reach_m: f64,
     }
 
     /// `[kinematics]`: modified DH (Craig).
@@ -174,11 +176,7 @@ impl DhJoint {
     fn new(a: f64, d: f64, alpha: f64, theta_offset: f64) -> Self {
         let rot_alpha = rot_x(alpha);
         // RotZ leaves TransZ(d) unchanged, so the origin is RotX(alpha)·(a, 0, d).
-        DhJoint {
-            rot_alpha,
-            origin: rot_alpha * Vec3::new(a, 0.0, d),
-            theta_offset,
-        }
+        DhJoint { rot_alpha, origin: rot_alpha * Vec3::new(a, 0.0, d), theta_offset }
     }
 }
 
@@ -258,6 +256,8 @@ pub struct RobotModel {
     pub name: String,
     /// Gravity magnitude along −z0 [m/s²].
     pub gravity: f64,
+    /// Workspace radius r_ws [m]: maximum horizontal reach from the base z axis.
+    pub reach: f64,
     /// Craig transforms of joints 1..7.
     pub joints: [DhJoint; N_JOINTS],
     /// Fixed transform frame 7 → flange: rotation.
@@ -307,11 +307,7 @@ impl RobotModel {
         let bad = |key: String, msg: String| Error::invalid(path, key, msg);
         let finite = |key: &str, v: &[f64]| -> Result<()> {
             match v.iter().position(|x| !x.is_finite()) {
-                Some(i) => Err(Error::invalid(
-                    path,
-                    format!("{key}[{i}]"),
-                    "must be a finite number",
-                )),
+                Some(i) => Err(Error::invalid(path, format!("{key}[{i}]"), "must be a finite number")),
                 None => Ok(()),
             }
         };
@@ -322,26 +318,18 @@ impl RobotModel {
                 format!("is {}, allowed: a finite value >= 0", s.robot.gravity_mps2),
             ));
         }
+        if !(s.robot.reach_m.is_finite() && s.robot.reach_m > 0.0) {
+            return Err(bad("robot.reach_m".into(), format!("is {}, allowed: a finite reach > 0 m", s.robot.reach_m)));
+        }
         let k = &s.kinematics;
         finite("kinematics.a_m", &k.a_m)?;
         finite("kinematics.d_m", &k.d_m)?;
         finite("kinematics.alpha_rad", &k.alpha_rad)?;
         finite("kinematics.theta_offset_rad", &k.theta_offset_rad)?;
-        finite(
-            "kinematics.flange",
-            &[
-                k.flange.a_m,
-                k.flange.d_m,
-                k.flange.alpha_rad,
-                k.flange.theta_rad,
-            ],
-        )?;
+        finite("kinematics.flange", &[k.flange.a_m, k.flange.d_m, k.flange.alpha_rad, k.flange.theta_rad])?;
 
         let l = &s.limits;
-        for (key, v) in [
-            ("limits.q_min_rad", &l.q_min_rad),
-            ("limits.q_max_rad", &l.q_max_rad),
-        ] {
+        for (key, v) in [("limits.q_min_rad", &l.q_min_rad), ("limits.q_max_rad", &l.q_max_rad)] {
             finite(key, v)?;
         }
         for i in 0..N_JOINTS {
@@ -363,20 +351,14 @@ impl RobotModel {
             ("limits.dtau_max_nmps", &l.dtau_max_nmps),
         ] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-                return Err(bad(
-                    format!("{key}[{i}]"),
-                    format!("is {}, allowed: a finite value > 0", v[i]),
-                ));
+                return Err(bad(format!("{key}[{i}]"), format!("is {}, allowed: a finite value > 0", v[i])));
             }
         }
 
         if s.link.len() != N_JOINTS {
             return Err(bad(
                 "link".into(),
-                format!(
-                    "has {} entries, allowed: exactly {N_JOINTS} (one per joint)",
-                    s.link.len()
-                ),
+                format!("has {} entries, allowed: exactly {N_JOINTS} (one per joint)", s.link.len()),
             ));
         }
         let mut links = [LinkInertia {
@@ -412,17 +394,11 @@ impl RobotModel {
         let f = &s.friction;
         finite("friction.phi1_nm", &f.phi1_nm)?;
         finite("friction.phi3_radps", &f.phi3_radps)?;
-        for (key, v) in [
-            ("friction.phi1_nm", &f.phi1_nm),
-            ("friction.phi2_sprad", &f.phi2_sprad),
-        ] {
+        for (key, v) in [("friction.phi1_nm", &f.phi1_nm), ("friction.phi2_sprad", &f.phi2_sprad)] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
                 return Err(bad(
                     format!("{key}[{i}]"),
-                    format!(
-                        "is {}, allowed: a finite value >= 0 (friction must dissipate)",
-                        v[i]
-                    ),
+                    format!("is {}, allowed: a finite value >= 0 (friction must dissipate)", v[i]),
                 ));
             }
         }
@@ -434,10 +410,7 @@ impl RobotModel {
         if s.capsule.len() != N_ROBOT_CAPSULES {
             return Err(bad(
                 "capsule".into(),
-                format!(
-                    "has {} entries, allowed: exactly {N_ROBOT_CAPSULES}",
-                    s.capsule.len()
-                ),
+                format!("has {} entries, allowed: exactly {N_ROBOT_CAPSULES}", s.capsule.len()),
             ));
         }
         let mut capsules = Vec::with_capacity(N_ROBOT_CAPSULES);
@@ -455,10 +428,7 @@ impl RobotModel {
                     frame: parse_frame(&a.frame).ok_or_else(|| {
                         bad(
                             format!("{key}.{which}.frame"),
-                            format!(
-                                "is \"{}\", allowed: \"frame0\" … \"frame7\" or \"flange\"",
-                                a.frame
-                            ),
+                            format!("is \"{}\", allowed: \"frame0\" … \"frame7\" or \"flange\"", a.frame),
                         )
                     })?,
                     offset: Vec3::from(a.offset_m),
@@ -471,18 +441,14 @@ impl RobotModel {
                 b: attach("b", &c.b)?,
             });
         }
-        let capsules: [RobotCapsule; N_ROBOT_CAPSULES] =
-            capsules.try_into().expect("length checked");
+        let capsules: [RobotCapsule; N_ROBOT_CAPSULES] = capsules.try_into().expect("length checked");
 
         let c = &s.collision;
         let check_index = |key: String, k: usize| -> Result<usize> {
             if (1..=N_ROBOT_CAPSULES).contains(&k) {
                 Ok(k - 1)
             } else {
-                Err(bad(
-                    key,
-                    format!("is {k}, allowed: a capsule number 1..={N_ROBOT_CAPSULES}"),
-                ))
+                Err(bad(key, format!("is {k}, allowed: a capsule number 1..={N_ROBOT_CAPSULES}")))
             }
         };
         let mut pairs = Vec::new();
@@ -490,18 +456,12 @@ impl RobotModel {
             let key = format!("collision.self_collision_pairs[{i}]");
             let (p, q) = (check_index(key.clone(), *p)?, check_index(key.clone(), *q)?);
             if p == q {
-                return Err(bad(
-                    key,
-                    "pairs two equal capsules; allowed: two different capsules".into(),
-                ));
+                return Err(bad(key, "pairs two equal capsules; allowed: two different capsules".into()));
             }
             pairs.push((p, q));
         }
         if !c.table_z_m.is_finite() {
-            return Err(bad(
-                "collision.table_z_m".into(),
-                "must be a finite number".into(),
-            ));
+            return Err(bad("collision.table_z_m".into(), "must be a finite number".into()));
         }
         let table_capsules = c
             .table_capsules
@@ -510,14 +470,13 @@ impl RobotModel {
             .map(|(i, k)| check_index(format!("collision.table_capsules[{i}]"), *k))
             .collect::<Result<Vec<_>>>()?;
 
-        let joints = std::array::from_fn(|i| {
-            DhJoint::new(k.a_m[i], k.d_m[i], k.alpha_rad[i], k.theta_offset_rad[i])
-        });
+        let joints = std::array::from_fn(|i| DhJoint::new(k.a_m[i], k.d_m[i], k.alpha_rad[i], k.theta_offset_rad[i]));
         let fl = &k.flange;
         let flange = DhJoint::new(fl.a_m, fl.d_m, fl.alpha_rad, 0.0);
         Ok(RobotModel {
             name: s.robot.name.clone(),
             gravity: s.robot.gravity_mps2,
+            reach: s.robot.reach_m,
             joints,
             flange_rot: flange.rot_alpha * crate::math::rot_z(fl.theta_rad),
             flange_origin: flange.origin,
@@ -531,12 +490,7 @@ impl RobotModel {
                 tau_max: JointVec::from(l.tau_max_nm),
                 dtau_max: JointVec::from(l.dtau_max_nmps),
             },
-            friction: FrictionParams {
-                phi1,
-                phi2,
-                phi3,
-                offset,
-            },
+            friction: FrictionParams { phi1, phi2, phi3, offset },
             capsules,
             self_collision_pairs: pairs,
             table_z: c.table_z_m,
@@ -570,9 +524,7 @@ fn check_inertia(i: &Mat3) -> std::result::Result<(), String> {
     let eig = i.symmetric_eigen().eigenvalues;
     let (a, b, c) = (eig[0], eig[1], eig[2]);
     if eig.iter().any(|&e| e <= 0.0) {
-        return Err(format!(
-            "principal moments {a:.6e}, {b:.6e}, {c:.6e}; allowed: all > 0 (positive definite)"
-        ));
+        return Err(format!("principal moments {a:.6e}, {b:.6e}, {c:.6e}; allowed: all > 0 (positive definite)"));
     }
     let tol = 1e-12 * (a + b + c);
     if a + b < c - tol || b + c < a - tol || a + c < b - tol {

@@ -16,20 +16,11 @@ pub struct Terms {
 
 impl Terms {
     /// Eq. (8): everything on.
-    pub const ALL: Terms = Terms {
-        gravity: true,
-        friction: true,
-    };
+    pub const ALL: Terms = Terms { gravity: true, friction: true };
     /// Rigid body with gravity, no friction.
-    pub const RIGID: Terms = Terms {
-        gravity: true,
-        friction: false,
-    };
+    pub const RIGID: Terms = Terms { gravity: true, friction: false };
     /// Rigid body without gravity or friction.
-    pub const INERTIAL: Terms = Terms {
-        gravity: false,
-        friction: false,
-    };
+    pub const INERTIAL: Terms = Terms { gravity: false, friction: false };
 }
 
 /// Per-call work buffers of RNEA (Model vs Data: the model stays immutable).
@@ -75,11 +66,7 @@ pub fn rnea<'a>(
     // acceleration is +g along z, which adds gravity to every link (fictitious upward accel.).
     let mut omega = Vec3::zeros();
     let mut domega = Vec3::zeros();
-    let mut dv = if terms.gravity {
-        Vec3::new(0.0, 0.0, model.gravity)
-    } else {
-        Vec3::zeros()
-    };
+    let mut dv = if terms.gravity { Vec3::new(0.0, 0.0, model.gravity) } else { Vec3::zeros() };
     for i in 0..N_JOINTS {
         let j = &model.joints[i];
         let rot = j.rot_alpha * rot_z(q[i] + j.theta_offset); // R_{i-1,i}
@@ -144,21 +131,11 @@ pub fn gravity_vector(model: &RobotModel, data: &mut RneaData, q: &JointVec) -> 
 }
 
 /// Coriolis and centrifugal torques C(q,dq)·dq [N·m] (unique, unlike the matrix C).
-pub fn coriolis_vector(
-    model: &RobotModel,
-    data: &mut RneaData,
-    q: &JointVec,
-    dq: &JointVec,
-) -> JointVec {
+pub fn coriolis_vector(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVec) -> JointVec {
     *rnea(model, data, q, dq, &JointVec::zeros(), Terms::INERTIAL)
 }
 
 /// Bias torques C(q,dq)·dq + g(q) [N·m] (no friction), one RNEA call.
-pub fn bias_torque(
-    model: &RobotModel,
-    data: &mut RneaData,
-    q: &JointVec,
-    dq: &JointVec,
-) -> JointVec {
+pub fn bias_torque(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVec) -> JointVec {
     *rnea(model, data, q, dq, &JointVec::zeros(), Terms::RIGID)
 }

@@ -30,10 +30,7 @@ fn default_kd() -> [f64; N_JOINTS] {
 
 impl Default for ControllerSpec {
     fn default() -> Self {
-        ControllerSpec {
-            kp_per_s2: default_kp(),
-            kd_per_s: default_kd(),
-        }
+        ControllerSpec { kp_per_s2: default_kp(), kd_per_s: default_kd() }
     }
 }
 
@@ -59,16 +56,9 @@ impl TrackingController {
     }
 
     /// Commanded torques [N·m] to track `reference` from the measured (`q`, `dq`).
-    pub fn torque(
-        &mut self,
-        model: &RobotModel,
-        reference: &JointState,
-        q: &JointVec,
-        dq: &JointVec,
-    ) -> JointVec {
-        let ddq = reference.ddq
-            + self.kp.component_mul(&(reference.q - q))
-            + self.kd.component_mul(&(reference.dq - dq));
+    pub fn torque(&mut self, model: &RobotModel, reference: &JointState, q: &JointVec, dq: &JointVec) -> JointVec {
+        let ddq =
+            reference.ddq + self.kp.component_mul(&(reference.q - q)) + self.kd.component_mul(&(reference.dq - dq));
         let mut tau = *rnea(model, &mut self.rnea, q, dq, &ddq, Terms::ALL);
         let mut clipped = false;
         for i in 0..N_JOINTS {

@@ -29,13 +29,7 @@ pub struct NativePlant {
 
 impl NativePlant {
     /// A plant of `model` with step `dt` [s] split into `substeps` integrator steps.
-    pub fn new(
-        model: &RobotModel,
-        dt: f64,
-        substeps: u32,
-        integrator: Integrator,
-        effects: PlantEffects,
-    ) -> Self {
+    pub fn new(model: &RobotModel, dt: f64, substeps: u32, integrator: Integrator, effects: PlantEffects) -> Self {
         let mut model = model.clone();
         if !effects.gravity {
             model.gravity = 0.0;
@@ -60,9 +54,7 @@ impl NativePlant {
             rhs -= friction_torque(&self.model, dq);
         }
         let m = *crba(&self.model, &mut self.crba, q);
-        m.cholesky()
-            .expect("the mass matrix of a validated model is positive definite")
-            .solve(&rhs)
+        m.cholesky().expect("the mass matrix of a validated model is positive definite").solve(&rhs)
     }
 }
 

@@ -36,15 +36,9 @@ pub struct PlantEffects {
 
 impl PlantEffects {
     /// Gravity and friction on.
-    pub const ALL: PlantEffects = PlantEffects {
-        gravity: true,
-        friction: true,
-    };
+    pub const ALL: PlantEffects = PlantEffects { gravity: true, friction: true };
     /// Neither gravity nor friction.
-    pub const NONE: PlantEffects = PlantEffects {
-        gravity: false,
-        friction: false,
-    };
+    pub const NONE: PlantEffects = PlantEffects { gravity: false, friction: false };
 }
 
 /// The plant implementations, chosen by name in the experiment TOML.
@@ -86,11 +80,7 @@ fn default_substeps() -> u32 {
 
 impl Default for PlantSpec {
     fn default() -> Self {
-        PlantSpec {
-            kind: default_kind(),
-            dt_s: default_dt(),
-            substeps: default_substeps(),
-        }
+        PlantSpec { kind: default_kind(), dt_s: default_dt(), substeps: default_substeps() }
     }
 }
 
@@ -98,19 +88,9 @@ impl Default for PlantSpec {
 pub fn build_plant(spec: &PlantSpec, model: &RobotModel, effects: PlantEffects) -> Box<dyn Plant> {
     match spec.kind {
         PlantKind::Rapier => Box::new(RapierPlant::new(model, spec.dt_s, spec.substeps, effects)),
-        PlantKind::NativeEuler => Box::new(NativePlant::new(
-            model,
-            spec.dt_s,
-            spec.substeps,
-            Integrator::SemiImplicitEuler,
-            effects,
-        )),
-        PlantKind::NativeRk4 => Box::new(NativePlant::new(
-            model,
-            spec.dt_s,
-            spec.substeps,
-            Integrator::Rk4,
-            effects,
-        )),
+        PlantKind::NativeEuler => {
+            Box::new(NativePlant::new(model, spec.dt_s, spec.substeps, Integrator::SemiImplicitEuler, effects))
+        }
+        PlantKind::NativeRk4 => Box::new(NativePlant::new(model, spec.dt_s, spec.substeps, Integrator::Rk4, effects)),
     }
 }

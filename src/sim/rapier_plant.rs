@@ -46,11 +46,7 @@ impl RapierPlant {
     /// Builds the multibody at q = 0, at rest, with step `dt` [s] and `substeps` solver substeps.
     pub fn new(model: &RobotModel, dt: f64, substeps: u32, effects: PlantEffects) -> Self {
         let mut world = PhysicsWorld::new();
-        world.gravity = if effects.gravity {
-            DVec3::new(0.0, 0.0, -model.gravity)
-        } else {
-            DVec3::ZERO
-        };
+        world.gravity = if effects.gravity { DVec3::new(0.0, 0.0, -model.gravity) } else { DVec3::ZERO };
         // Substeps are whole rapier steps of dt/substeps, so that friction (applied by this
         // plant, not by rapier) is re-evaluated at every substep, as in the native plant.
         let substeps = substeps.max(1);
@@ -66,26 +62,17 @@ impl RapierPlant {
             let l = &model.links[i];
             let ic = &l.inertia_com;
             let col = |j: usize| DVec3::new(ic[(0, j)], ic[(1, j)], ic[(2, j)]);
-            let mprops = MassProperties::with_inertia_matrix(
-                dvec(&l.com),
-                l.mass,
-                DMat3::from_cols(col(0), col(1), col(2)),
-            );
+            let mprops =
+                MassProperties::with_inertia_matrix(dvec(&l.com), l.mass, DMat3::from_cols(col(0), col(1), col(2)));
             let pose = Pose::from_parts(dvec(&poses.pos[i + 1]), quat(&poses.rot[i + 1]));
-            bodies[i + 1] = world.bodies.insert(
-                RigidBodyBuilder::dynamic()
-                    .pose(pose)
-                    .can_sleep(false)
-                    .additional_mass_properties(mprops),
-            );
+            bodies[i + 1] = world
+                .bodies
+                .insert(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false).additional_mass_properties(mprops));
         }
         let mut joints = Vec::with_capacity(N_JOINTS);
         for i in 0..N_JOINTS {
             let j = &model.joints[i];
-            let frame1 = Pose::from_parts(
-                dvec(&j.origin),
-                quat(&(j.rot_alpha * rot_z(j.theta_offset) * x_to_z())),
-            );
+            let frame1 = Pose::from_parts(dvec(&j.origin), quat(&(j.rot_alpha * rot_z(j.theta_offset) * x_to_z())));
             let frame2 = Pose::from_parts(DVec3::ZERO, quat(&x_to_z()));
             let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
                 .local_frame1(frame1)
@@ -100,10 +87,7 @@ impl RapierPlant {
         for h in &bodies[1..] {
             world.bodies[*h].recompute_mass_properties_from_colliders(&world.colliders);
         }
-        let (mb, _) = world
-            .multibody_joints
-            .get_mut(joints[0])
-            .expect("joint just inserted");
+        let (mb, _) = world.multibody_joints.get_mut(joints[0]).expect("joint just inserted");
         mb.damping_mut().fill(0.0);
         let mut plant = RapierPlant {
             world,
@@ -120,19 +104,13 @@ impl RapierPlant {
 
     /// Per-DoF damping rapier applies (must be all zero).
     pub fn joint_damping(&self) -> Vec<f64> {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.joints[0])
-            .expect("joint exists");
+        let (mb, _) = self.world.multibody_joints.get(self.joints[0]).expect("joint exists");
         mb.damping().iter().copied().collect()
     }
 
     /// Whether any link body is asleep (must never be).
     pub fn any_body_sleeping(&self) -> bool {
-        self.bodies[1..]
-            .iter()
-            .any(|h| self.world.bodies[*h].is_sleeping())
+        self.bodies[1..].iter().any(|h| self.world.bodies[*h].is_sleeping())
     }
 
     /// Mass [kg] rapier uses for link `i` (0-based).
@@ -143,11 +121,7 @@ impl RapierPlant {
     /// One rapier step of dt/substeps under `tau_cmd − tau_f(dq)`.
     fn substep(&mut self, tau_cmd: &JointVec) {
         let (_, dq) = self.state();
-        let tau = if self.effects.friction {
-            tau_cmd - friction_torque(&self.model, &dq)
-        } else {
-            *tau_cmd
-        };
+        let tau = if self.effects.friction { tau_cmd - friction_torque(&self.model, &dq) } else { *tau_cmd };
         for h in &self.bodies {
             self.world.bodies[*h].reset_torques(false);
         }
@@ -163,11 +137,7 @@ impl RapierPlant {
 
     fn assembly_ids(&self) -> [usize; N_JOINTS] {
         std::array::from_fn(|i| {
-            let (mb, link) = self
-                .world
-                .multibody_joints
-                .get(self.joints[i])
-                .expect("joint exists");
+            let (mb, link) = self.world.multibody_joints.get(self.joints[i]).expect("joint exists");
             mb.link(link).expect("link exists").assembly_id()
         })
     }
@@ -185,11 +155,7 @@ impl Plant for RapierPlant {
     fn reset(&mut self, q: &JointVec, dq: &JointVec) {
         let (q_now, _) = self.state();
         let ids = self.assembly_ids();
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get_mut(self.joints[0])
-            .expect("joint exists");
+        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint exists");
         let mut disp = vec![0.0; mb.ndofs()];
         for i in 0..N_JOINTS {
             disp[ids[i]] = q[i] - q_now[i];
@@ -213,11 +179,7 @@ impl Plant for RapierPlant {
         let mut q = JointVec::zeros();
         let mut dq = JointVec::zeros();
         for i in 0..N_JOINTS {
-            let (mb, link_id) = self
-                .world
-                .multibody_joints
-                .get(self.joints[i])
-                .expect("joint exists");
+            let (mb, link_id) = self.world.multibody_joints.get(self.joints[i]).expect("joint exists");
             let link = mb.link(link_id).expect("link exists");
             // A revolute joint's coordinate is its angle about the local x axis (index 3).
             q[i] = link.joint().coords()[3];

@@ -26,11 +26,7 @@ pub struct TrackingTrace {
 impl TrackingTrace {
     /// Largest |q − q_d| over all samples and joints [rad].
     pub fn max_tracking_error(&self) -> f64 {
-        self.q
-            .iter()
-            .zip(&self.q_d)
-            .map(|(q, qd)| (q - qd).amax())
-            .fold(0.0, f64::max)
+        self.q.iter().zip(&self.q_d).map(|(q, qd)| (q - qd).amax()).fold(0.0, f64::max)
     }
 }
 

@@ -14,10 +14,7 @@ pub struct PiecewiseQuintic {
 impl PiecewiseQuintic {
     /// Rest-to-rest quintics through `waypoints` (the first is the start), each `segment_s` long.
     pub fn through_waypoints(waypoints: &[JointVec], segment_s: f64) -> Self {
-        let segments = waypoints
-            .windows(2)
-            .map(|w| Quintic::rest_to_rest(&w[0], &w[1], segment_s))
-            .collect();
+        let segments = waypoints.windows(2).map(|w| Quintic::rest_to_rest(&w[0], &w[1], segment_s)).collect();
         Self::from_segments(segments)
     }
 
@@ -39,10 +36,7 @@ impl PiecewiseQuintic {
 
     /// Total duration [s].
     pub fn duration(&self) -> f64 {
-        self.starts
-            .last()
-            .zip(self.segments.last())
-            .map_or(0.0, |(t, s)| t + s.duration())
+        self.starts.last().zip(self.segments.last()).map_or(0.0, |(t, s)| t + s.duration())
     }
 
     /// State at time `t` [s] (held at the ends outside [0, duration]).

@@ -24,11 +24,7 @@ pub struct JointState {
 impl JointState {
     /// A state at rest at `q`.
     pub fn at_rest(q: JointVec) -> Self {
-        JointState {
-            q,
-            dq: JointVec::zeros(),
-            ddq: JointVec::zeros(),
-        }
+        JointState { q, dq: JointVec::zeros(), ddq: JointVec::zeros() }
     }
 }
 
@@ -52,22 +48,14 @@ impl Quintic {
         let (q1, v1, a1) = (&end.q, &end.dq, &end.ddq);
         let h = q1 - q0;
         let c3 = (h * 20.0 - (v1 * 8.0 + v0 * 12.0) * t - (a0 * 3.0 - a1) * t2) / (2.0 * t3);
-        let c4 =
-            (h * -30.0 + (v1 * 14.0 + v0 * 16.0) * t + (a0 * 3.0 - a1 * 2.0) * t2) / (2.0 * t4);
+        let c4 = (h * -30.0 + (v1 * 14.0 + v0 * 16.0) * t + (a0 * 3.0 - a1 * 2.0) * t2) / (2.0 * t4);
         let c5 = (h * 12.0 - (v1 + v0) * (6.0 * t) + (a1 - a0) * t2) / (2.0 * t5);
-        Quintic {
-            coeffs: [*q0, *v0, a0 * 0.5, c3, c4, c5],
-            duration,
-        }
+        Quintic { coeffs: [*q0, *v0, a0 * 0.5, c3, c4, c5], duration }
     }
 
     /// Rest-to-rest quintic from `q0` to `q1` in `duration` [s].
     pub fn rest_to_rest(q0: &JointVec, q1: &JointVec, duration: f64) -> Self {
-        Self::new(
-            &JointState::at_rest(*q0),
-            &JointState::at_rest(*q1),
-            duration,
-        )
+        Self::new(&JointState::at_rest(*q0), &JointState::at_rest(*q1), duration)
     }
 
     /// Duration T [s].
@@ -99,15 +87,11 @@ impl Quintic {
 /// Shortest duration [s] of a rest-to-rest quintic over `dq_span` = q1 − q0 whose peak
 /// velocity stays within `dq_max` (one joint reaches it exactly).
 pub fn velocity_limited_duration(dq_span: &JointVec, dq_max: &JointVec) -> f64 {
-    (0..N_JOINTS)
-        .map(|i| REST_TO_REST_PEAK_VELOCITY * dq_span[i].abs() / dq_max[i])
-        .fold(0.0, f64::max)
+    (0..N_JOINTS).map(|i| REST_TO_REST_PEAK_VELOCITY * dq_span[i].abs() / dq_max[i]).fold(0.0, f64::max)
 }
 
 /// Shortest duration [s] of a rest-to-rest quintic over `dq_span` whose peak acceleration
 /// stays within `ddq_max` (one joint reaches it exactly).
 pub fn acceleration_limited_duration(dq_span: &JointVec, ddq_max: &JointVec) -> f64 {
-    (0..N_JOINTS)
-        .map(|i| (REST_TO_REST_PEAK_ACCELERATION * dq_span[i].abs() / ddq_max[i]).sqrt())
-        .fold(0.0, f64::max)
+    (0..N_JOINTS).map(|i| (REST_TO_REST_PEAK_ACCELERATION * dq_span[i].abs() / ddq_max[i]).sqrt()).fold(0.0, f64::max)
 }

@@ -29,11 +29,8 @@ struct Cases {
 }
 
 pub fn reference_cases() -> Vec<Case> {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/panda_dynamics_cases.json"
-    ))
-    .unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/panda_dynamics_cases.json")).unwrap();
     serde_json::from_str::<Cases>(&text).unwrap().cases
 }
 

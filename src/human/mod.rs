@@ -1,0 +1,9 @@
+//! The human: a kinematic 95th-percentile operator walking a closed path (SPEC §6).
+
+pub mod model;
+pub mod motion;
+pub mod pose;
+
+pub use model::{HumanModel, HUMAN_CAPSULE_NAMES, N_HUMAN_CAPSULES};
+pub use motion::{BodyState, Motion, PathMotion};
+pub use pose::HumanState;

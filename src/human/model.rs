@@ -1,0 +1,346 @@
+//! The human model from TOML: body dimensions, arm pose and motion, strictly parsed and
+//! validated (two levels: [`spec`] mirrors the file, [`HumanModel`] is checked).
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use crate::error::{read_toml, Error, Result};
+
+use super::motion::{Motion, PathMotion};
+
+/// Number of human capsules: torso, head, upper arms L/R, forearms+hands L/R.
+pub const N_HUMAN_CAPSULES: usize = 6;
+
+/// Names of the six human capsules, in order.
+pub const HUMAN_CAPSULE_NAMES: [&str; N_HUMAN_CAPSULES] =
+    ["torso", "head", "upper-arm-left", "upper-arm-right", "forearm-hand-left", "forearm-hand-right"];
+
+/// Serde mirror of a human TOML file.
+pub mod spec {
+    use serde::{Deserialize, Serialize};
+
+    /// The whole file.
+    #[derive(Debug, Clone, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct HumanFile {
+        /// `[human]`
+        pub human: HumanSection,
+        /// `[body]`
+        pub body: Body,
+        /// `[pose]`
+        #[serde(default)]
+        pub pose: Pose,
+        /// `[motion]`
+        pub motion: Motion,
+    }
+
+    /// `[human]`
+    #[derive(Debug, Clone, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct HumanSection {
+        /// Human-readable name.
+        pub name: String,
+        /// Height of the table top (the robot base) above the human's floor [m].
+        pub table_height_m: f64,
+    }
+
+    /// A vertical capsule of the body frame.
+    #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct VerticalCapsule {
+        /// Lower end point above the floor [m].
+        pub bottom_z_m: f64,
+        /// Upper end point above the floor [m].
+        pub top_z_m: f64,
+        /// [m]
+        pub radius_m: f64,
+    }
+
+    /// A limb segment.
+    #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Limb {
+        /// Distance between the segment's end points [m].
+        pub length_m: f64,
+        /// [m]
+        pub radius_m: f64,
+    }
+
+    /// `[body]`: dimensions in the body frame (x forward, y left, z up; origin on the floor
+    /// below the torso axis).
+    #[derive(Debug, Clone, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Body {
+        /// Torso (chest) capsule.
+        pub torso: VerticalCapsule,
+        /// Head capsule.
+        pub head: VerticalCapsule,
+        /// Lateral offset of each shoulder joint centre from the torso axis [m].
+        pub shoulder_y_m: f64,
+        /// Height of the shoulder joint centres above the floor [m].
+        pub shoulder_z_m: f64,
+        /// Upper arm: shoulder joint to elbow joint.
+        pub upper_arm: Limb,
+        /// Forearm with the hand: elbow joint to the hand's end point.
+        pub forearm_hand: Limb,
+    }
+
+    /// A joint angle as a function of time: a constant, or
+    /// `offset + amplitude·sin(2π t/period + phase)`.
+    #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+    #[serde(untagged)]
+    pub enum Angle {
+        /// A constant angle [rad].
+        Constant(f64),
+        /// A sinusoid.
+        Sine {
+            /// [rad]
+            offset_rad: f64,
+            /// [rad]
+            amplitude_rad: f64,
+            /// [s]
+            period_s: f64,
+            /// [rad]
+            #[serde(default)]
+            phase_rad: f64,
+        },
+    }
+
+    impl Default for Angle {
+        fn default() -> Self {
+            Angle::Constant(0.0)
+        }
+    }
+
+    /// The four joint angles of one arm (all zero: hanging straight at the side).
+    #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Arm {
+        /// Rotation about the body's lateral axis; positive swings the arm forward.
+        #[serde(default)]
+        pub shoulder_flexion: Angle,
+        /// Rotation about the body's forward axis; positive lifts the arm sideways, outward.
+        #[serde(default)]
+        pub shoulder_abduction: Angle,
+        /// Rotation about the upper arm's own axis.
+        #[serde(default)]
+        pub shoulder_rotation: Angle,
+        /// Elbow flexion; positive bends the forearm forward.
+        #[serde(default)]
+        pub elbow_flexion: Angle,
+    }
+
+    /// `[pose]`: joint angles [rad] of both arms.
+    #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Pose {
+        /// Left arm.
+        #[serde(default)]
+        pub left: Arm,
+        /// Right arm.
+        #[serde(default)]
+        pub right: Arm,
+    }
+
+    /// `[motion]`: a closed path walked lap after lap, or a stationary human.
+    #[derive(Debug, Clone, Deserialize, Serialize)]
+    #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+    pub enum Motion {
+        /// Walk a closed polyline: one trapezoidal speed profile per side, a turn at every corner.
+        Path {
+            /// Corners (x, y) in the robot base frame [m]; the last must equal the first.
+            corners_m: Vec<[f64; 2]>,
+            /// Peak walking speed on every side [m/s].
+            speed_mps: f64,
+            /// Time of one lap [s].
+            lap_time_s: f64,
+            /// Duration of the turn at each corner [s], centred on the corner.
+            turn_time_s: f64,
+            /// Time offset into the lap at t = 0 [s].
+            #[serde(default)]
+            start_time_s: f64,
+        },
+        /// Stand still.
+        Stationary {
+            /// Body position (x, y) in the robot base frame [m].
+            position_m: [f64; 2],
+            /// Facing direction: angle of the body's x axis from the base x axis [rad].
+            heading_rad: f64,
+        },
+    }
+}
+
+/// An arm joint angle as a function of time [rad].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AngleFn {
+    /// Constant.
+    Constant(f64),
+    /// `offset + amplitude·sin(omega t + phase)`.
+    Sine {
+        /// [rad]
+        offset: f64,
+        /// [rad]
+        amplitude: f64,
+        /// [rad/s]
+        omega: f64,
+        /// [rad]
+        phase: f64,
+    },
+}
+
+impl AngleFn {
+    /// Angle at time `t` [s].
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        match *self {
+            AngleFn::Constant(a) => a,
+            AngleFn::Sine { offset, amplitude, omega, phase } => offset + amplitude * (omega * t + phase).sin(),
+        }
+    }
+
+    /// Largest |d angle / dt| [rad/s].
+    pub fn max_rate(&self) -> f64 {
+        match *self {
+            AngleFn::Constant(_) => 0.0,
+            AngleFn::Sine { amplitude, omega, .. } => amplitude.abs() * omega,
+        }
+    }
+}
+
+/// The four joint-angle functions of one arm: flexion, abduction, rotation, elbow.
+pub type ArmFns = [AngleFn; 4];
+
+/// The validated, immutable human model.
+#[derive(Debug, Clone)]
+pub struct HumanModel {
+    /// Human-readable name.
+    pub name: String,
+    /// Floor height in the robot base frame [m] (= −table height).
+    pub floor_z: f64,
+    /// Torso capsule (bottom z, top z, radius) above the floor [m].
+    pub torso: (f64, f64, f64),
+    /// Head capsule (bottom z, top z, radius) above the floor [m].
+    pub head: (f64, f64, f64),
+    /// Shoulder joint centre offset (lateral y, height z) [m].
+    pub shoulder: (f64, f64),
+    /// Upper arm (length, radius) [m].
+    pub upper_arm: (f64, f64),
+    /// Forearm with hand (length, radius) [m].
+    pub forearm_hand: (f64, f64),
+    /// Arm joint-angle functions: left, right.
+    pub arms: [ArmFns; 2],
+    /// The motion of the body.
+    pub motion: Motion,
+    /// The file spec the model was built from.
+    pub spec: spec::HumanFile,
+}
+
+impl HumanModel {
+    /// Loads and validates a human file.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let file: spec::HumanFile = read_toml(path)?;
+        Self::from_spec(path, file)
+    }
+
+    /// Parses and validates human TOML text; `path` is used in messages only.
+    pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
+        let file: spec::HumanFile = crate::error::parse_toml(path, text)?;
+        Self::from_spec(path, file)
+    }
+
+    /// The 95th-percentile operator shipped with the crate (`humans/operator-p95.toml`).
+    pub fn operator_p95() -> Self {
+        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/operator-p95.toml"));
+        Self::from_toml_str(path, include_str!("../../humans/operator-p95.toml"))
+            .expect("the shipped humans/operator-p95.toml is valid")
+    }
+
+    /// Validates a parsed file.
+    pub fn from_spec(path: &Path, s: spec::HumanFile) -> Result<Self> {
+        let bad = |key: &str, msg: String| Error::invalid(path, key, msg);
+        let positive = |key: &str, v: f64| -> Result<f64> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(bad(key, format!("is {v}, allowed: a finite value > 0")))
+            }
+        };
+        let finite = |key: &str, v: f64| -> Result<f64> {
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(bad(key, format!("is {v}, allowed: a finite number")))
+            }
+        };
+        let table_height = finite("human.table_height_m", s.human.table_height_m)?;
+        let b = &s.body;
+        let vertical = |key: &str, c: &spec::VerticalCapsule| -> Result<(f64, f64, f64)> {
+            let lo = finite(&format!("{key}.bottom_z_m"), c.bottom_z_m)?;
+            let hi = finite(&format!("{key}.top_z_m"), c.top_z_m)?;
+            if hi < lo {
+                return Err(bad(
+                    &format!("{key}.top_z_m"),
+                    format!("is {hi} below bottom_z_m {lo}; allowed: top_z_m >= bottom_z_m"),
+                ));
+            }
+            Ok((lo, hi, positive(&format!("{key}.radius_m"), c.radius_m)?))
+        };
+        let torso = vertical("body.torso", &b.torso)?;
+        let head = vertical("body.head", &b.head)?;
+        let limb = |key: &str, l: &spec::Limb| -> Result<(f64, f64)> {
+            Ok((positive(&format!("{key}.length_m"), l.length_m)?, positive(&format!("{key}.radius_m"), l.radius_m)?))
+        };
+        let upper_arm = limb("body.upper_arm", &b.upper_arm)?;
+        let forearm_hand = limb("body.forearm_hand", &b.forearm_hand)?;
+        let shoulder = (finite("body.shoulder_y_m", b.shoulder_y_m)?, finite("body.shoulder_z_m", b.shoulder_z_m)?);
+
+        let angle = |key: String, a: &spec::Angle| -> Result<AngleFn> {
+            match *a {
+                spec::Angle::Constant(v) => Ok(AngleFn::Constant(finite(&key, v)?)),
+                spec::Angle::Sine { offset_rad, amplitude_rad, period_s, phase_rad } => Ok(AngleFn::Sine {
+                    offset: finite(&format!("{key}.offset_rad"), offset_rad)?,
+                    amplitude: finite(&format!("{key}.amplitude_rad"), amplitude_rad)?,
+                    omega: 2.0 * PI / positive(&format!("{key}.period_s"), period_s)?,
+                    phase: finite(&format!("{key}.phase_rad"), phase_rad)?,
+                }),
+            }
+        };
+        let arm = |side: &str, a: &spec::Arm| -> Result<ArmFns> {
+            Ok([
+                angle(format!("pose.{side}.shoulder_flexion"), &a.shoulder_flexion)?,
+                angle(format!("pose.{side}.shoulder_abduction"), &a.shoulder_abduction)?,
+                angle(format!("pose.{side}.shoulder_rotation"), &a.shoulder_rotation)?,
+                angle(format!("pose.{side}.elbow_flexion"), &a.elbow_flexion)?,
+            ])
+        };
+        let arms = [arm("left", &s.pose.left)?, arm("right", &s.pose.right)?];
+
+        let motion = match &s.motion {
+            spec::Motion::Stationary { position_m, heading_rad } => Motion::Stationary {
+                x: finite("motion.position_m[0]", position_m[0])?,
+                y: finite("motion.position_m[1]", position_m[1])?,
+                heading: finite("motion.heading_rad", *heading_rad)?,
+            },
+            spec::Motion::Path { corners_m, speed_mps, lap_time_s, turn_time_s, start_time_s } => {
+                Motion::Path(PathMotion::new(path, corners_m, *speed_mps, *lap_time_s, *turn_time_s, *start_time_s)?)
+            }
+        };
+        Ok(HumanModel {
+            name: s.human.name.clone(),
+            floor_z: -table_height,
+            torso,
+            head,
+            shoulder,
+            upper_arm,
+            forearm_hand,
+            arms,
+            motion,
+            spec: s,
+        })
+    }
+
+    /// Radii of the six capsules [m], in the order of [`HUMAN_CAPSULE_NAMES`].
+    pub fn radii(&self) -> [f64; N_HUMAN_CAPSULES] {
+        [self.torso.2, self.head.2, self.upper_arm.1, self.upper_arm.1, self.forearm_hand.1, self.forearm_hand.1]
+    }
+}

@@ -1,0 +1,265 @@
+//! Motion of the human's body: a closed path walked with one trapezoidal speed profile per
+//! side and a timed turn at each corner, repeated lap after lap; or standing still.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// Position, heading and their rates of the body frame in the robot base frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyState {
+    /// Position of the body origin (floor, under the torso axis) [m].
+    pub x: f64,
+    /// [m]
+    pub y: f64,
+    /// Heading: angle of the body's x (forward) axis from the base x axis [rad], unwrapped.
+    pub heading: f64,
+    /// Velocity [m/s].
+    pub vx: f64,
+    /// [m/s]
+    pub vy: f64,
+    /// Heading rate [rad/s].
+    pub heading_rate: f64,
+}
+
+/// How the body moves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    /// Walks a closed path.
+    Path(PathMotion),
+    /// Stands still.
+    Stationary {
+        /// [m]
+        x: f64,
+        /// [m]
+        y: f64,
+        /// [rad]
+        heading: f64,
+    },
+}
+
+impl Motion {
+    /// Body state at time `t` [s].
+    pub fn body_at(&self, t: f64) -> BodyState {
+        match self {
+            Motion::Path(p) => p.body_at(t),
+            Motion::Stationary { x, y, heading } => {
+                BodyState { x: *x, y: *y, heading: *heading, vx: 0.0, vy: 0.0, heading_rate: 0.0 }
+            }
+        }
+    }
+}
+
+/// One straight side of the path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Side {
+    /// Start corner (x, y) [m].
+    pub start: [f64; 2],
+    /// Unit direction.
+    pub dir: [f64; 2],
+    /// Length [m].
+    pub length: f64,
+    /// Duration of its trapezoidal profile [s].
+    pub duration: f64,
+    /// Start time within the lap [s].
+    pub t_start: f64,
+    /// Heading while walking it [rad], unwrapped within the lap.
+    pub heading: f64,
+}
+
+/// A closed path walked at a trapezoidal speed profile per side (rest at every corner),
+/// all sides sharing the acceleration that makes the lap last `lap_time`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathMotion {
+    /// The sides, in walking order.
+    pub sides: Vec<Side>,
+    /// Peak speed [m/s].
+    pub speed: f64,
+    /// Acceleration and deceleration of every ramp [m/s²].
+    pub acceleration: f64,
+    /// Lap time [s].
+    pub lap_time: f64,
+    /// Turn duration at each corner [s].
+    pub turn_time: f64,
+    /// Heading gained per lap [rad] (±2π for a simple loop).
+    pub heading_per_lap: f64,
+    /// Time offset into the lap at t = 0 [s].
+    pub start_time: f64,
+}
+
+fn wrap_angle(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if w == -PI {
+        PI
+    } else {
+        w
+    }
+}
+
+impl PathMotion {
+    /// Validates a path (messages name `file` and the key under `motion`).
+    pub fn new(
+        file: &Path,
+        corners: &[[f64; 2]],
+        speed: f64,
+        lap_time: f64,
+        turn_time: f64,
+        start_time: f64,
+    ) -> Result<Self> {
+        let bad = |key: &str, msg: String| Error::invalid(file, format!("motion.{key}"), msg);
+        if let Some(i) = corners.iter().position(|c| !(c[0].is_finite() && c[1].is_finite())) {
+            return Err(bad(&format!("corners_m[{i}]"), "must be finite numbers".into()));
+        }
+        if corners.len() < 4 {
+            return Err(bad(
+                "corners_m",
+                format!("has {} corners; allowed: a closed polyline of at least 3 sides, the last corner repeating the first", corners.len()),
+            ));
+        }
+        if corners.first() != corners.last() {
+            return Err(bad(
+                "corners_m",
+                format!(
+                    "is not closed: the last corner {:?} differs from the first {:?}; allowed: a closed polyline (repeat the first corner at the end)",
+                    corners.last().unwrap(),
+                    corners[0]
+                ),
+            ));
+        }
+        for (key, v) in [("speed_mps", speed), ("lap_time_s", lap_time)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(key, format!("is {v}, allowed: a finite value > 0")));
+            }
+        }
+        if !(turn_time.is_finite() && turn_time >= 0.0) {
+            return Err(bad("turn_time_s", format!("is {turn_time}, allowed: a finite value >= 0")));
+        }
+        if !start_time.is_finite() {
+            return Err(bad("start_time_s", "must be a finite number".into()));
+        }
+        let n = corners.len() - 1;
+        let mut lengths = Vec::with_capacity(n);
+        for i in 0..n {
+            let (a, b) = (corners[i], corners[i + 1]);
+            let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if l < 1e-9 {
+                return Err(bad(
+                    &format!("corners_m[{}]", i + 1),
+                    format!("repeats corner {i}: a side of zero length is degenerate"),
+                ));
+            }
+            lengths.push(l);
+        }
+        let mut sides = Vec::with_capacity(n);
+        let mut heading = 0.0;
+        for i in 0..n {
+            let (a, b) = (corners[i], corners[i + 1]);
+            let dir = [(b[0] - a[0]) / lengths[i], (b[1] - a[1]) / lengths[i]];
+            let h = dir[1].atan2(dir[0]);
+            heading = if i == 0 {
+                h
+            } else {
+                let turn = wrap_angle(h - heading);
+                if turn.abs() > PI - 1e-9 {
+                    return Err(bad(
+                        &format!("corners_m[{i}]"),
+                        format!("the path reverses at corner {i}; a U-turn is degenerate"),
+                    ));
+                }
+                heading + turn
+            };
+            sides.push(Side { start: a, dir, length: lengths[i], duration: 0.0, t_start: 0.0, heading });
+        }
+        let heading_per_lap = {
+            let closing = wrap_angle(sides[0].heading - heading);
+            heading + closing - sides[0].heading
+        };
+        if heading_per_lap.abs() < 1e-9 {
+            return Err(bad(
+                "corners_m",
+                "encloses no area (the path folds back on itself); allowed: a simple closed loop".into(),
+            ));
+        }
+        let perimeter: f64 = lengths.iter().sum();
+        // Each side: T_i = L_i/v + v/a, and Σ T_i = lap time, so a = n v² / (v·T − P).
+        if speed * lap_time <= perimeter {
+            return Err(bad(
+                "lap_time_s",
+                format!("is {lap_time} s, but the {perimeter:.3} m perimeter takes at least {:.3} s at {speed} m/s; allowed: > that", perimeter / speed),
+            ));
+        }
+        let acceleration = n as f64 * speed * speed / (speed * lap_time - perimeter);
+        let ramp = speed / acceleration;
+        for (i, l) in lengths.iter().enumerate() {
+            if *l < speed * ramp {
+                return Err(bad(
+                    &format!("corners_m[{i}]"),
+                    format!(
+                        "side {i} is {l:.3} m long, too short to reach {speed} m/s and stop again (needs {:.3} m)",
+                        speed * ramp
+                    ),
+                ));
+            }
+        }
+        if turn_time / 2.0 > ramp {
+            return Err(bad("turn_time_s", format!("is {turn_time} s; allowed: at most twice the {ramp:.3} s ramp (the turn happens while slowing and starting)")));
+        }
+        let mut t = 0.0;
+        for side in &mut sides {
+            side.duration = side.length / speed + ramp;
+            side.t_start = t;
+            t += side.duration;
+        }
+        Ok(PathMotion { sides, speed, acceleration, lap_time, turn_time, heading_per_lap, start_time })
+    }
+
+    /// Arc length and speed along a side at time `tau` into its profile.
+    fn profile(&self, side: &Side, tau: f64) -> (f64, f64) {
+        let (v, a) = (self.speed, self.acceleration);
+        let ramp = v / a;
+        if tau < ramp {
+            (0.5 * a * tau * tau, a * tau)
+        } else if tau <= side.duration - ramp {
+            (0.5 * v * ramp + v * (tau - ramp), v)
+        } else {
+            let r = side.duration - tau;
+            (side.length - 0.5 * a * r * r, a * r)
+        }
+    }
+
+    /// Unwrapped heading of side `k` of lap `lap` [rad].
+    fn side_heading(&self, lap: f64, k: isize) -> f64 {
+        let n = self.sides.len() as isize;
+        let laps = lap + k.div_euclid(n) as f64;
+        self.sides[k.rem_euclid(n) as usize].heading + laps * self.heading_per_lap
+    }
+
+    /// Body state at time `t` [s].
+    pub fn body_at(&self, t: f64) -> BodyState {
+        let t = t + self.start_time;
+        let lap = (t / self.lap_time).floor();
+        let tl = t - lap * self.lap_time;
+        let k = self.sides.partition_point(|s| s.t_start <= tl).saturating_sub(1);
+        let side = &self.sides[k];
+        let tau = (tl - side.t_start).min(side.duration);
+        let (s, v) = self.profile(side, tau);
+        let x = side.start[0] + side.dir[0] * s;
+        let y = side.start[1] + side.dir[1] * s;
+        // The turn at each corner lasts turn_time, centred on the arrival (heading linear in t).
+        let half = 0.5 * self.turn_time;
+        let here = self.side_heading(lap, k as isize);
+        let (heading, heading_rate) = if half > 0.0 && tau < half {
+            let prev = self.side_heading(lap, k as isize - 1);
+            let rate = (here - prev) / self.turn_time;
+            (prev + rate * (tau + half), rate)
+        } else if half > 0.0 && tau > side.duration - half {
+            let next = self.side_heading(lap, k as isize + 1);
+            let rate = (next - here) / self.turn_time;
+            (here + rate * (tau - (side.duration - half)), rate)
+        } else {
+            (here, 0.0)
+        };
+        BodyState { x, y, heading, vx: side.dir[0] * v, vy: side.dir[1] * v, heading_rate }
+    }
+}

@@ -1,0 +1,101 @@
+//! The human's capsules at time t: the body frame placed by its motion, the arms posed by
+//! their joint angles (shoulder flexion, abduction, rotation; elbow flexion).
+
+use super::model::{ArmFns, HumanModel, N_HUMAN_CAPSULES};
+use super::motion::BodyState;
+use crate::geometry::{Capsule, Segment};
+use crate::math::{rot_x, rot_z, Mat3, Vec3};
+
+fn rot_y(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// The human at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HumanState {
+    /// Body position, heading and rates.
+    pub body: BodyState,
+    /// The six capsules in the robot base frame.
+    pub capsules: [Capsule; N_HUMAN_CAPSULES],
+}
+
+impl HumanState {
+    /// The six capsule axes.
+    pub fn segments(&self) -> [Segment; N_HUMAN_CAPSULES] {
+        self.capsules.map(|c| c.segment)
+    }
+}
+
+/// Elbow and hand end points of one arm in the body frame; `side` is +1 left, −1 right.
+fn arm_points(model: &HumanModel, arm: &ArmFns, side: f64, t: f64) -> (Vec3, Vec3, Vec3) {
+    let shoulder = Vec3::new(0.0, side * model.shoulder.0, model.shoulder.1);
+    let [flexion, abduction, rotation, elbow] = arm.map(|f| f.at(t));
+    // The arm hangs along −z; flexion swings it forward (+x), abduction outward (±y).
+    let upper = rot_y(-flexion) * rot_x(side * abduction) * rot_z(side * rotation);
+    let down = Vec3::new(0.0, 0.0, -1.0);
+    let elbow_point = shoulder + upper * down * model.upper_arm.0;
+    let hand = elbow_point + upper * rot_y(-elbow) * down * model.forearm_hand.0;
+    (shoulder, elbow_point, hand)
+}
+
+impl HumanModel {
+    /// The human at time `t` [s].
+    pub fn state_at(&self, t: f64) -> HumanState {
+        let body = self.motion.body_at(t);
+        let r = rot_z(body.heading);
+        let origin = Vec3::new(body.x, body.y, self.floor_z);
+        let place = |p: Vec3| origin + r * p;
+        let vertical = |c: (f64, f64, f64)| {
+            Capsule::new(Segment::new(place(Vec3::new(0.0, 0.0, c.0)), place(Vec3::new(0.0, 0.0, c.1))), c.2)
+        };
+        let (ls, le, lh) = arm_points(self, &self.arms[0], 1.0, t);
+        let (rs, re, rh) = arm_points(self, &self.arms[1], -1.0, t);
+        let (ru, rf) = (self.upper_arm.1, self.forearm_hand.1);
+        HumanState {
+            body,
+            capsules: [
+                vertical(self.torso),
+                vertical(self.head),
+                Capsule::new(Segment::new(place(ls), place(le)), ru),
+                Capsule::new(Segment::new(place(rs), place(re)), ru),
+                Capsule::new(Segment::new(place(le), place(lh)), rf),
+                Capsule::new(Segment::new(place(re), place(rh)), rf),
+            ],
+        }
+    }
+
+    /// Largest speed of any point of any capsule (surfaces included) at time `t` [m/s].
+    ///
+    /// Velocities of the segment end points come from central differences of the pose
+    /// (h = 1e-6 s); a surface point at distance ≤ r from an end point moves at most
+    /// |ω|·r faster, with |ω| the segment's angular speed, and a segment's fastest point is
+    /// an end point (speed is convex along it).
+    pub fn max_point_speed(&self, t: f64) -> f64 {
+        let h = 1e-6;
+        let (before, after) = (self.state_at(t - h), self.state_at(t + h));
+        let mut max: f64 = 0.0;
+        for k in 0..N_HUMAN_CAPSULES {
+            let (s0, s1) = (before.capsules[k].segment, after.capsules[k].segment);
+            let va = (s1.a - s0.a) / (2.0 * h);
+            let vb = (s1.b - s0.b) / (2.0 * h);
+            let (d0, d1) = (s0.b - s0.a, s1.b - s1.a);
+            // Angular speed: body yaw rate for vertical segments; from the axis's turning otherwise.
+            let omega = if d0.norm() > 1e-9 {
+                let axis_rate = (d1.normalize() - d0.normalize()).norm() / (2.0 * h);
+                axis_rate.max(before.body.heading_rate.abs()).max(after.body.heading_rate.abs())
+            } else {
+                before.body.heading_rate.abs().max(after.body.heading_rate.abs())
+            };
+            let r = before.capsules[k].radius;
+            max = max.max(va.norm().max(vb.norm()) + omega * r);
+        }
+        max
+    }
+
+    /// Whether any capsule reaches into the vertical cylinder of `radius` [m] around the
+    /// base z axis (the human is at least partially in the robot workspace).
+    pub fn in_workspace(state: &HumanState, radius: f64) -> bool {
+        state.capsules.iter().any(|c| crate::geometry::horizontal_distance_to_z_axis(&c.segment) - c.radius < radius)
+    }
+}

@@ -1,0 +1,93 @@
+//! Top view of the human's path, the robot workspace and the human's capsules over a lap.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::plot::{err, stadium, write_png, FONT};
+use crate::error::Result;
+use crate::human::{HumanModel, Motion};
+
+/// Draws the top view at the instants `times` [s] into `path` (PNG).
+pub fn draw_human_top_view(human: &HumanModel, workspace_radius: f64, times: &[f64], path: &Path) -> Result<()> {
+    let mut corners: Vec<(f64, f64)> = match &human.motion {
+        Motion::Path(p) => p.sides.iter().map(|s| (s.start[0], s.start[1])).collect(),
+        Motion::Stationary { x, y, .. } => vec![(*x, *y)],
+    };
+    corners.push(corners[0]);
+    let pad = 0.6;
+    let xs = corners.iter().map(|c| c.0).chain([-workspace_radius, workspace_radius]);
+    let ys = corners.iter().map(|c| c.1).chain([-workspace_radius, workspace_radius]);
+    let (x0, x1) = xs.clone().fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (y0, y1) = ys.clone().fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let width = 1400u32;
+    let height = ((width as f64 - 120.0) * (y1 - y0) / (x1 - x0)) as u32 + 120;
+    write_png(path, (width, height), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(format!("{} — top view, robot base frame", human.name), (FONT, 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("x [m]").y_desc("y [m]").label_style((FONT, 15)).draw().map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(corners.clone(), ShapeStyle::from(&BLACK.mix(0.5)).stroke_width(2)))
+            .map_err(err)?
+            .label("path of the body centre")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+        let circle: Vec<(f64, f64)> = (0..=180)
+            .map(|i| {
+                let a = 2.0 * std::f64::consts::PI * i as f64 / 180.0;
+                (workspace_radius * a.cos(), workspace_radius * a.sin())
+            })
+            .collect();
+        chart.draw_series(std::iter::once(Polygon::new(circle.clone(), BLUE.mix(0.08)))).map_err(err)?;
+        chart
+            .draw_series(LineSeries::new(circle, ShapeStyle::from(&BLUE).stroke_width(2)))
+            .map_err(err)?
+            .label(format!("robot workspace, r_ws = {workspace_radius} m"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+        chart
+            .draw_series(std::iter::once(Circle::new((0.0, 0.0), 7, BLUE.filled())))
+            .map_err(err)?
+            .label("robot base")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLUE.filled()));
+        for (i, &t) in times.iter().enumerate() {
+            let s = human.state_at(t);
+            let inside = HumanModel::in_workspace(&s, workspace_radius);
+            let color = if inside { RED } else { RGBColor(0, 150, 0) };
+            for c in &s.capsules {
+                let pts = stadium((c.segment.a.x, c.segment.a.y), (c.segment.b.x, c.segment.b.y), c.radius);
+                chart.draw_series(std::iter::once(Polygon::new(pts.clone(), color.mix(0.25)))).map_err(err)?;
+                chart.draw_series(std::iter::once(PathElement::new(pts, color.stroke_width(1)))).map_err(err)?;
+            }
+            let (hx, hy) = (s.body.heading.cos(), s.body.heading.sin());
+            let tip = (s.body.x + 0.3 * hx, s.body.y + 0.3 * hy);
+            chart
+                .draw_series(std::iter::once(PathElement::new(vec![(s.body.x, s.body.y), tip], BLACK.stroke_width(2))))
+                .map_err(err)?;
+            let label = (s.body.x - 0.5 * hy * 0.55 - 0.12, s.body.y + 0.5 * hx * 0.55 + 0.05);
+            chart
+                .draw_series(std::iter::once(Text::new(format!("t={t:.1}s"), label, (FONT, 14).into_font())))
+                .map_err(err)?;
+            if i == 0 {
+                chart
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(err)?
+                    .label("human capsules (red: in the workspace); arrow: heading")
+                    .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], RED.mix(0.4).filled()));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((FONT, 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    })
+}

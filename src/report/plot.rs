@@ -1,0 +1,72 @@
+//! Shared plotting helpers: the embedded font, atomic PNG output, capsule outlines.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::error::{Error, Result};
+
+/// Font family name every plot uses.
+pub const FONT: &str = "sans-serif";
+
+/// Registers the embedded DejaVu Sans once per process.
+pub fn init_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
+            .unwrap_or_else(|_| panic!("embedded DejaVu Sans is a valid font"));
+        plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold())
+            .unwrap_or_else(|_| panic!("embedded DejaVu Sans Bold is a valid font"));
+    });
+}
+
+/// Draws a PNG of `size` pixels with `draw` into a temporary file beside `path`, then renames
+/// it into place, so that a reader never sees a half-written plot.
+pub fn write_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> std::result::Result<(), String>,
+) -> Result<()> {
+    init_fonts();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}.png", std::process::id()));
+    let result = (|| {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        draw(&root)?;
+        root.present().map_err(|e| e.to_string())
+    })();
+    let fail = |message: String| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::Io { file: path.to_path_buf(), action: "cannot draw plot", source: std::io::Error::other(message) }
+    };
+    result.map_err(fail)?;
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::Io { file: path.to_path_buf(), action: "cannot rename into place", source }
+    })
+}
+
+/// Outline of a capsule projected on a plane: the stadium around the segment (a, b) with
+/// radius `r`, as a closed polygon.
+pub fn stadium(a: (f64, f64), b: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let base = if dx.hypot(dy) > 1e-12 { dy.atan2(dx) } else { 0.0 };
+    let n = 16;
+    let mut pts = Vec::with_capacity(2 * n + 2);
+    for (c, start) in [(b, base - std::f64::consts::FRAC_PI_2), (a, base + std::f64::consts::FRAC_PI_2)] {
+        for i in 0..=n {
+            let ang = start + std::f64::consts::PI * i as f64 / n as f64;
+            pts.push((c.0 + r * ang.cos(), c.1 + r * ang.sin()));
+        }
+    }
+    pts.push(pts[0]);
+    pts
+}
+
+/// Maps a plotting error to a message.
+pub fn err<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}

@@ -1,0 +1,229 @@
+//! Human model: lap timing, speed bound, turns, hand-computed positions, workspace predicate,
+//! anthropometric dimensions, and rejection of bad human files.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use safezones::human::{HumanModel, Motion};
+
+const P95: &str = include_str!("../humans/operator-p95.toml");
+const R_WS: f64 = 0.855;
+
+fn path_of(m: &HumanModel) -> &safezones::human::PathMotion {
+    match &m.motion {
+        Motion::Path(p) => p,
+        _ => panic!("the default human walks a path"),
+    }
+}
+
+#[test]
+fn lap_time_is_ten_seconds_and_the_path_closes() {
+    let m = HumanModel::operator_p95();
+    let p = path_of(&m);
+    let total: f64 = p.sides.iter().map(|s| s.duration).sum();
+    assert!((total - 10.0).abs() < 1e-12, "lap time {total}");
+    for t in [0.0, 1.3, 4.7, 8.9] {
+        let (a, b) = (m.motion.body_at(t), m.motion.body_at(t + 10.0));
+        assert!((a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9, "position repeats after a lap at t = {t}");
+        assert!(((b.heading - a.heading) - 2.0 * PI).abs() < 1e-9, "one full turn per lap");
+    }
+    // Continuity at every corner (no jump where one side ends and the next starts).
+    for s in &p.sides {
+        let (a, b) = (m.motion.body_at(s.t_start - 1e-9), m.motion.body_at(s.t_start + 1e-9));
+        assert!((a.x - b.x).hypot(a.y - b.y) < 1e-6 && (a.heading - b.heading).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn every_side_peaks_at_the_human_speed() {
+    let m = HumanModel::operator_p95();
+    let p = path_of(&m);
+    assert_eq!(p.sides.len(), 4);
+    for (k, s) in p.sides.iter().enumerate() {
+        let n = 2000;
+        let peak = (0..=n)
+            .map(|i| {
+                let b = m.motion.body_at(s.t_start + s.duration * i as f64 / n as f64);
+                b.vx.hypot(b.vy)
+            })
+            .fold(0.0, f64::max);
+        assert!((peak - 1.6).abs() < 1e-12, "side {k}: peak speed {peak}");
+    }
+}
+
+#[test]
+fn no_capsule_point_exceeds_the_human_speed() {
+    let m = HumanModel::operator_p95();
+    let mut worst: f64 = 0.0;
+    for i in 0..20_000 {
+        worst = worst.max(m.max_point_speed(i as f64 * 1e-3));
+    }
+    // 1e-6: the central-difference error of the velocity estimate.
+    assert!(worst <= 1.6 + 1e-6, "fastest capsule point: {worst} m/s");
+    assert!(worst > 1.5, "the bound is meaningful: the body does reach ~1.6 m/s ({worst})");
+}
+
+#[test]
+fn heading_turns_by_a_quarter_at_each_corner() {
+    let m = HumanModel::operator_p95();
+    let p = path_of(&m);
+    let mid = |s: &safezones::human::motion::Side| m.motion.body_at(s.t_start + s.duration / 2.0);
+    let headings: Vec<f64> = p.sides.iter().map(|s| mid(s).heading).collect();
+    assert!((headings[0] - PI / 2.0).abs() < 1e-12, "the far side is walked towards +y");
+    for k in 1..4 {
+        assert!((headings[k] - headings[k - 1] - PI / 2.0).abs() < 1e-12, "corner {k}");
+    }
+    // The turn takes 0.6 s centred on the corner, at a constant rate.
+    let c = p.sides[1].t_start;
+    let rate = m.motion.body_at(c).heading_rate;
+    assert!((rate - (PI / 2.0) / 0.6).abs() < 1e-12, "turn rate {rate}");
+    assert_eq!(m.motion.body_at(c - 0.31).heading_rate, 0.0);
+    assert_eq!(m.motion.body_at(c + 0.31).heading_rate, 0.0);
+}
+
+#[test]
+fn positions_match_hand_computed_values() {
+    let m = HumanModel::operator_p95();
+    // Perimeter 2(4 + 1.71) = 11.42 m; a = 4 v² / (v T − P) = 10.24 / 4.58; ramp v/a.
+    let a = 10.24 / 4.58;
+    let ramp = 1.6 / a;
+    let t_far = 1.71 / 1.6 + ramp;
+    let t_long = 4.0 / 1.6 + ramp;
+    let cases = [
+        (0.0, 3.145, -0.855),
+        (ramp, 3.145, -0.855 + 0.5 * 1.6 * ramp),
+        (t_far / 2.0, 3.145, 0.0),
+        (t_far, 3.145, 0.855),
+        (t_far + t_long / 2.0, 1.145, 0.855),
+        (t_far + t_long + t_far / 2.0, -0.855, 0.0),
+        (2.0 * t_far + t_long + t_long / 2.0, 1.145, -0.855),
+        (10.0 + t_far / 2.0, 3.145, 0.0),
+    ];
+    for (t, x, y) in cases {
+        let b = m.motion.body_at(t);
+        assert!((b.x - x).abs() < 1e-12 && (b.y - y).abs() < 1e-12, "t = {t}: ({}, {}) vs ({x}, {y})", b.x, b.y);
+    }
+    // The torso stands on the floor 0.80 m below the robot base.
+    let s = m.state_at(0.0);
+    assert!((s.capsules[0].segment.a.z - (1.0 - 0.8)).abs() < 1e-12);
+}
+
+#[test]
+fn workspace_predicate_is_true_on_the_near_sides_only() {
+    let m = HumanModel::operator_p95();
+    let p = path_of(&m);
+    let inside = |t: f64| HumanModel::in_workspace(&m.state_at(t), R_WS);
+    let s = &p.sides;
+    assert!(!inside(s[0].t_start + s[0].duration / 2.0), "far side");
+    // Side 1 runs from x = 3.145 to −0.855 at y = 0.855: beside the base (x = 0) after 3.145 m.
+    let (v, ramp) = (p.speed, p.speed / p.acceleration);
+    let beside = s[1].t_start + ramp + (3.145 - 0.5 * v * ramp) / v;
+    assert!(m.motion.body_at(beside).x.abs() < 1e-12);
+    assert!(inside(beside), "near long side, beside the base");
+    assert!(inside(s[2].t_start + s[2].duration / 2.0), "near end, behind the base");
+    // Side 3 runs back from x = −0.855 at y = −0.855: beside the base after 0.855 m (in cruise).
+    let beside = s[3].t_start + ramp + (0.855 - 0.5 * v * ramp) / v;
+    assert!(m.motion.body_at(beside).x.abs() < 1e-12);
+    assert!(inside(beside), "other long side, beside the base");
+    assert!(!inside(s[3].t_start + s[3].duration * 0.8), "other long side, far end");
+    // Whole far side out: the closest capsule stays ~2.1 m beyond the workspace.
+    for i in 0..=100 {
+        assert!(!inside(s[0].t_start + s[0].duration * i as f64 / 100.0));
+    }
+}
+
+#[test]
+fn capsule_dimensions_follow_the_anthropometric_table() {
+    let table: toml::Value = toml::from_str(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/anthropometry_british_19_65.toml"))
+            .unwrap(),
+    )
+    .unwrap();
+    let p95 = |dim: &str| table[dim]["men"]["p95"].as_integer().unwrap() as f64 / 1000.0;
+    let (h, sh, ssh, hh) = (p95("stature"), p95("sitting_height"), p95("sitting_shoulder_height"), p95("hip_height"));
+    let (bd, cd, lse, lef) = (
+        p95("shoulder_breadth_bideltoid"),
+        p95("chest_bust_depth"),
+        p95("shoulder_elbow_length"),
+        p95("elbow_fingertip_length"),
+    );
+    let (hl, hb, eye) = (p95("head_length"), p95("hand_breadth"), p95("eye_height"));
+    let d = 0.030; // A2: elbow joint centre inside the olecranon
+    let hs = h - (sh - ssh); // A1
+    let r_t = cd / 2.0;
+    let r_u = (bd / 2.0 - r_t) / 2.0;
+    let z_elbow = hs - lse + d;
+    let r_f = hb / 2.0;
+    let r_h = hl / 2.0;
+    let chin = h - 2.0 * (h - eye); // A3
+    let m = HumanModel::operator_p95();
+    let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-12, "{what}: model {a}, table {b}");
+    close(m.torso.0, hh, "torso bottom = hip height");
+    close(m.torso.1, hs, "torso top = shoulder height");
+    close(m.torso.2, r_t, "torso radius = chest depth / 2");
+    close(m.head.2, r_h, "head radius = head length / 2");
+    close(m.head.1, h - r_h, "head top cap reaches the stature");
+    close(m.head.0, chin + r_h, "head bottom cap reaches the chin");
+    close(m.shoulder.0, bd / 2.0 - r_u, "shoulder y");
+    close(m.shoulder.1, hs - r_u, "shoulder z");
+    close(m.upper_arm.1, r_u, "upper arm radius");
+    close(m.shoulder.1 - m.upper_arm.0, z_elbow, "elbow height");
+    close(m.forearm_hand.1, r_f, "forearm radius = hand breadth / 2");
+    close(z_elbow - m.forearm_hand.0, z_elbow - (lef - d) + r_f, "hand end point one radius above the fingertip");
+    // Outer faces of the hanging arms span the bideltoid breadth.
+    let s = m.state_at(0.0);
+    let width = (s.capsules[2].segment.a - s.capsules[3].segment.a).norm() + 2.0 * r_u;
+    close(width, bd, "shoulder width");
+}
+
+#[test]
+fn a_stationary_human_can_be_expressed() {
+    let text = P95.replace(
+        "type = \"path\"\ncorners_m = [[3.145, -0.855], [3.145, 0.855], [-0.855, 0.855], [-0.855, -0.855], [3.145, -0.855]]\n",
+        "type = \"stationary\"\nposition_m = [0.5, 0.2]\nheading_rad = 3.0\n",
+    );
+    let text = text.replace("speed_mps = 1.6\nlap_time_s = 10.0\n", "").replace("turn_time_s = 0.6\n", "");
+    let m = HumanModel::from_toml_str(Path::new("humans/still.toml"), &text).unwrap();
+    let (a, b) = (m.state_at(0.0), m.state_at(7.5));
+    assert_eq!(a.capsules, b.capsules);
+    assert_eq!((a.body.x, a.body.y), (0.5, 0.2));
+    assert!(HumanModel::in_workspace(&a, R_WS));
+    assert_eq!(m.max_point_speed(3.0), 0.0);
+}
+
+fn load_err(text: &str) -> String {
+    HumanModel::from_toml_str(Path::new("humans/broken.toml"), text).unwrap_err().to_string()
+}
+
+#[test]
+fn bad_human_files_fail_clearly() {
+    let err = load_err(&P95.replace("table_height_m = 0.80", "table_height_m = 0.80\nheight_m = 1.8"));
+    assert!(
+        err.contains("humans/broken.toml") && err.contains("unknown field `height_m`") && err.contains("line"),
+        "{err}"
+    );
+
+    let err = load_err(&P95.replace("[-0.855, -0.855], [3.145, -0.855]]", "[-0.855, -0.855]]"));
+    assert!(err.contains("motion.corners_m") && err.contains("not closed"), "{err}");
+
+    let err = load_err(&P95.replace("[-0.855, 0.855], [-0.855, -0.855]", "[-0.855, 0.855], [-0.855, 0.855]"));
+    assert!(err.contains("motion.corners_m[3]") && err.contains("zero length"), "{err}");
+
+    let err = load_err(&P95.replace(
+        "corners_m = [[3.145, -0.855], [3.145, 0.855], [-0.855, 0.855], [-0.855, -0.855], [3.145, -0.855]]",
+        "corners_m = [[0.0, 0.0], [4.0, 0.0], [8.0, 0.0], [0.0, 0.0]]",
+    ));
+    assert!(err.contains("motion.corners_m") && err.contains("U-turn"), "{err}");
+
+    let err = load_err(&P95.replace(
+        "upper_arm = { length_m = 0.30875, radius_m = 0.05625 }",
+        "upper_arm = { length_m = 0.30875, radius_m = -0.05625 }",
+    ));
+    assert!(err.contains("body.upper_arm.radius_m") && err.contains("> 0"), "{err}");
+
+    let err = load_err(&P95.replace("lap_time_s = 10.0", "lap_time_s = 6.0"));
+    assert!(err.contains("motion.lap_time_s"), "{err}");
+
+    let err = load_err(&P95.replace("turn_time_s = 0.6", "turn_time_s = 2.0"));
+    assert!(err.contains("motion.turn_time_s"), "{err}");
+}
