@@ -11,12 +11,14 @@
 //! |---|---|
 //! | [`cli`] | the `safezones` command line (clap): `dynamics`, … |
 //! | [`report`] | plots (plotters, embedded font) |
+//! | [`safety`] | stop trajectories, safety zones (eq. 1–5, 9), stopping strategies, the supervisor |
 //! | [`human`] | [`human::HumanModel`] from TOML: capsules, closed-path motion, workspace and speed queries |
 //! | [`sim`] | plants (rapier multibody, native forward dynamics), computed-torque controller, reference tracking |
 //! | [`trajectory`] | quintic polynomials with general boundary conditions |
 //! | [`robot`] | [`robot::RobotModel`] from TOML; forward kinematics, point velocities, RNEA, CRBA, friction |
 //! | [`io`] | atomic file output |
 //! | [`geometry`] | segments, capsules, segment–segment closest points and distances |
+//! | [`rng`] | deterministic per-run random numbers |
 //! | [`math`], [`error`] | fixed-size types (`JointVec`, …) and typed errors |
 //!
 //! Algorithms are free functions over an immutable model and a mutable work buffer
@@ -29,8 +31,11 @@ pub mod geometry;
 pub mod human;
 pub mod io;
 pub mod math;
+pub mod metrics;
 pub mod report;
+pub mod rng;
 pub mod robot;
+pub mod safety;
 pub mod sim;
 pub mod trajectory;
 

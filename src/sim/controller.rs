@@ -42,6 +42,8 @@ pub struct TrackingController {
     rnea: RneaData,
     /// Number of control steps in which at least one joint torque was clipped at ±tau_max.
     pub saturated_steps: u64,
+    /// Largest max_i |tau_i| / tau_max,i demanded before clipping.
+    pub peak_demand_ratio: f64,
 }
 
 impl TrackingController {
@@ -52,6 +54,7 @@ impl TrackingController {
             kd: JointVec::from(spec.kd_per_s),
             rnea: RneaData::default(),
             saturated_steps: 0,
+            peak_demand_ratio: 0.0,
         }
     }
 
@@ -63,6 +66,7 @@ impl TrackingController {
         let mut clipped = false;
         for i in 0..N_JOINTS {
             let limit = model.limits.tau_max[i];
+            self.peak_demand_ratio = self.peak_demand_ratio.max(tau[i].abs() / limit);
             if tau[i].abs() > limit {
                 tau[i] = tau[i].clamp(-limit, limit);
                 clipped = true;

@@ -1,11 +1,14 @@
-//! Simulation: plants (rapier and native), the tracking controller, and reference tracking.
+//! Simulation: plants (rapier and native), the tracking controller, reference tracking, and
+//! the episode loop of one complete run.
 
 pub mod controller;
+pub mod episode;
 pub mod native_plant;
 pub mod plant;
 pub mod rapier_plant;
 pub mod tracking;
 
 pub use controller::{ControllerSpec, TrackingController};
+pub use episode::{run_episode, EpisodeSetup, RunStatus, Trace};
 pub use plant::{build_plant, Plant, PlantEffects, PlantKind, PlantSpec};
 pub use tracking::{track_reference, TrackingTrace};

@@ -1,0 +1,88 @@
+//! Per-run metrics (paper Sect. 4.2, Table 2; SPEC §9), computed from the recorded trace.
+
+use crate::human::HumanModel;
+use crate::math::N_JOINTS;
+use crate::robot::{capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES};
+use crate::safety::zones::min_clearance;
+use crate::safety::Mode;
+use crate::sim::{RunStatus, Trace};
+
+/// The robot is idle when ‖dq‖ is below this [rad/s] (the paper: 10⁻³).
+pub const IDLE_SPEED_RADPS: f64 = 1e-3;
+
+/// The metrics of one run. `None` where a value does not exist.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunMetrics {
+    /// How the run ended.
+    pub status: RunStatus,
+    /// T-TIME [s]: time until the last waypoint was reached.
+    pub t_time_s: Option<f64>,
+    /// R-IDLE [%]: share of the run with ‖dq‖ < 1e-3 rad/s.
+    pub r_idle_pct: f64,
+    /// C-ACT-WS [%]: share of the time the human is (partly) in the workspace during which the
+    /// robot is active; None if the human never entered.
+    pub c_act_ws_pct: Option<f64>,
+    /// R-STOPS: stops engaged.
+    pub r_stops: usize,
+    /// RMS of t_s over the ticks with a decision [s].
+    pub ts_rms_s: Option<f64>,
+    /// RMS of r_SZ,k over the ticks with a decision [m].
+    pub rsz_rms_m: [Option<f64>; N_ROBOT_CAPSULES],
+    /// Max |commanded torque| per joint while stopping [N·m]; None without stops.
+    pub tau_stop_max_nm: [Option<f64>; N_JOINTS],
+    /// Minimum actual clearance while the robot is active (‖dq‖ ≥ 1e-3 rad/s) and the
+    /// supervisor has it moving or stopping [m]; None if it never moved. Once a stop has
+    /// ended the robot is at rest by SSM's definition, however small its settling motion.
+    pub min_sep_moving_m: Option<f64>,
+}
+
+fn rms(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for v in values {
+        sum += v * v;
+        n += 1;
+    }
+    (n > 0).then(|| (sum / n as f64).sqrt())
+}
+
+/// Computes the metrics of a run from its trace; the human and the clearances are re-evaluated
+/// from the models at the recorded times.
+pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel) -> RunMetrics {
+    let n = trace.t.len();
+    let active: Vec<bool> = trace.dq.iter().map(|dq| dq.norm() >= IDLE_SPEED_RADPS).collect();
+    let idle = active.iter().filter(|a| !**a).count();
+    let (mut in_ws, mut active_in_ws) = (0usize, 0usize);
+    let mut min_sep: Option<f64> = None;
+    for i in 0..n {
+        let h = human.state_at(trace.t[i]);
+        if HumanModel::in_workspace(&h, robot.reach) {
+            in_ws += 1;
+            active_in_ws += active[i] as usize;
+        }
+        if active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping) {
+            let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
+            let c = min_clearance(robot, &segs, &h);
+            min_sep = Some(min_sep.map_or(c, |m: f64| m.min(c)));
+        }
+    }
+    let decisions: Vec<_> = trace.ticks.iter().filter_map(|t| t.decision).collect();
+    let mut tau_stop: [Option<f64>; N_JOINTS] = [None; N_JOINTS];
+    for (tau, mode) in trace.tau_cmd.iter().zip(&trace.mode) {
+        if *mode == Mode::Stopping {
+            for j in 0..N_JOINTS {
+                tau_stop[j] = Some(tau_stop[j].map_or(tau[j].abs(), |m: f64| m.max(tau[j].abs())));
+            }
+        }
+    }
+    RunMetrics {
+        status: trace.status,
+        t_time_s: trace.t_time,
+        r_idle_pct: if n > 0 { 100.0 * idle as f64 / n as f64 } else { 0.0 },
+        c_act_ws_pct: (in_ws > 0).then(|| 100.0 * active_in_ws as f64 / in_ws as f64),
+        r_stops: trace.stops.len(),
+        ts_rms_s: rms(decisions.iter().map(|d| d.stop_time_s)),
+        rsz_rms_m: std::array::from_fn(|k| rms(decisions.iter().map(|d| d.radii_m[k]))),
+        tau_stop_max_nm: tau_stop,
+        min_sep_moving_m: min_sep,
+    }
+}

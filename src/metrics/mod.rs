@@ -1,0 +1,6 @@
+//! Metrics: per-run fluency metrics from a trace, and pure statistics.
+
+pub mod fluency;
+pub mod stats;
+
+pub use fluency::{run_metrics, RunMetrics, IDLE_SPEED_RADPS};

@@ -1,0 +1,111 @@
+//! Supervisor parameters (SPEC §8), from the experiment TOML, validated.
+
+use serde::{Deserialize, Serialize};
+
+/// How the stop distance S_s accounts for the direction towards the human.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DeltaMode {
+    /// δ(t) re-evaluated per capsule along the stop, the human moved towards the robot (Fig. 3).
+    PerCapsule,
+    /// δ fixed at the start of the stop (the paper's experimental simplification, Sect. 5).
+    Constant,
+}
+
+/// Which stop is engaged when a tick finds danger.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopEngagement {
+    /// The stop the previous tick certified (it starts now, at t0): the check at t0 − t_r
+    /// proved it safe, so the guarantee survives the one-period detection latency.
+    CertifiedBackup,
+    /// The stop planned at this tick, engaged at t0 + t_r (the paper's wording). Between the
+    /// last safe tick and the start of braking 2 t_r pass while the zones cover one.
+    AfterReaction,
+}
+
+/// `[supervisor]` of an experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorParams {
+    /// Reaction time t_r = supervisor period [s]; a whole multiple of the plant step.
+    pub reaction_time_s: f64,
+    /// Human speed v_h assumed by the supervisor [m/s] (eq. 4).
+    pub human_speed_mps: f64,
+    /// Shortest stop time considered, t_s,min [s].
+    pub stop_time_min_s: f64,
+    /// Worst-case stop time t_s,wc [s] (fallback when no stop is feasible).
+    pub stop_time_worst_case_s: f64,
+    /// Extra margin ξ of eq. (1) [m].
+    pub xi_m: f64,
+    /// Direction handling of directed strategies.
+    pub delta: DeltaMode,
+    /// Samples (including both ends) at which a candidate stop is checked against the torque
+    /// and joint limits.
+    pub feasibility_samples: usize,
+    /// Samples (including both ends) of the stop for the integral S_s (eq. 3).
+    pub zone_samples: usize,
+    /// Fraction of tau_max a planned stop must leave unused: headroom for the tracking
+    /// controller's feedback and for torque peaks between feasibility samples.
+    pub torque_margin: f64,
+    /// Which stop a detected danger engages.
+    pub engagement: StopEngagement,
+}
+
+impl Default for SupervisorParams {
+    fn default() -> Self {
+        SupervisorParams {
+            reaction_time_s: 0.005,
+            human_speed_mps: 1.6,
+            stop_time_min_s: 0.01,
+            stop_time_worst_case_s: 0.4,
+            xi_m: 0.0,
+            delta: DeltaMode::PerCapsule,
+            feasibility_samples: 20,
+            zone_samples: 10,
+            torque_margin: 0.05,
+            engagement: StopEngagement::CertifiedBackup,
+        }
+    }
+}
+
+impl SupervisorParams {
+    /// Checks ranges; returns the offending key and what is allowed.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((key.to_string(), format!("is {v}, allowed: a finite value > 0")))
+            }
+        };
+        positive("reaction_time_s", self.reaction_time_s)?;
+        positive("human_speed_mps", self.human_speed_mps)?;
+        positive("stop_time_min_s", self.stop_time_min_s)?;
+        positive("stop_time_worst_case_s", self.stop_time_worst_case_s)?;
+        if self.stop_time_min_s >= self.stop_time_worst_case_s {
+            return Err((
+                "stop_time_min_s".into(),
+                format!(
+                    "is {} but stop_time_worst_case_s is {}; allowed: stop_time_min_s < stop_time_worst_case_s",
+                    self.stop_time_min_s, self.stop_time_worst_case_s
+                ),
+            ));
+        }
+        if !(self.xi_m.is_finite() && self.xi_m >= 0.0) {
+            return Err(("xi_m".into(), format!("is {}, allowed: a finite value >= 0", self.xi_m)));
+        }
+        if !(self.torque_margin.is_finite() && (0.0..0.5).contains(&self.torque_margin)) {
+            return Err((
+                "torque_margin".into(),
+                format!("is {}, allowed: 0 <= torque_margin < 0.5", self.torque_margin),
+            ));
+        }
+        for (key, n) in [("feasibility_samples", self.feasibility_samples), ("zone_samples", self.zone_samples)] {
+            if !(2..=10_000).contains(&n) {
+                return Err((key.into(), format!("is {n}, allowed: 2..=10000")));
+            }
+        }
+        Ok(())
+    }
+}

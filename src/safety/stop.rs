@@ -1,0 +1,80 @@
+//! Stop trajectories (paper Sect. 3) and their feasibility (eq. 7 with eq. 8).
+//!
+//! A stop starts at t0 + t_r from the predicted state (q_i, dq_i, ddq_i) and is the quintic to
+//! q_f = q_i, dq_f = 0, ddq_f = 0 in t_s: the arm brakes, overshoots and returns to where the
+//! stop began. It is feasible when at every sample the eq. (8) torques (friction included)
+//! stay within ±(1 − torque_margin)·tau_max and the positions within the joint limits.
+//!
+//! Sampling: `samples` points evenly spaced over [0, t_s], both ends included (default 20).
+//! Between samples the torque can exceed its sampled maximum: measured on the stops `optimal`
+//! chooses over random tasks with a 2000-point check, by up to 4.1 % with 10 samples (the
+//! authors' lab code), 1.0 % with 20 and 0.3 % with 40, falling as 1/n² as expected of a smooth
+//! curve (`tests/stop_feasibility.rs`). The torque margin (default 5 %) covers that and the
+//! tracking controller's feedback during hard stops, so that the simulated stops never
+//! saturate (checked on the traces). The test runs a dozen or more times per supervisor
+//! tick, which is what bounds the density (SPEC §11).
+
+use crate::math::{JointVec, N_JOINTS};
+use crate::robot::{rnea, RneaData, RobotModel, Terms};
+use crate::trajectory::{JointState, Quintic};
+
+/// The stop quintic from `start` (the state at t0 + t_r) back to rest at `start.q` in `t_s` [s].
+pub fn stop_trajectory(start: &JointState, t_s: f64) -> Quintic {
+    Quintic::new(start, &JointState::at_rest(start.q), t_s)
+}
+
+/// Largest |tau_i| / tau_max,i and the position-limit violation [rad] over `samples` samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopLoad {
+    /// max_i,k |tau_i(t_k)| / tau_max,i.
+    pub torque_ratio: f64,
+    /// max_i,k of how far q_i(t_k) lies outside [q_min,i, q_max,i] [rad] (0 inside).
+    pub position_excess: f64,
+}
+
+/// Evaluates the stop at every sample (no early exit), for analysis and tests.
+pub fn stop_load(model: &RobotModel, rnea_data: &mut RneaData, stop: &Quintic, samples: usize) -> StopLoad {
+    let mut load = StopLoad { torque_ratio: 0.0, position_excess: 0.0 };
+    for k in 0..samples {
+        let s = stop.eval(stop.duration() * k as f64 / (samples - 1) as f64);
+        let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
+        for i in 0..N_JOINTS {
+            load.torque_ratio = load.torque_ratio.max(tau[i].abs() / model.limits.tau_max[i]);
+            let excess = (model.limits.q_min[i] - s.q[i]).max(s.q[i] - model.limits.q_max[i]);
+            load.position_excess = load.position_excess.max(excess);
+        }
+    }
+    load
+}
+
+/// Whether the stop of duration `t_s` from `start` meets eq. (7) with the limits reduced to
+/// `(1 − torque_margin)·tau_max`, and the joint limits, at every sample. Stops at the first
+/// violation.
+pub fn stop_is_feasible(
+    model: &RobotModel,
+    rnea_data: &mut RneaData,
+    start: &JointState,
+    t_s: f64,
+    samples: usize,
+    torque_margin: f64,
+) -> bool {
+    let stop = stop_trajectory(start, t_s);
+    let tau_max = model.limits.tau_max * (1.0 - torque_margin);
+    let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
+    // Torques peak early (the braking phase), so check from the start.
+    for k in 0..samples {
+        let s = stop.eval(t_s * k as f64 / (samples - 1) as f64);
+        if !within(&s.q, lo, hi) {
+            return false;
+        }
+        let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
+        if (0..N_JOINTS).any(|i| tau[i].abs() > tau_max[i]) {
+            return false;
+        }
+    }
+    true
+}
+
+fn within(q: &JointVec, lo: &JointVec, hi: &JointVec) -> bool {
+    (0..N_JOINTS).all(|i| q[i] >= lo[i] && q[i] <= hi[i])
+}

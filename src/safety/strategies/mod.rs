@@ -1,0 +1,113 @@
+//! Stopping strategies: how the supervisor sizes the safety zones at each tick.
+//!
+//! A strategy is one [`StopStrategy`] implementation in its own file plus one line in
+//! [`REGISTRY`]. The paper's three approaches are the first three entries.
+
+use serde::de::DeserializeOwned;
+
+use crate::human::HumanState;
+use crate::robot::{RneaData, RobotModel};
+use crate::trajectory::JointState;
+
+use super::params::SupervisorParams;
+use super::stop::stop_trajectory;
+use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
+
+pub mod iso_static;
+pub mod optimal;
+pub mod tentative;
+
+/// What a strategy decides at one supervisor tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// Stop time t_s of the stop that would be engaged at t0 + t_r [s].
+    pub stop_time_s: f64,
+    /// Safety-zone radii r_SZ,k of the four capsules [m].
+    pub radii_m: CapsuleValues,
+    /// Whether a stop meeting eq. (7) was found (false: the worst-case fallback).
+    pub feasible: bool,
+}
+
+/// Everything a strategy may look at. New fields can be added without breaking strategies.
+pub struct DecisionContext<'a> {
+    /// The robot.
+    pub model: &'a RobotModel,
+    /// Supervisor parameters (t_r, v_h, t_s,min, t_s,wc, ξ, δ mode, sampling).
+    pub params: &'a SupervisorParams,
+    /// The tracked reference at t0, t0 + t_r/2 and t0 + t_r; a stop starts from the last.
+    pub reaction: &'a [JointState; 3],
+    /// The human at t0 (capsules in the base frame).
+    pub human: &'a HumanState,
+    /// The previous tick's decision (None at the first tick).
+    pub previous: Option<&'a Decision>,
+    /// Work buffer for dynamics.
+    pub rnea: &'a mut RneaData,
+}
+
+impl DecisionContext<'_> {
+    /// The predicted state at t0 + t_r, where a stop would start.
+    pub fn stop_start(&self) -> &JointState {
+        &self.reaction[2]
+    }
+
+    /// Zone radii for a stop of `t_s`: S_r along the reaction interval, S_s along the stop,
+    /// directed at the human (eq. 9) or undirected.
+    pub fn dynamic_radii(&self, t_s: f64, directed: bool) -> CapsuleValues {
+        let p = self.params;
+        let s_r = reaction_distances(self.model, self.reaction, p.reaction_time_s);
+        let stop = stop_trajectory(self.stop_start(), t_s);
+        let s_s = stop_distances(self.model, &stop, p.zone_samples, directed.then_some((self.human, p)));
+        radii(self.model, p, t_s, &s_r, &s_s)
+    }
+
+    /// Whether a stop of `t_s` is feasible (eq. 7 and joint limits at the sampled instants).
+    pub fn feasible(&mut self, t_s: f64) -> bool {
+        let start = self.reaction[2];
+        super::stop::stop_is_feasible(
+            self.model,
+            self.rnea,
+            &start,
+            t_s,
+            self.params.feasibility_samples,
+            self.params.torque_margin,
+        )
+    }
+}
+
+/// A stopping strategy (the paper's approaches 1–3 and any user's own).
+pub trait StopStrategy: Send + Sync {
+    /// Registry name.
+    fn name(&self) -> &'static str;
+    /// The decision at one tick.
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision;
+}
+
+/// One registered strategy.
+pub struct StrategyEntry {
+    /// Name used in experiment files.
+    pub name: &'static str,
+    /// What it is (and which approach of the paper).
+    pub description: &'static str,
+    /// Its parameters: (key, meaning and default).
+    pub parameters: &'static [(&'static str, &'static str)],
+    /// Builds it from its `[approach.params]` table (unknown keys rejected).
+    pub build: fn(&toml::Table) -> Result<Box<dyn StopStrategy>, String>,
+}
+
+/// All built-in strategies. Add yours here.
+pub const REGISTRY: &[StrategyEntry] = &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY];
+
+/// Looks up a strategy by name.
+pub fn find_strategy(name: &str) -> Option<&'static StrategyEntry> {
+    REGISTRY.iter().find(|e| e.name == name)
+}
+
+/// Names of all registered strategies, comma-separated (for error messages).
+pub fn strategy_names() -> String {
+    REGISTRY.iter().map(|e| e.name).collect::<Vec<_>>().join(", ")
+}
+
+/// Parses a strategy's parameter table into its serde struct (strict: unknown keys rejected).
+pub fn parse_params<T: DeserializeOwned>(table: &toml::Table) -> Result<T, String> {
+    T::deserialize(toml::Value::Table(table.clone())).map_err(|e| e.to_string().trim_end().to_string())
+}

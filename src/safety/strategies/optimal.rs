@@ -1,0 +1,185 @@
+//! Approach (1), the paper's proposal: the stop time minimising eq. (6),
+//! `w0·t_s + w1·|t_s − t_s,prev|`, over the feasible set of eq. (7) within
+//! [t_s,min, t_s,wc]; directed zones (eq. 9). Falls back to t_s,wc when nothing is feasible.
+//!
+//! The paper solves this 1-D problem with a 10-iteration SQP. Here it is solved exactly up to
+//! `tolerance_s`: feasibility is evaluated on a bracketing grid of `bracket_points` over
+//! [t_s,min, t_s,wc]; every change between infeasible and feasible is refined by bisection;
+//! the convex, piecewise-linear objective is then minimised over the resulting intervals.
+//! Assumption, checked against a dense scan in `tests/strategies.rs`: no feasible island is
+//! narrower than the grid spacing.
+//!
+//! Weights: with w1 ≤ w0 the objective increases with t_s everywhere, so the optimum is the
+//! smallest feasible t_s whatever t_s,prev is — the penalty cannot change it. Only w1 > w0 makes
+//! the optimum stick to t_s,prev (smoother zones, larger on average).
+
+use serde::Deserialize;
+
+use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
+
+/// Registry entry.
+pub const ENTRY: StrategyEntry = StrategyEntry {
+    name: "optimal",
+    description: "approach (1): exact minimiser of eq. (6) subject to eq. (7); directed zones (eq. 9)",
+    parameters: &[
+        ("w0", "weight of t_s in eq. (6) (default 1.0)"),
+        ("w1", "weight of |t_s - t_s,prev| in eq. (6) (default 0.5; any w1 <= w0 gives the smallest feasible t_s)"),
+        ("tolerance_s", "bisection tolerance on t_s in seconds (default 1e-4)"),
+        ("bracket_points", "points of the bracketing grid over [t_s,min, t_s,wc] (default 8)"),
+    ],
+    build,
+};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Params {
+    #[serde(default = "default_w0")]
+    w0: f64,
+    #[serde(default = "default_w1")]
+    w1: f64,
+    #[serde(default = "default_tolerance")]
+    tolerance_s: f64,
+    #[serde(default = "default_bracket")]
+    bracket_points: usize,
+}
+
+fn default_w0() -> f64 {
+    1.0
+}
+fn default_w1() -> f64 {
+    0.5
+}
+fn default_tolerance() -> f64 {
+    1e-4
+}
+fn default_bracket() -> usize {
+    8
+}
+
+fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
+    let p: Params = parse_params(table)?;
+    for (key, v) in [("w0", p.w0), ("w1", p.w1)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!("key `{key}`: is {v}, allowed: a finite weight >= 0"));
+        }
+    }
+    if !(p.tolerance_s.is_finite() && p.tolerance_s > 0.0 && p.tolerance_s < 0.1) {
+        return Err(format!("key `tolerance_s`: is {}, allowed: 0 < tolerance_s < 0.1", p.tolerance_s));
+    }
+    if !(2..=1000).contains(&p.bracket_points) {
+        return Err(format!("key `bracket_points`: is {}, allowed: 2..=1000", p.bracket_points));
+    }
+    Ok(Box::new(Optimal { w0: p.w0, w1: p.w1, tolerance_s: p.tolerance_s, bracket_points: p.bracket_points }))
+}
+
+/// The optimal-stop-time strategy.
+#[derive(Debug, Clone)]
+pub struct Optimal {
+    /// Weight of t_s.
+    pub w0: f64,
+    /// Weight of |t_s − t_s,prev|.
+    pub w1: f64,
+    /// Bisection tolerance [s].
+    pub tolerance_s: f64,
+    /// Bracketing grid size.
+    pub bracket_points: usize,
+}
+
+impl Default for Optimal {
+    fn default() -> Self {
+        Optimal {
+            w0: default_w0(),
+            w1: default_w1(),
+            tolerance_s: default_tolerance(),
+            bracket_points: default_bracket(),
+        }
+    }
+}
+
+impl Optimal {
+    fn objective(&self, t: f64, t_prev: f64) -> f64 {
+        self.w0 * t + self.w1 * (t - t_prev).abs()
+    }
+
+    /// Refines a feasibility change between `a` and `b` (feasible at `b` iff `b_feasible`);
+    /// returns the feasible end, within the tolerance of the boundary.
+    fn bisect(&self, ctx: &mut DecisionContext<'_>, mut a: f64, mut b: f64, b_feasible: bool) -> f64 {
+        // Invariant: `a` has the other feasibility than `b`.
+        while (b - a).abs() > self.tolerance_s {
+            let mid = 0.5 * (a + b);
+            if ctx.feasible(mid) == b_feasible {
+                b = mid;
+            } else {
+                a = mid;
+            }
+        }
+        if b_feasible {
+            b
+        } else {
+            a
+        }
+    }
+
+    /// The minimiser of eq. (6) over the feasible set, or None when nothing is feasible.
+    pub fn minimise(&self, ctx: &mut DecisionContext<'_>, t_prev: f64) -> Option<f64> {
+        let (t_min, t_wc) = (ctx.params.stop_time_min_s, ctx.params.stop_time_worst_case_s);
+        let m = self.bracket_points;
+        let grid = |i: usize| t_min + (t_wc - t_min) * i as f64 / (m - 1) as f64;
+        if self.w1 <= self.w0 {
+            // Increasing objective: the smallest feasible t_s.
+            let mut below = None;
+            for i in 0..m {
+                let t = grid(i);
+                if ctx.feasible(t) {
+                    return Some(match below {
+                        None => t,
+                        Some(lo) => self.bisect(ctx, lo, t, true),
+                    });
+                }
+                below = Some(t);
+            }
+            return None;
+        }
+        // Decreasing below t_prev, increasing above: map the feasible intervals, then take the
+        // point of each closest to t_prev.
+        let mut points: Vec<f64> = (0..m).map(grid).collect();
+        let prev = t_prev.clamp(t_min, t_wc);
+        if let Err(at) = points.binary_search_by(|p| p.total_cmp(&prev)) {
+            points.insert(at, prev);
+        }
+        let feasible: Vec<bool> = points.iter().map(|&t| ctx.feasible(t)).collect();
+        let mut best: Option<(f64, f64)> = None;
+        let mut start = None;
+        for i in 0..points.len() {
+            if feasible[i] && start.is_none() {
+                start = Some(if i == 0 { points[0] } else { self.bisect(ctx, points[i - 1], points[i], true) });
+            }
+            let closes = feasible[i] && (i + 1 == points.len() || !feasible[i + 1]);
+            if closes {
+                let end =
+                    if i + 1 == points.len() { points[i] } else { self.bisect(ctx, points[i + 1], points[i], true) };
+                let lo = start.take().expect("an interval opened before it closes");
+                let t = prev.clamp(lo, end);
+                let f = self.objective(t, t_prev);
+                if best.is_none_or(|(_, fb)| f < fb) {
+                    best = Some((t, f));
+                }
+            }
+        }
+        best.map(|(t, _)| t)
+    }
+}
+
+impl StopStrategy for Optimal {
+    fn name(&self) -> &'static str {
+        "optimal"
+    }
+
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        let t_wc = ctx.params.stop_time_worst_case_s;
+        let t_prev = ctx.previous.map_or(t_wc, |d| d.stop_time_s);
+        let found = self.minimise(ctx, t_prev);
+        let t_s = found.unwrap_or(t_wc);
+        Decision { stop_time_s: t_s, radii_m: ctx.dynamic_radii(t_s, true), feasible: found.is_some() }
+    }
+}

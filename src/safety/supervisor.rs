@@ -1,0 +1,279 @@
+//! The supervisory controller's state machine (paper Fig. 2 and 5; SPEC §8):
+//! tracking → stopping (the stop engaged at t0 + t_r) → stopped (the resting robot's zones
+//! re-tested every tick) → restarting (a rest-to-rest quintic to the next waypoint) →
+//! tracking the remaining segments. A stop may interrupt a restart.
+
+use serde::Serialize;
+
+use crate::human::HumanState;
+use crate::math::JointVec;
+use crate::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
+use crate::trajectory::quintic::{acceleration_limited_duration, velocity_limited_duration};
+use crate::trajectory::{JointState, Quintic};
+
+use super::params::{StopEngagement, SupervisorParams};
+use super::stop::stop_trajectory;
+use super::strategies::{Decision, DecisionContext, StopStrategy};
+use super::zones::zones_intersect;
+
+/// What the supervisor is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Following the nominal task.
+    Tracking,
+    /// Following a stop trajectory to rest.
+    Stopping,
+    /// At rest, waiting for the zones to clear.
+    Stopped,
+    /// Following a restart trajectory to the next waypoint.
+    Restarting,
+    /// The last waypoint has been reached.
+    Done,
+}
+
+impl Mode {
+    /// Lower-case name (as in CSV files).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Mode::Tracking => "tracking",
+            Mode::Stopping => "stopping",
+            Mode::Stopped => "stopped",
+            Mode::Restarting => "restarting",
+            Mode::Done => "done",
+        }
+    }
+}
+
+/// One supervisor tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord {
+    /// Tick time t0 [s].
+    pub t: f64,
+    /// Mode when the tick ran.
+    pub mode: Mode,
+    /// The strategy's decision (None while stopping or done: nothing to decide).
+    pub decision: Option<Decision>,
+    /// Whether the zones intersected the human (a stop was engaged or the robot stays stopped).
+    pub danger: bool,
+}
+
+/// A motion being followed: `active` (started at `start`) ends at waypoint `target`; the
+/// nominal segments from `target` on follow it.
+#[derive(Debug, Clone, Copy)]
+struct Plan {
+    active: Quintic,
+    start: f64,
+    target: usize,
+}
+
+/// A stop decided at a tick and engaged at `engage_at` = t0 + t_r.
+#[derive(Debug, Clone, Copy)]
+struct PendingStop {
+    engage_at: f64,
+    stop: Quintic,
+    resume_target: usize,
+}
+
+/// An engaged stop, for metrics and plots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StopEvent {
+    /// Time the stop trajectory was engaged (t0 + t_r) [s].
+    pub engaged_s: f64,
+    /// Its stop time t_s [s].
+    pub stop_time_s: f64,
+    /// Time the robot was released for a restart [s] (None if never).
+    pub restarted_s: Option<f64>,
+}
+
+/// The supervisor of one run.
+pub struct Supervisor {
+    waypoints: Vec<JointVec>,
+    segments: Vec<Quintic>,
+    params: SupervisorParams,
+    mode: Mode,
+    plan: Plan,
+    pending: Option<PendingStop>,
+    engaged: Option<PendingStop>,
+    /// The stop certified safe by the last tick that found no danger; it starts at that
+    /// tick + t_r, i.e. at the next tick.
+    backup: Option<PendingStop>,
+    rest_q: JointVec,
+    previous: Option<Decision>,
+    finish_time: Option<f64>,
+    rnea: RneaData,
+    /// Stops engaged so far.
+    pub stops: Vec<StopEvent>,
+    /// Times [s] at which waypoints 1, 2, … were reached.
+    pub arrivals: Vec<f64>,
+}
+
+impl Supervisor {
+    /// A supervisor for the task through `waypoints` (the first is the start) with nominal
+    /// `segments` (segment k ends at waypoint k + 1).
+    pub fn new(waypoints: Vec<JointVec>, segments: Vec<Quintic>, params: SupervisorParams) -> Self {
+        assert!(waypoints.len() == segments.len() + 1 && !segments.is_empty(), "a task has at least one segment");
+        let plan = Plan { active: segments[0], start: 0.0, target: 1 };
+        Supervisor {
+            rest_q: waypoints[0],
+            waypoints,
+            segments,
+            params,
+            mode: Mode::Tracking,
+            plan,
+            pending: None,
+            engaged: None,
+            backup: None,
+            previous: None,
+            finish_time: None,
+            rnea: RneaData::default(),
+            stops: Vec::new(),
+            arrivals: Vec::new(),
+        }
+    }
+
+    /// Current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Time the last waypoint was reached (T-TIME) [s], once done.
+    pub fn finish_time(&self) -> Option<f64> {
+        self.finish_time
+    }
+
+    /// State of `plan` at `t` and the waypoint it is heading to, without changing anything.
+    fn preview_plan(&self, plan: &Plan, t: f64) -> (JointState, usize) {
+        let mut p = *plan;
+        while t > p.start + p.active.duration() && p.target < self.segments.len() {
+            p.start += p.active.duration();
+            p.active = self.segments[p.target];
+            p.target += 1;
+        }
+        (p.active.eval(t - p.start), p.target)
+    }
+
+    /// Advances the state machine to time `t` and returns the reference the controller tracks.
+    pub fn reference(&mut self, t: f64) -> JointState {
+        loop {
+            match self.mode {
+                Mode::Tracking | Mode::Restarting => {
+                    if let Some(p) = self.pending.filter(|p| t >= p.engage_at) {
+                        self.pending = None;
+                        self.engaged = Some(p);
+                        self.rest_q = p.stop.start().q;
+                        self.mode = Mode::Stopping;
+                        continue;
+                    }
+                    let end = self.plan.start + self.plan.active.duration();
+                    if t < end {
+                        return self.plan.active.eval(t - self.plan.start);
+                    }
+                    self.arrivals.push(end);
+                    if self.plan.target == self.segments.len() {
+                        self.finish_time = Some(end);
+                        self.pending = None;
+                        self.rest_q = self.waypoints[self.plan.target];
+                        self.mode = Mode::Done;
+                        continue;
+                    }
+                    self.plan =
+                        Plan { active: self.segments[self.plan.target], start: end, target: self.plan.target + 1 };
+                    self.mode = Mode::Tracking;
+                }
+                Mode::Stopping => {
+                    let p = self.engaged.expect("an engaged stop while stopping");
+                    if t < p.engage_at + p.stop.duration() {
+                        return p.stop.eval(t - p.engage_at);
+                    }
+                    self.mode = Mode::Stopped;
+                }
+                Mode::Stopped | Mode::Done => return JointState::at_rest(self.rest_q),
+            }
+        }
+    }
+
+    /// One supervisor tick at `t0` with the measured joint positions `q` and the human now.
+    pub fn tick(
+        &mut self,
+        model: &RobotModel,
+        strategy: &dyn StopStrategy,
+        t0: f64,
+        q: &JointVec,
+        human: &HumanState,
+    ) -> TickRecord {
+        let mode = self.mode;
+        let tr = self.params.reaction_time_s;
+        // The motion the robot would follow if it is not stopped: the current plan, or, when at
+        // rest, the restart it would begin now.
+        let restart = (mode == Mode::Stopped).then(|| self.restart_plan(model, t0));
+        let plan = match mode {
+            Mode::Tracking | Mode::Restarting if self.pending.is_none() => self.plan,
+            Mode::Stopped => restart.expect("built when stopped"),
+            _ => return TickRecord { t: t0, mode, decision: None, danger: false },
+        };
+        let reaction = [0.0, 0.5 * tr, tr].map(|dt| self.preview_plan(&plan, t0 + dt).0);
+        let mut ctx = DecisionContext {
+            model,
+            params: &self.params,
+            reaction: &reaction,
+            human,
+            previous: self.previous.as_ref(),
+            rnea: &mut self.rnea,
+        };
+        let decision = strategy.decide(&mut ctx);
+        self.previous = Some(decision);
+        let robot = capsule_segments(model, &forward_kinematics(model, q));
+        let danger = zones_intersect(&robot, &decision.radii_m, human);
+        let engage_at = t0 + tr;
+        let planned = PendingStop {
+            engage_at,
+            stop: stop_trajectory(&reaction[2], decision.stop_time_s),
+            resume_target: self.preview_plan(&plan, engage_at).1,
+        };
+        if danger {
+            if mode != Mode::Stopped {
+                let backup = self.backup.filter(|b| {
+                    self.params.engagement == StopEngagement::CertifiedBackup && (b.engage_at - t0).abs() < 1e-9
+                });
+                let stop = backup.unwrap_or(planned);
+                self.pending = Some(stop);
+                self.stops.push(StopEvent {
+                    engaged_s: stop.engage_at,
+                    stop_time_s: stop.stop.duration(),
+                    restarted_s: None,
+                });
+            }
+            self.backup = None;
+        } else {
+            if let Some(p) = restart {
+                self.start_restart(p, t0);
+            }
+            self.backup = Some(planned);
+        }
+        TickRecord { t: t0, mode, decision: Some(decision), danger }
+    }
+
+    /// The restart from rest at `t0`: a rest-to-rest quintic to the waypoint the stopped motion
+    /// was heading to, as long as the larger of the velocity- and acceleration-limited durations.
+    fn restart_plan(&self, model: &RobotModel, t0: f64) -> Plan {
+        let target = self.engaged.expect("stopped after a stop").resume_target;
+        let goal = self.waypoints[target];
+        let span = goal - self.rest_q;
+        let duration = velocity_limited_duration(&span, &model.limits.dq_max)
+            .max(acceleration_limited_duration(&span, &model.limits.ddq_max))
+            .max(MIN_RESTART_S);
+        Plan { active: Quintic::rest_to_rest(&self.rest_q, &goal, duration), start: t0, target }
+    }
+
+    fn start_restart(&mut self, plan: Plan, t0: f64) {
+        self.plan = plan;
+        self.mode = Mode::Restarting;
+        if let Some(last) = self.stops.last_mut() {
+            last.restarted_s = Some(t0);
+        }
+    }
+}
+
+/// Shortest restart [s] (a robot stopped exactly at its waypoint needs no motion at all).
+const MIN_RESTART_S: f64 = 0.01;

@@ -1,0 +1,149 @@
+//! Waypoint tasks (SPEC §7): the initial configuration q_d,0 and the waypoints, joined by
+//! rest-to-rest quintics of equal duration; random or given explicitly.
+
+use serde::{Deserialize, Serialize};
+
+use super::piecewise::PiecewiseQuintic;
+use super::quintic::{Quintic, REST_TO_REST_PEAK_VELOCITY};
+use crate::geometry::{capsule_clearance, Capsule};
+use crate::math::{JointVec, N_JOINTS};
+use crate::rng::Rng;
+use crate::robot::{capsule_segments, forward_kinematics, inverse_dynamics, RneaData, RobotModel};
+
+/// A task: `waypoints[0]` is q_d,0, each following one is reached `segment_s` after the last.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    /// q_d,0 and the waypoints [rad].
+    pub waypoints: Vec<JointVec>,
+    /// Duration of each segment t_wp [s].
+    pub segment_s: f64,
+}
+
+impl Task {
+    /// The nominal rest-to-rest segments.
+    pub fn segments(&self) -> Vec<Quintic> {
+        self.nominal().segments().to_vec()
+    }
+
+    /// The nominal trajectory q_d(t).
+    pub fn nominal(&self) -> PiecewiseQuintic {
+        PiecewiseQuintic::through_waypoints(&self.waypoints, self.segment_s)
+    }
+}
+
+/// `[task]` of an experiment: random tasks, or one explicit list of waypoints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Waypoints after q_d,0 (the paper: 5).
+    #[serde(default = "default_waypoints")]
+    pub waypoints: usize,
+    /// t_wp [s] (the paper: 2 s).
+    #[serde(default = "default_segment")]
+    pub segment_time_s: f64,
+    /// Samples per segment for the torque, self-collision and table checks.
+    #[serde(default = "default_check_samples")]
+    pub check_samples: usize,
+    /// Fraction of each joint range kept clear at both ends when sampling configurations.
+    #[serde(default = "default_margin")]
+    pub limit_margin: f64,
+    /// Resampling attempts per waypoint before the task is declared impossible.
+    #[serde(default = "default_attempts")]
+    pub max_attempts: usize,
+    /// Explicit configurations (q_d,0 first), instead of random ones [rad].
+    #[serde(default)]
+    pub explicit_rad: Option<Vec<[f64; N_JOINTS]>>,
+}
+
+fn default_waypoints() -> usize {
+    5
+}
+fn default_segment() -> f64 {
+    2.0
+}
+fn default_check_samples() -> usize {
+    41
+}
+fn default_margin() -> f64 {
+    0.05
+}
+fn default_attempts() -> usize {
+    100_000
+}
+
+impl Default for TaskSpec {
+    fn default() -> Self {
+        TaskSpec {
+            waypoints: default_waypoints(),
+            segment_time_s: default_segment(),
+            check_samples: default_check_samples(),
+            limit_margin: default_margin(),
+            max_attempts: default_attempts(),
+            explicit_rad: None,
+        }
+    }
+}
+
+/// Whether configuration `q` is free of self-collision (the model's non-adjacent capsule
+/// pairs do not overlap) and keeps the table capsules above the table plane.
+pub fn configuration_is_clear(model: &RobotModel, q: &JointVec) -> bool {
+    let segs = capsule_segments(model, &forward_kinematics(model, q));
+    let capsule = |k: usize| Capsule::new(segs[k], model.capsules[k].radius);
+    let self_clear = model.self_collision_pairs.iter().all(|&(a, b)| capsule_clearance(&capsule(a), &capsule(b)) > 0.0);
+    let table_clear =
+        model.table_capsules.iter().all(|&k| segs[k].a.z.min(segs[k].b.z) - model.capsules[k].radius > model.table_z);
+    self_clear && table_clear
+}
+
+/// Whether the rest-to-rest segment `q0 → q1` of `duration` stays within the torque limits
+/// (eq. 8 with friction) and clear of self-collision and the table at `samples` instants.
+pub fn segment_is_valid(
+    model: &RobotModel,
+    rnea: &mut RneaData,
+    q0: &JointVec,
+    q1: &JointVec,
+    duration: f64,
+    samples: usize,
+) -> bool {
+    let seg = Quintic::rest_to_rest(q0, q1, duration);
+    (0..samples).all(|k| {
+        let s = seg.eval(duration * k as f64 / (samples - 1) as f64);
+        model.within_torque_limits(&inverse_dynamics(model, rnea, &s.q, &s.dq, &s.ddq))
+            && configuration_is_clear(model, &s.q)
+    })
+}
+
+/// A random task, deterministic from `seed`: q_d,0 uniform within the (margin-reduced) joint
+/// limits; each next waypoint displaced along a uniformly random direction, scaled so that
+/// exactly one joint reaches its velocity limit at the middle of the segment
+/// (peak = 1.875·Δq/T); anything violating joint limits, torque limits, self-collision or the
+/// table is resampled.
+pub fn random_task(model: &RobotModel, spec: &TaskSpec, seed: u64) -> Result<Task, String> {
+    let mut rng = Rng::new(seed);
+    let l = &model.limits;
+    let margin = (l.q_max - l.q_min) * spec.limit_margin;
+    let (lo, hi) = (l.q_min + margin, l.q_max - margin);
+    let mut rnea = RneaData::default();
+    let t = spec.segment_time_s;
+    let start = (0..spec.max_attempts)
+        .map(|_| JointVec::from_fn(|i, _| rng.uniform(lo[i], hi[i])))
+        .find(|q| configuration_is_clear(model, q) && segment_is_valid(model, &mut rnea, q, q, t, 2))
+        .ok_or_else(|| format!("no valid initial configuration in {} attempts", spec.max_attempts))?;
+    let mut waypoints = vec![start];
+    for w in 0..spec.waypoints {
+        let q0 = *waypoints.last().expect("starts with q_d,0");
+        let next = (0..spec.max_attempts).find_map(|_| {
+            let u = JointVec::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+            let ratio =
+                (0..N_JOINTS).map(|i| REST_TO_REST_PEAK_VELOCITY * u[i].abs() / (t * l.dq_max[i])).fold(0.0, f64::max);
+            if ratio < 1e-9 {
+                return None;
+            }
+            let q1 = q0 + u / ratio;
+            let inside = (0..N_JOINTS).all(|i| q1[i] >= lo[i] && q1[i] <= hi[i]);
+            (inside && segment_is_valid(model, &mut rnea, &q0, &q1, t, spec.check_samples)).then_some(q1)
+        });
+        waypoints.push(next.ok_or_else(|| format!("no valid waypoint {} in {} attempts", w + 1, spec.max_attempts))?);
+    }
+    Ok(Task { waypoints, segment_s: t })
+}

@@ -1,0 +1,182 @@
+//! Stopping strategies against brute force: `optimal` vs a dense scan, `tentative` vs its
+//! candidates, fallbacks, and the ordering of the zones of approaches 1–3 at identical states.
+
+use safezones::human::HumanModel;
+use safezones::robot::{RneaData, RobotModel};
+use safezones::safety::stop::{stop_is_feasible, stop_trajectory};
+use safezones::safety::strategies::iso_static::IsoStatic;
+use safezones::safety::strategies::optimal::Optimal;
+use safezones::safety::strategies::tentative::Tentative;
+use safezones::safety::strategies::{find_strategy, DecisionContext, StopStrategy};
+use safezones::safety::zones::stop_distances;
+use safezones::safety::SupervisorParams;
+use safezones::trajectory::{random_task, JointState, TaskSpec};
+use safezones::JointVec;
+
+/// Reaction states (t0, t0 + t_r/2, t0 + t_r) along the nominal trajectories of random tasks.
+fn sample_states(n_tasks: u64, per_task: usize) -> Vec<[JointState; 3]> {
+    let robot = RobotModel::panda();
+    let mut out = Vec::new();
+    for seed in 0..n_tasks {
+        let nominal = random_task(&robot, &TaskSpec::default(), 7000 + seed).unwrap().nominal();
+        for k in 0..per_task {
+            let t = nominal.duration() * (k as f64 + 0.37) / per_task as f64;
+            out.push([nominal.eval(t), nominal.eval(t + 0.0025), nominal.eval(t + 0.005)]);
+        }
+    }
+    out
+}
+
+fn with_ctx<R>(
+    reaction: &[JointState; 3],
+    t_human: f64,
+    params: &SupervisorParams,
+    f: impl FnOnce(&mut DecisionContext<'_>) -> R,
+) -> R {
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95().state_at(t_human);
+    let mut rnea = RneaData::default();
+    let mut ctx = DecisionContext { model: &robot, params, reaction, human: &human, previous: None, rnea: &mut rnea };
+    f(&mut ctx)
+}
+
+/// The smallest feasible stop time by scanning [t_min, t_wc] in 1 ms steps, refined in 0.05 ms
+/// steps below the first feasible point.
+fn dense_scan(start: &JointState, params: &SupervisorParams) -> Option<f64> {
+    let robot = RobotModel::panda();
+    let mut rnea = RneaData::default();
+    let mut feasible =
+        |t: f64| stop_is_feasible(&robot, &mut rnea, start, t, params.feasibility_samples, params.torque_margin);
+    let (lo, hi) = (params.stop_time_min_s, params.stop_time_worst_case_s);
+    let steps = ((hi - lo) / 1e-3).round() as usize;
+    let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t))?;
+    let fine = (0..=20).map(|i| (first - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t));
+    fine.or(Some(first))
+}
+
+#[test]
+fn optimal_finds_the_smallest_feasible_stop_time() {
+    let params = SupervisorParams::default();
+    let optimal = Optimal::default();
+    let states = sample_states(50, 20);
+    assert!(states.len() >= 1000);
+    let (mut compared, mut none) = (0, 0);
+    for reaction in &states {
+        let found = with_ctx(reaction, 0.0, &params, |ctx| optimal.minimise(ctx, params.stop_time_worst_case_s));
+        let truth = dense_scan(&reaction[2], &params);
+        match (found, truth) {
+            (Some(a), Some(b)) => {
+                // Tolerance: bisection 1e-4 s plus the scan's own 5e-5 s resolution.
+                assert!((a - b).abs() <= 1.5e-4, "optimal {a} vs dense scan {b} at {:?}", reaction[2]);
+                compared += 1;
+            }
+            (None, None) => none += 1,
+            (a, b) => panic!("optimal {a:?} vs dense scan {b:?} at {:?}", reaction[2]),
+        }
+    }
+    assert!(compared > 900, "{compared} states with a feasible stop, {none} without");
+}
+
+#[test]
+fn optimal_with_a_heavy_smoothness_weight_stays_at_the_previous_stop_time() {
+    // With w1 > w0 the objective decreases towards t_s,prev: a feasible t_s,prev is optimal.
+    let params = SupervisorParams::default();
+    let sticky = Optimal { w0: 1.0, w1: 2.0, ..Optimal::default() };
+    let states = sample_states(5, 10);
+    for reaction in &states {
+        let smallest = with_ctx(reaction, 0.0, &params, |ctx| Optimal::default().minimise(ctx, 0.4));
+        let Some(smallest) = smallest else { continue };
+        let prev = (smallest + 0.05).min(0.4);
+        let feasible_prev = with_ctx(reaction, 0.0, &params, |ctx| ctx.feasible(prev));
+        let chosen = with_ctx(reaction, 0.0, &params, |ctx| sticky.minimise(ctx, prev)).unwrap();
+        if feasible_prev {
+            assert!((chosen - prev).abs() < 1e-12, "chose {chosen}, t_prev {prev} is feasible");
+        }
+        assert!(chosen >= smallest - 1e-4);
+    }
+}
+
+#[test]
+fn tentative_returns_the_first_feasible_candidate() {
+    let params = SupervisorParams::default();
+    let tentative = Tentative { candidates: 10 };
+    for reaction in &sample_states(20, 10) {
+        let chosen = with_ctx(reaction, 0.0, &params, |ctx| tentative.first_feasible(ctx));
+        let robot = RobotModel::panda();
+        let mut rnea = RneaData::default();
+        let brute = (1..=10).map(|j| 0.4 * j as f64 / 10.0).find(|&t| {
+            stop_is_feasible(&robot, &mut rnea, &reaction[2], t, params.feasibility_samples, params.torque_margin)
+        });
+        assert_eq!(chosen, brute);
+    }
+}
+
+#[test]
+fn both_fall_back_to_the_worst_case_when_nothing_is_feasible() {
+    // Far beyond the velocity limits no stop within 0.4 s meets the torque limits.
+    let q = JointVec::from([0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0]);
+    let fast = JointState { q, dq: JointVec::repeat(30.0), ddq: JointVec::zeros() };
+    let reaction = [fast; 3];
+    let params = SupervisorParams::default();
+    for name in ["optimal", "tentative"] {
+        let s = (find_strategy(name).unwrap().build)(&toml::Table::new()).unwrap();
+        let d = with_ctx(&reaction, 0.0, &params, |ctx| s.decide(ctx));
+        assert_eq!(d.stop_time_s, 0.4, "{name}");
+        assert!(!d.feasible, "{name}");
+    }
+}
+
+#[test]
+fn directed_stop_distances_never_exceed_undirected_ones_and_radii_cover_the_capsules() {
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95();
+    let params = SupervisorParams::default();
+    for (i, reaction) in sample_states(20, 10).iter().enumerate() {
+        let h = human.state_at(0.05 * i as f64);
+        for t_s in [0.02, 0.1, 0.4] {
+            let stop = stop_trajectory(&reaction[2], t_s);
+            let directed = stop_distances(&robot, &stop, params.zone_samples, Some((&h, &params)));
+            let undirected = stop_distances(&robot, &stop, params.zone_samples, None);
+            for k in 0..4 {
+                assert!(directed[k] <= undirected[k] + 1e-12, "capsule {k}: {} > {}", directed[k], undirected[k]);
+                assert!(directed[k] >= 0.0);
+            }
+        }
+        let radii = with_ctx(reaction, 0.05 * i as f64, &params, |ctx| ctx.dynamic_radii(0.1, true));
+        for k in 0..4 {
+            assert!(radii[k] >= robot.capsules[k].radius, "r_SZ,{k} = {} < r_v", radii[k]);
+        }
+    }
+}
+
+#[test]
+fn iso_static_radius_is_the_papers_value() {
+    let robot = RobotModel::panda();
+    let r = IsoStatic { human_speed_mps: 2.0, robot_speed_mps: 1.7 }.radius(&robot, &SupervisorParams::default());
+    // 0.085 + (2.0 + 1.7)(0.005 + 0.4) = 1.5835 m; the paper prints 1.583.
+    assert!((r - 1.5835).abs() < 1e-12, "{r}");
+    assert_eq!((r * 1000.0).floor() / 1000.0, 1.583);
+}
+
+#[test]
+fn zones_of_approach_1_are_never_larger_than_approach_2_and_both_below_approach_3() {
+    let params = SupervisorParams::default();
+    let names = ["optimal", "tentative", "iso-static"];
+    let strategies: Vec<Box<dyn StopStrategy>> =
+        names.iter().map(|n| (find_strategy(n).unwrap().build)(&toml::Table::new()).unwrap()).collect();
+    let mut checked = 0;
+    for (i, reaction) in sample_states(30, 10).iter().enumerate() {
+        let t_h = 0.033 * i as f64;
+        let d: Vec<_> = strategies.iter().map(|s| with_ctx(reaction, t_h, &params, |ctx| s.decide(ctx))).collect();
+        if !(d[0].feasible && d[1].feasible) {
+            continue;
+        }
+        checked += 1;
+        assert!(d[0].stop_time_s <= d[1].stop_time_s + 1e-12);
+        for k in 0..4 {
+            assert!(d[0].radii_m[k] <= d[1].radii_m[k] + 1e-12, "state {i}, capsule {k}: {:?} vs {:?}", d[0], d[1]);
+            assert!(d[1].radii_m[k] < d[2].radii_m[k], "state {i}, capsule {k}");
+        }
+    }
+    assert!(checked > 250, "{checked} states compared");
+}
