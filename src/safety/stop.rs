@@ -49,7 +49,8 @@ pub fn stop_load(model: &RobotModel, rnea_data: &mut RneaData, stop: &Quintic, s
 
 /// Whether the stop of duration `t_s` from `start` meets eq. (7) with the limits reduced to
 /// `(1 − torque_margin)·tau_max`, and the joint limits, at every sample. Stops at the first
-/// violation.
+/// violation; the samples are visited in [`sample_order`], hardest braking first, so that an
+/// infeasible stop is usually rejected after one dynamics evaluation.
 pub fn stop_is_feasible(
     model: &RobotModel,
     rnea_data: &mut RneaData,
@@ -61,18 +62,29 @@ pub fn stop_is_feasible(
     let stop = stop_trajectory(start, t_s);
     let tau_max = model.limits.tau_max * (1.0 - torque_margin);
     let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
-    // Torques peak early (the braking phase), so check from the start.
-    for k in 0..samples {
+    sample_order(samples).all(|k| {
         let s = stop.eval(t_s * k as f64 / (samples - 1) as f64);
         if !within(&s.q, lo, hi) {
             return false;
         }
         let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
-        if (0..N_JOINTS).any(|i| tau[i].abs() > tau_max[i]) {
-            return false;
-        }
-    }
-    true
+        (0..N_JOINTS).all(|i| tau[i].abs() <= tau_max[i])
+    })
+}
+
+/// Sample indices 0..samples ordered by distance from the braking peak: the velocity term of
+/// the stop quintic, dq_i·T·(s − 6s³ + 8s⁴ − 3s⁵), has its largest deceleration at
+/// s = (192 − √10944)/360 ≈ 0.243, where short stops first exceed the torque limits.
+pub fn sample_order(samples: usize) -> impl Iterator<Item = usize> {
+    const PEAK: f64 = 0.243;
+    let last = (samples - 1) as f64;
+    let centre = (PEAK * last).round() as isize;
+    let n = samples as isize;
+    (0..2 * n).filter_map(move |j| {
+        let offset = if j % 2 == 0 { j / 2 } else { -(j / 2 + 1) };
+        let k = centre + offset;
+        (0..n).contains(&k).then_some(k as usize)
+    })
 }
 
 fn within(q: &JointVec, lo: &JointVec, hi: &JointVec) -> bool {

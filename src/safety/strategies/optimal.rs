@@ -120,21 +120,60 @@ impl Optimal {
         }
     }
 
+    /// Narrows a bracket [`lo` infeasible, `hi` feasible] from one end, probing in steps that
+    /// grow fourfold from 4× the tolerance (t_s typically moves ~1 ms per tick): downwards
+    /// from `hi` (`direction` −1) or upwards from `lo` (+1; `hi` is then only an upper bound,
+    /// returned unchanged if no probe below it is feasible).
+    fn gallop(&self, ctx: &mut DecisionContext<'_>, mut lo: f64, mut hi: f64, direction: f64) -> (f64, f64) {
+        let mut step = 4.0 * self.tolerance_s;
+        while hi - lo > step {
+            let c = if direction < 0.0 { hi - step } else { lo + step };
+            match (ctx.feasible(c), direction < 0.0) {
+                (true, true) => hi = c,
+                (false, true) => return (c, hi),
+                (true, false) => return (lo, c),
+                (false, false) => lo = c,
+            }
+            step *= 4.0;
+        }
+        (lo, hi)
+    }
+
     /// The minimiser of eq. (6) over the feasible set, or None when nothing is feasible.
     pub fn minimise(&self, ctx: &mut DecisionContext<'_>, t_prev: f64) -> Option<f64> {
         let (t_min, t_wc) = (ctx.params.stop_time_min_s, ctx.params.stop_time_worst_case_s);
         let m = self.bracket_points;
         let grid = |i: usize| t_min + (t_wc - t_min) * i as f64 / (m - 1) as f64;
         if self.w1 <= self.w0 {
-            // Increasing objective: the smallest feasible t_s.
-            let mut below = None;
+            // Increasing objective: the smallest feasible t_s. Scan the grid upwards; in the cell
+            // that holds t_s,prev, probe t_s,prev first (it moves little from tick to tick).
+            let mut below: Option<f64> = None;
             for i in 0..m {
                 let t = grid(i);
+                let Some(lo) = below else {
+                    if ctx.feasible(t) {
+                        return Some(t);
+                    }
+                    below = Some(t);
+                    continue;
+                };
+                if lo < t_prev && t_prev < t {
+                    let (lo, hi) = if ctx.feasible(t_prev) {
+                        self.gallop(ctx, lo, t_prev, -1.0)
+                    } else {
+                        match self.gallop(ctx, t_prev, t, 1.0) {
+                            (lo, hi) if hi < t => (lo, hi),
+                            (lo, _) if ctx.feasible(t) => (lo, t),
+                            (_, _) => {
+                                below = Some(t);
+                                continue;
+                            }
+                        }
+                    };
+                    return Some(self.bisect(ctx, lo, hi, true));
+                }
                 if ctx.feasible(t) {
-                    return Some(match below {
-                        None => t,
-                        Some(lo) => self.bisect(ctx, lo, t, true),
-                    });
+                    return Some(self.bisect(ctx, lo, t, true));
                 }
                 below = Some(t);
             }

@@ -1,0 +1,68 @@
+//! Benchmarks of one supervisor decision per strategy and of one full episode (SPEC §11).
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use safezones::human::HumanModel;
+use safezones::robot::{RneaData, RobotModel};
+use safezones::safety::strategies::{find_strategy, DecisionContext};
+use safezones::safety::SupervisorParams;
+use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec};
+use safezones::trajectory::{random_task, TaskSpec};
+
+fn bench(c: &mut Criterion) {
+    let robot = RobotModel::panda();
+    let human_model = HumanModel::operator_p95();
+    let params = SupervisorParams::default();
+    let task = random_task(&robot, &TaskSpec::default(), 42).unwrap();
+    let nominal = task.nominal();
+    // 200 consecutive ticks (1 s of the task, t_r apart), the human where he is then; each
+    // decision sees the previous one, as in a run.
+    let states: Vec<_> = (0..200)
+        .map(|k| {
+            let t = 3.0 + 0.005 * k as f64;
+            ([nominal.eval(t), nominal.eval(t + 0.0025), nominal.eval(t + 0.005)], human_model.state_at(t))
+        })
+        .collect();
+    let mut group = c.benchmark_group("supervisor decision (200 consecutive ticks)");
+    for name in ["optimal", "tentative", "iso-static"] {
+        let strategy = (find_strategy(name).unwrap().build)(&toml::Table::new()).unwrap();
+        let mut rnea = RneaData::default();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut previous = None;
+                for (reaction, human) in &states {
+                    let mut ctx = DecisionContext {
+                        model: &robot,
+                        params: &params,
+                        reaction,
+                        human,
+                        previous: previous.as_ref(),
+                        rnea: &mut rnea,
+                    };
+                    previous = Some(black_box(strategy.decide(&mut ctx)));
+                }
+            })
+        });
+    }
+    group.finish();
+
+    let setup = EpisodeSetup {
+        robot: &robot,
+        human: &human_model,
+        plant: PlantSpec::default(),
+        controller: ControllerSpec::default(),
+        supervisor: params,
+        timeout_s: 120.0,
+    };
+    let mut group = c.benchmark_group("episode");
+    group.sample_size(10);
+    for name in ["optimal", "tentative", "iso-static"] {
+        let strategy = (find_strategy(name).unwrap().build)(&toml::Table::new()).unwrap();
+        group.bench_function(name, |b| b.iter(|| run_episode(&setup, &task, strategy.as_ref()).t_time));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
