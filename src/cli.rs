@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 
 use crate::error::{Error, Result};
+use crate::experiment::outputs::{write_reports, write_timing};
+use crate::experiment::{run_plan, Plan, RunOptions};
 use crate::math::{JointVec, N_JOINTS};
 use crate::robot::{forward_kinematics, friction_torque, gravity_vector, inverse_dynamics, RneaData, RobotModel};
 
@@ -26,6 +28,54 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run every (simulation, approach) pair of an experiment and write runs.csv, summary.csv,
+    /// table2.md, fig10.png, fig11.png, timing.csv and manifest.toml.
+    Run {
+        /// Experiment file (TOML).
+        experiment: PathBuf,
+        /// Results folder [default: results/<experiment name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads [default: all cores].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Override the number of simulations.
+        #[arg(long)]
+        simulations: Option<usize>,
+        /// Run only shard K of N (1-based), e.g. 2/4; merge the shards with `merge`.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Complete an interrupted batch in the results folder.
+        #[arg(long, conflicts_with = "force")]
+        resume: bool,
+        /// Overwrite an existing results folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Regenerate summary.csv, table2.md and the plots of a results folder from its runs.csv.
+    Report {
+        /// Results folder.
+        dir: PathBuf,
+    },
+    /// Merge shard folders of one experiment into one results folder.
+    Merge {
+        /// Shard folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Merged results folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Overwrite an existing results folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// List the registered stopping strategies and their parameters.
+    Strategies,
+    /// Check an experiment file and print the resolved plan.
+    Validate {
+        /// Experiment file (TOML).
+        experiment: PathBuf,
+    },
     /// Evaluate a robot description numerically: eq. (8) torques, gravity, friction and the
     /// flange position for every state of a CSV file.
     Dynamics {
@@ -56,6 +106,21 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Run { experiment, out, threads, simulations, shard, resume, force } => {
+            run_command(&experiment, out, threads, simulations, shard, resume, force)
+        }
+        Command::Report { dir } => report_command(&dir),
+        Command::Merge { shards, out, force } => crate::experiment::merge::merge(&shards, &out, force).map(|_| ()),
+        Command::Strategies => {
+            strategies_command();
+            Ok(())
+        }
+        Command::Validate { experiment } => {
+            let plan = Plan::load(&experiment)?;
+            print!("{}", plan.manifest());
+            eprintln!("{}: valid", experiment.display());
+            Ok(())
+        }
         Command::Dynamics { robot, input, output } => dynamics_command(&robot, &input, output.as_deref()),
         Command::Human { human, robot, plot } => human_command(&human, &robot, plot.as_deref()),
     }
@@ -168,4 +233,71 @@ fn human_command(human: &Path, robot: &Path, plot: Option<&Path>) -> Result<()> 
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {
+    let bad = || format!("`{text}` is not K/N with 1 <= K <= N, e.g. 2/4");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if k >= 1 && k <= n {
+        Ok((k, n))
+    } else {
+        Err(bad())
+    }
+}
+
+fn run_command(
+    experiment: &Path,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    simulations: Option<usize>,
+    shard: Option<(usize, usize)>,
+    resume: bool,
+    force: bool,
+) -> Result<()> {
+    let mut plan = Plan::load(experiment)?;
+    if let Some(n) = simulations {
+        if !(1..=crate::experiment::plan::MAX_SIMULATIONS).contains(&n) {
+            return Err(Error::invalid(experiment, "--simulations", format!("is {n}, allowed: 1..=1000000")));
+        }
+        plan.spec.experiment.simulations = n;
+    }
+    let out = out.unwrap_or_else(|| Path::new("results").join(&plan.spec.experiment.name));
+    let threads_used = threads.unwrap_or_else(rayon::current_num_threads);
+    let opts = RunOptions { out: out.clone(), threads, shard, resume, force };
+    let outcome = run_plan(&plan, &opts)?;
+    let timing = write_timing(&out, &outcome.timing, outcome.wall_s, threads_used)?;
+    if shard.is_none() {
+        write_reports(&out, &format!("{}: Table 2", plan.spec.experiment.name))?;
+    }
+    let runs = outcome.timing.len();
+    let simulated: f64 = outcome.timing.iter().map(|t| t.simulated_s).sum();
+    eprintln!(
+        "{} runs in {:.1} s wall on {threads_used} threads ({:.1} simulated s per wall s); results in {}",
+        runs,
+        outcome.wall_s,
+        simulated / outcome.wall_s.max(1e-9),
+        out.display()
+    );
+    eprint!("{timing}");
+    if shard.is_none() {
+        println!("{}", std::fs::read_to_string(out.join("table2.md")).unwrap_or_default());
+    }
+    Ok(())
+}
+
+fn report_command(dir: &Path) -> Result<()> {
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    write_reports(dir, &format!("{name}: Table 2"))?;
+    println!("{}", std::fs::read_to_string(dir.join("table2.md")).unwrap_or_default());
+    Ok(())
+}
+
+fn strategies_command() {
+    for e in crate::safety::REGISTRY {
+        println!("{}: {}", e.name, e.description);
+        for (key, doc) in e.parameters {
+            println!("    {key}: {doc}");
+        }
+    }
 }

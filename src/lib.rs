@@ -27,6 +27,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod experiment;
 pub mod geometry;
 pub mod human;
 pub mod io;

@@ -1,4 +1,8 @@
-//! Outputs for people: plots (plotters with an embedded DejaVu font, no system libraries).
+//! Outputs for people: CSV, tables and plots (plotters with an embedded DejaVu font, no system
+//! libraries). Plotting code only draws what it is given.
 
+pub mod boxplot;
+pub mod csv;
 pub mod human_plot;
 pub mod plot;
+pub mod table;

@@ -24,9 +24,9 @@ pub enum StopEngagement {
     AfterReaction,
 }
 
-/// `[supervisor]` of an experiment.
+/// `[supervisor]` of an experiment (keys left out take the defaults of SPEC §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct SupervisorParams {
     /// Reaction time t_r = supervisor period [s]; a whole multiple of the plant step.
     pub reaction_time_s: f64,

@@ -56,6 +56,9 @@ pub struct TickRecord {
     pub decision: Option<Decision>,
     /// Whether the zones intersected the human (a stop was engaged or the robot stays stopped).
     pub danger: bool,
+    /// Wall time of the strategy's decision [ns] (0 without a decision); for timing reports
+    /// only, never for results.
+    pub decision_ns: u32,
 }
 
 /// A motion being followed: `active` (started at `start`) ends at waypoint `target`; the
@@ -210,7 +213,7 @@ impl Supervisor {
         let plan = match mode {
             Mode::Tracking | Mode::Restarting if self.pending.is_none() => self.plan,
             Mode::Stopped => restart.expect("built when stopped"),
-            _ => return TickRecord { t: t0, mode, decision: None, danger: false },
+            _ => return TickRecord { t: t0, mode, decision: None, danger: false, decision_ns: 0 },
         };
         let reaction = [0.0, 0.5 * tr, tr].map(|dt| self.preview_plan(&plan, t0 + dt).0);
         let mut ctx = DecisionContext {
@@ -221,7 +224,9 @@ impl Supervisor {
             previous: self.previous.as_ref(),
             rnea: &mut self.rnea,
         };
+        let clock = std::time::Instant::now();
         let decision = strategy.decide(&mut ctx);
+        let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
         let danger = zones_intersect(&robot, &decision.radii_m, human);
@@ -251,7 +256,7 @@ impl Supervisor {
             }
             self.backup = Some(planned);
         }
-        TickRecord { t: t0, mode, decision: Some(decision), danger }
+        TickRecord { t: t0, mode, decision: Some(decision), danger, decision_ns }
     }
 
     /// The restart from rest at `t0`: a rest-to-rest quintic to the waypoint the stopped motion

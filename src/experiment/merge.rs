@@ -1,0 +1,107 @@
+//! Merging shard folders of one experiment: the manifests must agree, every run must appear
+//! exactly once.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::outputs::write_reports;
+use super::runner::{MANIFEST, PARTIAL, RUNS};
+use crate::error::{Error, Result};
+use crate::io::write_atomic;
+use crate::report::csv::{read_runs, runs_text, RunRow};
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io {
+        file: path.to_path_buf(),
+        action: "cannot read",
+        source,
+    })
+}
+
+/// The manifest without provenance (which may differ between shard processes).
+fn body(text: &str) -> &str {
+    text.split_once("[experiment]").map_or(text, |(_, b)| b)
+}
+
+/// Merges `shards` into `out`; returns the merged rows.
+pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>> {
+    let first = read(&shards[0].join(MANIFEST))?;
+    let mut rows = Vec::new();
+    for dir in shards {
+        let manifest = read(&dir.join(MANIFEST))?;
+        if body(&manifest) != body(&first) {
+            return Err(Error::invalid(
+                dir.join(MANIFEST),
+                "experiment",
+                format!(
+                    "differs from {}: the shards come from different experiment files, models or seeds",
+                    shards[0].join(MANIFEST).display()
+                ),
+            ));
+        }
+        if dir.join(PARTIAL).exists() {
+            return Err(Error::invalid(
+                dir,
+                RUNS,
+                "the shard is unfinished (runs.partial.csv present); complete it with `run --resume`".to_string(),
+            ));
+        }
+        rows.extend(read_runs(&dir.join(RUNS), false)?);
+    }
+    let value: toml::Value =
+        toml::from_str(&first).map_err(|e| Error::Parse { file: shards[0].join(MANIFEST), message: e.to_string() })?;
+    let exp = &value["experiment"];
+    let sims = exp["experiment"]["simulations"].as_integer().unwrap_or(0) as usize;
+    let approaches: Vec<String> = exp
+        .get("approach")
+        .and_then(|a| a.as_array())
+        .map(|a| a.iter().filter_map(|x| x.get("name").and_then(|n| n.as_str()).map(String::from)).collect())
+        .unwrap_or_default();
+    let mut seen: BTreeMap<(usize, String), usize> = BTreeMap::new();
+    for r in &rows {
+        *seen.entry((r.sim, r.approach.clone())).or_default() += 1;
+    }
+    let duplicates: Vec<String> =
+        seen.iter().filter(|(_, n)| **n > 1).map(|((s, a), _)| format!("sim {s} approach {a}")).collect();
+    if !duplicates.is_empty() {
+        return Err(Error::invalid(out, "runs", format!("duplicate runs across shards: {}", duplicates.join(", "))));
+    }
+    let mut missing = Vec::new();
+    for s in 0..sims {
+        for a in &approaches {
+            if !seen.contains_key(&(s, a.clone())) {
+                missing.push(format!("sim {s} approach {a}"));
+            }
+        }
+    }
+    if !missing.is_empty() {
+        let shown: Vec<_> = missing.iter().take(10).cloned().collect();
+        return Err(Error::invalid(
+            out,
+            "runs",
+            format!(
+                "{} runs missing (a shard is absent or incomplete): {}{}",
+                missing.len(),
+                shown.join(", "),
+                if missing.len() > 10 { ", …" } else { "" }
+            ),
+        ));
+    }
+    if [RUNS, MANIFEST].iter().any(|f| out.join(f).exists()) && !force {
+        return Err(Error::invalid(
+            out,
+            "--out",
+            "already holds results; allowed: a new folder or --force".to_string(),
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        file: out.to_path_buf(),
+        action: "cannot create folder",
+        source,
+    })?;
+    write_atomic(&out.join(MANIFEST), first.as_bytes())?;
+    write_atomic(&out.join(RUNS), runs_text(&mut rows, &approaches).as_bytes())?;
+    let name = exp["experiment"]["name"].as_str().unwrap_or("merged").to_string();
+    write_reports(out, &format!("{name}: Table 2"))?;
+    Ok(rows)
+}

@@ -1,0 +1,11 @@
+//! Experiments: the TOML mirror (`spec`), the validated plan (`plan`), the parallel runner
+//! (`runner`) and the reports written from `runs.csv` (`outputs`).
+
+pub mod merge;
+pub mod outputs;
+pub mod plan;
+pub mod runner;
+pub mod spec;
+
+pub use plan::Plan;
+pub use runner::{run_plan, RunOptions};

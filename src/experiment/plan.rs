@@ -1,0 +1,235 @@
+//! The validated experiment plan: every file loaded, every value checked, every path resolved.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::spec::{ApproachSpec, ExperimentFile};
+use crate::error::{read_toml, Error, Result};
+use crate::human::HumanModel;
+use crate::robot::RobotModel;
+use crate::safety::strategies::{find_strategy, strategy_names, StopStrategy};
+use crate::sim::EpisodeSetup;
+
+/// Most simulations an experiment may ask for.
+pub const MAX_SIMULATIONS: usize = 1_000_000;
+/// Most waypoints a task may have.
+pub const MAX_WAYPOINTS: usize = 100;
+
+/// One approach, ready to run.
+pub struct Approach {
+    /// Name in results.
+    pub name: String,
+    /// Strategy name.
+    pub strategy_name: String,
+    /// The strategy.
+    pub strategy: Box<dyn StopStrategy>,
+}
+
+/// A validated experiment.
+pub struct Plan {
+    /// The experiment file.
+    pub file: PathBuf,
+    /// The parsed file (written, resolved, into the manifest).
+    pub spec: ExperimentFile,
+    /// The robot.
+    pub robot: RobotModel,
+    /// The human.
+    pub human: HumanModel,
+    /// Resolved robot file.
+    pub robot_file: PathBuf,
+    /// Resolved human file.
+    pub human_file: PathBuf,
+    /// The approaches, in file order.
+    pub approaches: Vec<Approach>,
+}
+
+/// What the manifest records: the resolved plan and provenance.
+#[derive(Debug, Serialize)]
+pub struct Manifest<'a> {
+    /// Provenance.
+    pub provenance: Provenance,
+    /// The experiment as run (paths resolved).
+    pub experiment: &'a ExperimentFile,
+    /// The robot as loaded.
+    pub robot: &'a crate::robot::model::spec::RobotFile,
+    /// The human as loaded.
+    pub human: &'a crate::human::model::spec::HumanFile,
+}
+
+/// Where a result came from.
+#[derive(Debug, Serialize, PartialEq)]
+pub struct Provenance {
+    /// Experiment file as given.
+    pub experiment_file: String,
+    /// Crate version.
+    pub crate_version: String,
+    /// Git revision of the working tree, when available.
+    pub git_revision: String,
+    /// Master seed.
+    pub seed: u64,
+}
+
+impl Plan {
+    /// Loads and validates an experiment file.
+    pub fn load(file: &Path) -> Result<Plan> {
+        let spec: ExperimentFile = read_toml(file)?;
+        let bad = |key: &str, msg: String| Error::invalid(file, key, msg);
+        let e = &spec.experiment;
+        if e.name.is_empty() || !e.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
+            return Err(bad("experiment.name", format!("is {:?}, allowed: letters, digits, '-', '_', '.'", e.name)));
+        }
+        if !(1..=MAX_SIMULATIONS).contains(&e.simulations) {
+            return Err(bad("experiment.simulations", format!("is {}, allowed: 1..={MAX_SIMULATIONS}", e.simulations)));
+        }
+        if !(e.timeout_s.is_finite() && e.timeout_s > 0.0) {
+            return Err(bad("experiment.timeout_s", format!("is {}, allowed: a finite value > 0", e.timeout_s)));
+        }
+        let p = &spec.plant;
+        if !(p.dt_s.is_finite() && p.dt_s > 0.0 && p.dt_s <= 0.01) {
+            return Err(bad("plant.dt_s", format!("is {}, allowed: 0 < dt_s <= 0.01", p.dt_s)));
+        }
+        if !(1..=100).contains(&p.substeps) {
+            return Err(bad("plant.substeps", format!("is {}, allowed: 1..=100", p.substeps)));
+        }
+        for (key, gains) in
+            [("controller.kp_per_s2", &spec.controller.kp_per_s2), ("controller.kd_per_s", &spec.controller.kd_per_s)]
+        {
+            if let Some(i) = gains.iter().position(|g| !(g.is_finite() && *g >= 0.0)) {
+                return Err(bad(&format!("{key}[{i}]"), format!("is {}, allowed: a finite gain >= 0", gains[i])));
+            }
+        }
+        spec.supervisor.validate().map_err(|(key, msg)| bad(&format!("supervisor.{key}"), msg))?;
+        let ratio = spec.supervisor.reaction_time_s / p.dt_s;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(bad(
+                "supervisor.reaction_time_s",
+                format!(
+                    "is {} s, not a whole multiple of plant.dt_s = {} s; allowed: k·dt_s with k = 1, 2, …",
+                    spec.supervisor.reaction_time_s, p.dt_s
+                ),
+            ));
+        }
+        let t = &spec.task;
+        match &t.explicit_rad {
+            Some(w) if w.len() < 2 || w.len() > MAX_WAYPOINTS + 1 => {
+                return Err(bad(
+                    "task.explicit_rad",
+                    format!(
+                        "has {} configurations, allowed: 2..={} (q_d,0 and up to {MAX_WAYPOINTS} waypoints)",
+                        w.len(),
+                        MAX_WAYPOINTS + 1
+                    ),
+                ))
+            }
+            _ if t.explicit_rad.is_none() && !(1..=MAX_WAYPOINTS).contains(&t.waypoints) => {
+                return Err(bad("task.waypoints", format!("is {}, allowed: 1..={MAX_WAYPOINTS}", t.waypoints)))
+            }
+            _ => {}
+        }
+        if !(t.segment_time_s.is_finite() && t.segment_time_s > 0.0) {
+            return Err(bad("task.segment_time_s", format!("is {}, allowed: a finite value > 0", t.segment_time_s)));
+        }
+        if t.check_samples < 2 {
+            return Err(bad("task.check_samples", format!("is {}, allowed: >= 2", t.check_samples)));
+        }
+        if !(0.0..0.5).contains(&t.limit_margin) {
+            return Err(bad("task.limit_margin", format!("is {}, allowed: 0 <= limit_margin < 0.5", t.limit_margin)));
+        }
+        if t.max_attempts == 0 {
+            return Err(bad("task.max_attempts", "is 0, allowed: >= 1".into()));
+        }
+        if spec.approach.is_empty() {
+            return Err(bad(
+                "approach",
+                format!("is empty; allowed: at least one [[approach]] with a strategy ({})", strategy_names()),
+            ));
+        }
+        let mut approaches = Vec::new();
+        for (i, a) in spec.approach.iter().enumerate() {
+            approaches.push(build_approach(file, i, a)?);
+            if spec.approach[..i].iter().any(|b| b.name == a.name) {
+                return Err(bad(
+                    &format!("approach[{i}].name"),
+                    format!("{:?} is used twice; allowed: unique names", a.name),
+                ));
+            }
+            if a.name.is_empty() || a.name.contains([',', '"', '\n']) {
+                return Err(bad(
+                    &format!("approach[{i}].name"),
+                    format!("is {:?}, allowed: a non-empty name without commas or quotes", a.name),
+                ));
+            }
+        }
+        let base = file.parent().unwrap_or(Path::new("."));
+        let robot_file = base.join(&e.robot);
+        let human_file = base.join(&e.human);
+        let robot = RobotModel::from_file(&robot_file)?;
+        let human = HumanModel::from_file(&human_file)?;
+        if let Some(w) = &t.explicit_rad {
+            for (i, q) in w.iter().enumerate() {
+                if !robot.within_position_limits(&crate::JointVec::from(*q)) {
+                    return Err(bad(
+                        &format!("task.explicit_rad[{i}]"),
+                        format!("{q:?} lies outside the joint limits of {}", robot_file.display()),
+                    ));
+                }
+            }
+        }
+        Ok(Plan { file: file.to_path_buf(), spec, robot, human, robot_file, human_file, approaches })
+    }
+
+    /// The per-run setup shared by all runs.
+    pub fn setup(&self) -> EpisodeSetup<'_> {
+        EpisodeSetup {
+            robot: &self.robot,
+            human: &self.human,
+            plant: self.spec.plant,
+            controller: self.spec.controller,
+            supervisor: self.spec.supervisor,
+            timeout_s: self.spec.experiment.timeout_s,
+        }
+    }
+
+    /// The manifest text (TOML) of this plan.
+    pub fn manifest(&self) -> String {
+        let mut resolved = self.spec.clone();
+        resolved.experiment.robot = self.robot_file.display().to_string();
+        resolved.experiment.human = self.human_file.display().to_string();
+        let manifest = Manifest {
+            provenance: Provenance {
+                experiment_file: self.file.display().to_string(),
+                crate_version: env!("CARGO_PKG_VERSION").to_string(),
+                git_revision: git_revision(),
+                seed: self.spec.experiment.seed,
+            },
+            experiment: &resolved,
+            robot: &self.robot.spec,
+            human: &self.human.spec,
+        };
+        toml::to_string(&manifest).expect("the manifest serialises")
+    }
+}
+
+fn build_approach(file: &Path, i: usize, a: &ApproachSpec) -> Result<Approach> {
+    let entry = find_strategy(&a.strategy).ok_or_else(|| {
+        Error::invalid(
+            file,
+            format!("approach[{i}].strategy"),
+            format!("unknown strategy {:?}; known: {}", a.strategy, strategy_names()),
+        )
+    })?;
+    let strategy = (entry.build)(&a.params).map_err(|m| Error::invalid(file, format!("approach[{i}].params"), m))?;
+    Ok(Approach { name: a.name.clone(), strategy_name: entry.name.to_string(), strategy })
+}
+
+/// `git rev-parse HEAD` of the current folder, or "unknown".
+fn git_revision() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}

@@ -1,0 +1,140 @@
+//! `summary.csv` (long format) and `table2.md` (the paper's Table 2 layout with its values).
+
+use super::csv::{RunRow, METRIC_COLUMNS};
+use crate::metrics::stats::{summarize, Summary};
+
+/// Summary of one (approach, metric) over the `ok` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryRow {
+    /// Approach name.
+    pub approach: String,
+    /// Strategy name.
+    pub strategy: String,
+    /// Metric column.
+    pub metric: &'static str,
+    /// Statistics (None when no run has a value).
+    pub stats: Option<Summary>,
+}
+
+/// Per approach (in `order`) and metric: n, mean, sample std, min, max over `ok` runs.
+pub fn summarize_runs(rows: &[RunRow], order: &[String]) -> Vec<SummaryRow> {
+    let mut out = Vec::new();
+    for approach in order {
+        let runs: Vec<&RunRow> = rows.iter().filter(|r| &r.approach == approach && r.status == "ok").collect();
+        let strategy = rows.iter().find(|r| &r.approach == approach).map_or(String::new(), |r| r.strategy.clone());
+        for (i, metric) in METRIC_COLUMNS.iter().enumerate() {
+            let values: Vec<f64> = runs.iter().filter_map(|r| r.values[i]).collect();
+            out.push(SummaryRow {
+                approach: approach.clone(),
+                strategy: strategy.clone(),
+                metric,
+                stats: summarize(&values),
+            });
+        }
+    }
+    out
+}
+
+/// `summary.csv` text.
+pub fn summary_text(summary: &[SummaryRow]) -> String {
+    let mut text = String::from("approach,metric,n,mean,std,min,max\n");
+    for s in summary {
+        match &s.stats {
+            Some(st) => text.push_str(&format!(
+                "{},{},{},{},{},{},{}\n",
+                s.approach, s.metric, st.n, st.mean, st.std, st.min, st.max
+            )),
+            None => text.push_str(&format!("{},{},0,,,,\n", s.approach, s.metric)),
+        }
+    }
+    text
+}
+
+/// The paper's Table 2 columns: (metric column, header, decimals).
+const TABLE2_COLUMNS: [(&str, &str, usize); 9] = [
+    ("ts_rms_s", "t_s [s]", 3),
+    ("rsz_rms_m_1", "r_SZ,1 [m]", 3),
+    ("rsz_rms_m_2", "r_SZ,2 [m]", 3),
+    ("rsz_rms_m_3", "r_SZ,3 [m]", 3),
+    ("rsz_rms_m_4", "r_SZ,4 [m]", 3),
+    ("t_time_s", "T-TIME [s]", 3),
+    ("r_idle_pct", "R-IDLE [%]", 1),
+    ("c_act_ws_pct", "C-ACT-WS [%]", 1),
+    ("r_stops", "R-STOPS [no.]", 1),
+];
+
+/// Table 2 of Scalera et al. (2022), by strategy, in the column order above.
+fn paper_row(strategy: &str) -> Option<[&'static str; 9]> {
+    match strategy {
+        "optimal" => Some([
+            "0.104 ± 0.028 (0.043, 0.169)",
+            "0.279 ± 0.042 (0.191, 0.374)",
+            "0.289 ± 0.046 (0.196, 0.397)",
+            "0.298 ± 0.048 (0.198, 0.411)",
+            "0.302 ± 0.050 (0.199, 0.415)",
+            "12.052 ± 1.234 (10, 18.347)",
+            "8.0 ± 4.8 (0.8, 18.0)",
+            "81.8 ± 11.9 (57.4, 99.4)",
+            "5.9 ± 3.9 (0, 21)",
+        ]),
+        "tentative" => Some([
+            "0.118 ± 0.026 (0.062, 0.176)",
+            "0.313 ± 0.039 (0.232, 0.401)",
+            "0.339 ± 0.049 (0.244, 0.448)",
+            "0.366 ± 0.060 (0.247, 0.505)",
+            "0.378 ± 0.064 (0.250, 0.530)",
+            "13.077 ± 1.736 (10.269, 18.892)",
+            "8.7 ± 5.1 (0.7, 22.7)",
+            "80.4 ± 11.9 (53.7, 99.4)",
+            "10.0 ± 5.6 (2, 28)",
+        ]),
+        "iso-static" => Some([
+            "0.400",
+            "1.583",
+            "1.583",
+            "1.583",
+            "1.583",
+            "29.209 ± 0.586 (28.624, 31.069)",
+            "60.6 ± 0.8 (59.0, 62.9)",
+            "0",
+            "3",
+        ]),
+        _ => None,
+    }
+}
+
+fn cell(stats: &Option<Summary>, decimals: usize) -> String {
+    match stats {
+        None => "–".into(),
+        Some(s) => format!("{:.d$} ± {:.d$} ({:.d$}, {:.d$})", s.mean, s.std, s.min, s.max, d = decimals),
+    }
+}
+
+/// `table2.md`: our statistics per approach, the paper's published row under each.
+pub fn table2_markdown(summary: &[SummaryRow], order: &[String], title: &str) -> String {
+    let mut md = format!("# {title}\n\nMean ± sample std (min, max) over the `ok` runs of each approach; the row in italics under\neach is the paper's Table 2 (Scalera et al. 2022).\n\n");
+    md.push_str("| approach | ");
+    md.push_str(&TABLE2_COLUMNS.map(|c| c.1).join(" | "));
+    md.push_str(" |\n|---|");
+    md.push_str(&"---|".repeat(TABLE2_COLUMNS.len()));
+    md.push('\n');
+    for approach in order {
+        let rows: Vec<&SummaryRow> = summary.iter().filter(|s| &s.approach == approach).collect();
+        let Some(first) = rows.first() else { continue };
+        let n = rows.iter().find(|r| r.metric == "t_time_s").and_then(|r| r.stats.map(|s| s.n)).unwrap_or(0);
+        md.push_str(&format!("| {} ({}, n = {n}) |", approach, first.strategy));
+        for (metric, _, d) in TABLE2_COLUMNS {
+            let stats = rows.iter().find(|r| r.metric == metric).and_then(|r| r.stats);
+            md.push_str(&format!(" {} |", cell(&stats, d)));
+        }
+        md.push('\n');
+        if let Some(paper) = paper_row(&first.strategy) {
+            md.push_str("| *paper* |");
+            for p in paper {
+                md.push_str(&format!(" *{p}* |"));
+            }
+            md.push('\n');
+        }
+    }
+    md
+}
