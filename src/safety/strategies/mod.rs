@@ -13,6 +13,7 @@ use super::params::SupervisorParams;
 use super::stop::stop_trajectory;
 use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
 
+pub mod fixed_time;
 pub mod iso_static;
 pub mod optimal;
 pub mod tentative;
@@ -95,7 +96,7 @@ pub struct StrategyEntry {
 }
 
 /// All built-in strategies. Add yours here.
-pub const REGISTRY: &[StrategyEntry] = &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY];
+pub const REGISTRY: &[StrategyEntry] = &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY, fixed_time::ENTRY];
 
 /// Looks up a strategy by name.
 pub fn find_strategy(name: &str) -> Option<&'static StrategyEntry> {

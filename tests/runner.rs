@@ -1,0 +1,134 @@
+//! The runner end to end through the binary: determinism across threads, shards and resumption,
+//! refusing to overwrite, the runs.csv header, and a user strategy run beside approaches 1–3.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("safezones-runner-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&str], out: &Path) -> std::process::Output {
+    let o = bin().arg("run").args(args).arg("--out").arg(out).output().unwrap();
+    assert!(o.status.success(), "run {args:?} failed: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+const SMOKE: &str = "experiments/smoke.toml";
+
+#[test]
+fn runs_csv_is_identical_for_any_thread_count_and_for_merged_shards() {
+    let dir = temp_dir("determinism");
+    let (one, two) = (dir.join("t1"), dir.join("t2"));
+    run(&[SMOKE, "--simulations", "2", "--threads", "1"], &one);
+    run(&[SMOKE, "--simulations", "2", "--threads", "2"], &two);
+    let reference = read(&one.join("runs.csv"));
+    assert_eq!(reference, read(&two.join("runs.csv")));
+    assert_eq!(read(&one.join("summary.csv")), read(&two.join("summary.csv")));
+    assert_eq!(read(&one.join("table2.md")), read(&two.join("table2.md")));
+    assert_eq!(std::fs::read(one.join("fig10.png")).unwrap(), std::fs::read(two.join("fig10.png")).unwrap());
+
+    let expected_header = "sim,approach,strategy,seed,status,t_time_s,r_idle_pct,c_act_ws_pct,r_stops,ts_rms_s,\
+rsz_rms_m_1,rsz_rms_m_2,rsz_rms_m_3,rsz_rms_m_4,tau_stop_max_nm_1,tau_stop_max_nm_2,tau_stop_max_nm_3,\
+tau_stop_max_nm_4,tau_stop_max_nm_5,tau_stop_max_nm_6,tau_stop_max_nm_7,min_sep_moving_m";
+    assert_eq!(reference.lines().next().unwrap(), expected_header);
+    assert_eq!(reference.lines().count(), 1 + 2 * 3);
+
+    let (s1, s2, merged) = (dir.join("s1"), dir.join("s2"), dir.join("merged"));
+    run(&[SMOKE, "--simulations", "2", "--shard", "1/2"], &s1);
+    run(&[SMOKE, "--simulations", "2", "--shard", "2/2"], &s2);
+    assert!(read(&s1.join("runs.csv")).lines().count() < 1 + 6, "a shard holds part of the runs");
+    let o = bin().arg("merge").arg(&s1).arg(&s2).arg("--out").arg(&merged).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(read(&merged.join("runs.csv")), reference);
+    assert_eq!(read(&merged.join("summary.csv")), read(&one.join("summary.csv")));
+
+    // `report` regenerates the same bytes from runs.csv.
+    std::fs::remove_file(one.join("summary.csv")).unwrap();
+    assert!(bin().arg("report").arg(&one).output().unwrap().status.success());
+    assert_eq!(read(&one.join("summary.csv")), read(&two.join("summary.csv")));
+
+    // A merge with a shard missing names what is missing.
+    let o = bin().arg("merge").arg(&s1).arg("--out").arg(dir.join("incomplete")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("missing") && err.contains("sim"), "{err}");
+}
+
+#[test]
+fn a_killed_batch_resumes_to_the_same_bytes() {
+    let dir = temp_dir("resume");
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    run(&[SMOKE, "--simulations", "3", "--threads", "1"], &whole);
+    let mut child = bin()
+        .args(["run", SMOKE, "--simulations", "3", "--threads", "1", "--out"])
+        .arg(&killed)
+        .stderr(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = killed.join("runs.partial.csv");
+    let start = Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(&partial).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0);
+        if rows >= 2 {
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no rows appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    assert!(!killed.join("runs.csv").exists(), "killed before the end");
+    let kept = read(&partial).lines().count() - 1;
+    assert!(kept >= 2 && kept < 9, "{kept} finished rows kept");
+    // Without --resume or --force the folder is not touched.
+    let o = bin().args(["run", SMOKE, "--simulations", "3", "--out"]).arg(&killed).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--force") && err.contains("--resume"), "{err}");
+    assert_eq!(read(&partial).lines().count() - 1, kept, "the refused run lost nothing");
+    run(&[SMOKE, "--simulations", "3", "--threads", "2", "--resume"], &killed);
+    assert_eq!(read(&killed.join("runs.csv")), read(&whole.join("runs.csv")));
+    assert!(!partial.exists());
+    // --force starts over.
+    run(&[SMOKE, "--simulations", "1", "--force"], &killed);
+    assert_eq!(read(&killed.join("runs.csv")).lines().count(), 1 + 3);
+}
+
+#[test]
+fn a_user_strategy_runs_beside_the_papers_approaches_on_the_same_tasks() {
+    let dir = temp_dir("custom");
+    let base = read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/smoke.toml")));
+    let text = base.replace("../robots/", &format!("{}/robots/", env!("CARGO_MANIFEST_DIR"))).replace(
+        "../humans/",
+        &format!("{}/humans/", env!("CARGO_MANIFEST_DIR")),
+    ) + "\n[[approach]]\nname = \"fixed\"\nstrategy = \"fixed-time\"\n[approach.params]\nstop_time_s = 0.2\ndirected = true\n";
+    let file = dir.join("custom.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    run(&[file.to_str().unwrap(), "--simulations", "1"], &out);
+    let runs = read(&out.join("runs.csv"));
+    let rows: Vec<Vec<&str>> = runs.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[3][1], "fixed");
+    assert_eq!(rows[3][2], "fixed-time");
+    assert!(rows.iter().all(|r| r[3] == rows[0][3]), "every approach ran the same task (seed)");
+    assert!(read(&out.join("table2.md")).contains("fixed (fixed-time"));
+    let list = bin().arg("strategies").output().unwrap();
+    assert!(String::from_utf8_lossy(&list.stdout).contains("fixed-time"));
+}
