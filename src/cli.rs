@@ -69,6 +69,21 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Simulate one run of an experiment and write its time series (trace.csv) and plots in the
+    /// style of the paper's Fig. 6-9.
+    Trace {
+        /// Experiment file (TOML).
+        experiment: PathBuf,
+        /// Simulation index.
+        #[arg(long)]
+        sim: usize,
+        /// Approach name (as in the experiment file).
+        #[arg(long)]
+        approach: String,
+        /// Output folder [default: results/<experiment>/trace-sim<I>-<approach>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the registered stopping strategies and their parameters.
     Strategies,
     /// Check an experiment file and print the resolved plan.
@@ -111,6 +126,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Report { dir } => report_command(&dir),
         Command::Merge { shards, out, force } => crate::experiment::merge::merge(&shards, &out, force).map(|_| ()),
+        Command::Trace { experiment, sim, approach, out } => trace_command(&experiment, sim, &approach, out),
         Command::Strategies => {
             strategies_command();
             Ok(())
@@ -300,4 +316,40 @@ fn strategies_command() {
             println!("    {key}: {doc}");
         }
     }
+}
+
+fn trace_command(experiment: &Path, sim: usize, approach: &str, out: Option<PathBuf>) -> Result<()> {
+    let plan = Plan::load(experiment)?;
+    let a = plan.approaches.iter().find(|a| a.name == approach).ok_or_else(|| {
+        let names: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+        Error::invalid(
+            experiment,
+            "--approach",
+            format!("{approach:?} is not an approach of this experiment; known: {}", names.join(", ")),
+        )
+    })?;
+    if sim >= plan.spec.experiment.simulations {
+        return Err(Error::invalid(
+            experiment,
+            "--sim",
+            format!("is {sim}, allowed: 0..{}", plan.spec.experiment.simulations),
+        ));
+    }
+    let task = crate::experiment::runner::task_for(&plan, sim)?;
+    let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
+    let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human);
+    let out = out.unwrap_or_else(|| {
+        Path::new("results").join(&plan.spec.experiment.name).join(format!("trace-sim{sim}-{approach}"))
+    });
+    crate::report::timeseries::write_trace(&out, &trace, &plan.robot, &plan.human)?;
+    println!(
+        "sim {sim}, approach {approach} ({}): status {}, T-TIME {}, R-STOPS {}, min clearance while moving {}",
+        a.strategy_name,
+        m.status.as_str(),
+        m.t_time_s.map_or("-".into(), |t| format!("{t:.3} s")),
+        m.r_stops,
+        m.min_sep_moving_m.map_or("-".into(), |c| format!("{c:.3} m"))
+    );
+    println!("wrote {}/trace.csv, fig7.png, fig8.png, frames.png", out.display());
+    Ok(())
 }

@@ -12,14 +12,15 @@ use super::plot::{err, write_png, FONT};
 use crate::error::Result;
 use crate::metrics::stats::box_stats;
 
-/// Colours of approaches 1, 2, 3, … (cycled).
-pub const PALETTE: [RGBColor; 6] = [
+/// Colours of approaches (or joints) 1, 2, 3, … (cycled).
+pub const PALETTE: [RGBColor; 7] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
 ];
 
 /// One box: its x slot, the data, the colour.

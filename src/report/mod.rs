@@ -6,3 +6,4 @@ pub mod csv;
 pub mod human_plot;
 pub mod plot;
 pub mod table;
+pub mod timeseries;
