@@ -9,17 +9,17 @@
 //!
 //! | module | what it holds |
 //! |---|---|
-//! | [`cli`] | the `safezones` command line (clap): `dynamics`, … |
-//! | [`report`] | plots (plotters, embedded font) |
+//! | [`cli`] | the `safezones` command line (clap): `run`, `report`, `merge`, `trace`, `validate`, `strategies`, `human`, `dynamics` |
+//! | [`experiment`] | experiment TOML (`spec`) → validated [`experiment::Plan`] → parallel runner, merge, reports |
+//! | [`report`] | `runs.csv`, `summary.csv`, `table2.md`, box plots, time-series and human plots (plotters, embedded font) |
+//! | [`metrics`] | per-run fluency metrics from a trace; pure statistics |
+//! | [`sim`] | plants (rapier multibody, native forward dynamics), computed-torque controller, the episode loop |
 //! | [`safety`] | stop trajectories, safety zones (eq. 1–5, 9), stopping strategies, the supervisor |
 //! | [`human`] | [`human::HumanModel`] from TOML: capsules, closed-path motion, workspace and speed queries |
-//! | [`sim`] | plants (rapier multibody, native forward dynamics), computed-torque controller, reference tracking |
-//! | [`trajectory`] | quintic polynomials with general boundary conditions |
+//! | [`trajectory`] | quintic polynomials, piecewise trajectories, random and explicit waypoint tasks |
 //! | [`robot`] | [`robot::RobotModel`] from TOML; forward kinematics, point velocities, RNEA, CRBA, friction |
-//! | [`io`] | atomic file output |
 //! | [`geometry`] | segments, capsules, segment–segment closest points and distances |
-//! | [`rng`] | deterministic per-run random numbers |
-//! | [`math`], [`error`] | fixed-size types (`JointVec`, …) and typed errors |
+//! | [`io`], [`rng`], [`math`], [`error`] | atomic file output, per-run random numbers, fixed-size types, typed errors |
 //!
 //! Algorithms are free functions over an immutable model and a mutable work buffer
 //! (`rnea(&model, &mut data, q, dq, ddq, terms)`), allocation-free, in f64.
