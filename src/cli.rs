@@ -84,6 +84,17 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Compare a results folder with a regression baseline; exit 1 on a regression.
+    Check {
+        /// Results folder (with runs.csv).
+        dir: PathBuf,
+        /// Baseline file (TOML).
+        #[arg(long)]
+        baseline: PathBuf,
+        /// Create or update the baseline from the folder first (tolerances kept or defaulted).
+        #[arg(long)]
+        write_baseline: bool,
+    },
     /// List the registered stopping strategies and their parameters.
     Strategies,
     /// Check an experiment file and print the resolved plan.
@@ -118,9 +129,17 @@ pub enum Command {
     },
 }
 
-/// Runs a parsed command line.
-pub fn run(cli: Cli) -> Result<()> {
+/// Runs a parsed command line; `Ok(false)` when a check failed (exit code 1).
+pub fn run(cli: Cli) -> Result<bool> {
+    if let Command::Check { dir, baseline, write_baseline } = &cli.command {
+        return crate::check::check_command(dir, baseline, *write_baseline);
+    }
+    run_other(cli).map(|_| true)
+}
+
+fn run_other(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Check { .. } => unreachable!("handled by run"),
         Command::Run { experiment, out, threads, simulations, shard, resume, force } => {
             run_command(&experiment, out, threads, simulations, shard, resume, force)
         }

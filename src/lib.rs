@@ -10,6 +10,7 @@
 //! | module | what it holds |
 //! |---|---|
 //! | [`cli`] | the `safezones` command line (clap): `run`, `report`, `merge`, `trace`, `validate`, `strategies`, `human`, `dynamics` |
+//! | [`check`] | regression check of a results folder against a baseline |
 //! | [`experiment`] | experiment TOML (`spec`) → validated [`experiment::Plan`] → parallel runner, merge, reports |
 //! | [`report`] | `runs.csv`, `summary.csv`, `table2.md`, box plots, time-series and human plots (plotters, embedded font) |
 //! | [`metrics`] | per-run fluency metrics from a trace; pure statistics |
@@ -25,6 +26,7 @@
 //! (`rnea(&model, &mut data, q, dq, ddq, terms)`), allocation-free, in f64.
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod cli;
 pub mod error;
 pub mod experiment;

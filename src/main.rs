@@ -5,9 +5,14 @@ use clap::Parser;
 
 fn main() {
     let cli = safezones::cli::Cli::parse();
-    if let Err(err) = safezones::cli::run(cli) {
-        let err = anyhow::Error::from(err);
-        eprintln!("error: {err:#}");
-        std::process::exit(2);
+    match safezones::cli::run(cli) {
+        Ok(true) => {}
+        Ok(false) => std::process::exit(1),
+        Err(err) => {
+            // The library's errors carry the whole message (file, key, what is allowed).
+            let err = anyhow::Error::from(err);
+            eprintln!("error: {err}");
+            std::process::exit(2);
+        }
     }
 }

@@ -164,8 +164,10 @@ impl Plan {
         let base = file.parent().unwrap_or(Path::new("."));
         let robot_file = base.join(&e.robot);
         let human_file = base.join(&e.human);
-        let robot = RobotModel::from_file(&robot_file)?;
-        let human = HumanModel::from_file(&human_file)?;
+        let referenced =
+            |key: &str, e: Error| Error::invalid(file, key, format!("names a file that cannot be used: {e}"));
+        let robot = RobotModel::from_file(&robot_file).map_err(|e| referenced("experiment.robot", e))?;
+        let human = HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?;
         if let Some(w) = &t.explicit_rad {
             for (i, q) in w.iter().enumerate() {
                 if !robot.within_position_limits(&crate::JointVec::from(*q)) {

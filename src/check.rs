@@ -1,0 +1,346 @@
+//! Regression check of a results folder against a committed baseline (`safezones check`).
+//!
+//! A baseline holds, per approach and metric, the expected mean (and optionally std) with a
+//! tolerance and a direction, plus cross-approach orderings and run-level rules. The verdict of
+//! every check is printed as a table; the command exits 0 when all pass, 1 on a regression and
+//! 2 on a usage or input error.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{parse_toml, Error, Result};
+use crate::experiment::outputs::approach_order;
+use crate::io::write_atomic;
+use crate::report::csv::{read_runs, RunRow};
+use crate::report::table::{summarize_runs, SummaryRow};
+
+/// Which way a metric may move without failing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Direction {
+    /// Fails only when the mean rises beyond the tolerance.
+    LowerIsBetter,
+    /// Fails only when the mean falls beyond the tolerance.
+    HigherIsBetter,
+    /// Fails when the mean moves beyond the tolerance either way.
+    Equal,
+}
+
+/// One expected metric.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricCheck {
+    /// Approach name.
+    pub approach: String,
+    /// Column of runs.csv.
+    pub metric: String,
+    /// Expected mean over the `ok` runs.
+    pub mean: f64,
+    /// Expected sample std (informative unless `std_abs_tol` is set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<f64>,
+    /// Absolute tolerance on the mean.
+    #[serde(default)]
+    pub abs_tol: f64,
+    /// Relative tolerance on the mean (fraction of |mean|); the larger of the two applies.
+    #[serde(default)]
+    pub rel_tol: f64,
+    /// Absolute tolerance on the std (checked as `equal` when given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std_abs_tol: Option<f64>,
+    /// Allowed direction of change.
+    pub direction: Direction,
+}
+
+/// Means of `metric` must not decrease along `order` (e.g. T-TIME of approaches 1 ≤ 2 ≤ 3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrderingCheck {
+    /// Column of runs.csv.
+    pub metric: String,
+    /// Approaches, lowest mean first.
+    pub order: Vec<String>,
+}
+
+/// Rules every run must meet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rules {
+    /// Every run's `min_sep_moving_m` > 0 (the safety guarantee).
+    #[serde(default = "yes")]
+    pub min_separation_positive: bool,
+    /// No run `diverged` or `timeout`.
+    #[serde(default = "yes")]
+    pub all_runs_ok: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for Rules {
+    fn default() -> Self {
+        Rules { min_separation_positive: true, all_runs_ok: true }
+    }
+}
+
+/// A baseline file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Baseline {
+    /// Run-level rules.
+    #[serde(default)]
+    pub rules: Rules,
+    /// Cross-approach orderings.
+    #[serde(default)]
+    pub ordering: Vec<OrderingCheck>,
+    /// Per-approach metrics.
+    #[serde(default)]
+    pub metric: Vec<MetricCheck>,
+}
+
+/// One line of the verdict table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// What was checked.
+    pub check: String,
+    /// Expected value.
+    pub baseline: String,
+    /// Measured value.
+    pub measured: String,
+    /// Tolerance.
+    pub tolerance: String,
+    /// Whether it passed.
+    pub pass: bool,
+}
+
+/// Loads a baseline file.
+pub fn read_baseline(path: &Path) -> Result<Baseline> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        file: path.into(),
+        action: "cannot read",
+        source,
+    })?;
+    let b: Baseline = parse_toml(path, &text)?;
+    for (i, m) in b.metric.iter().enumerate() {
+        if !crate::report::csv::METRIC_COLUMNS.contains(&m.metric.as_str()) {
+            return Err(Error::invalid(
+                path,
+                format!("metric[{i}].metric"),
+                format!(
+                    "{:?} is not a runs.csv column; allowed: {}",
+                    m.metric,
+                    crate::report::csv::METRIC_COLUMNS.join(", ")
+                ),
+            ));
+        }
+        for (key, v) in [("mean", m.mean), ("abs_tol", m.abs_tol), ("rel_tol", m.rel_tol)] {
+            if !v.is_finite() || (key != "mean" && v < 0.0) {
+                return Err(Error::invalid(
+                    path,
+                    format!("metric[{i}].{key}"),
+                    format!("is {v}, allowed: a finite number (>= 0 for tolerances)"),
+                ));
+            }
+        }
+    }
+    Ok(b)
+}
+
+fn stats<'a>(summary: &'a [SummaryRow], approach: &str, metric: &str) -> Option<&'a crate::metrics::stats::Summary> {
+    summary.iter().find(|s| s.approach == approach && s.metric == metric).and_then(|s| s.stats.as_ref())
+}
+
+/// Runs every check of `baseline` on the rows of a results folder.
+pub fn check_rows(rows: &[RunRow], baseline: &Baseline) -> Vec<Verdict> {
+    let order = approach_order(rows);
+    let summary = summarize_runs(rows, &order);
+    let mut out = Vec::new();
+    if baseline.rules.all_runs_ok {
+        let bad: Vec<String> = rows
+            .iter()
+            .filter(|r| r.status != "ok")
+            .map(|r| format!("sim {} approach {}: {}", r.sim, r.approach, r.status))
+            .collect();
+        out.push(Verdict {
+            check: "every run ok (no timeout, no divergence)".into(),
+            baseline: "0 failed runs".into(),
+            measured: if bad.is_empty() { "0".into() } else { format!("{} ({})", bad.len(), bad.join("; ")) },
+            tolerance: "-".into(),
+            pass: bad.is_empty(),
+        });
+    }
+    if baseline.rules.min_separation_positive {
+        let worst =
+            rows.iter().filter_map(|r| r.value("min_sep_moving_m").map(|v| (v, r))).min_by(|a, b| a.0.total_cmp(&b.0));
+        out.push(Verdict {
+            check: "min clearance while moving > 0 in every run".into(),
+            baseline: "> 0 m".into(),
+            measured: worst
+                .map_or("no moving run".into(), |(v, r)| format!("{v:.4} m (sim {} approach {})", r.sim, r.approach)),
+            tolerance: "-".into(),
+            pass: worst.is_none_or(|(v, _)| v > 0.0),
+        });
+    }
+    for o in &baseline.ordering {
+        let means: Vec<Option<f64>> = o.order.iter().map(|a| stats(&summary, a, &o.metric).map(|s| s.mean)).collect();
+        let pass = means.iter().all(|m| m.is_some())
+            && means.windows(2).all(|w| w[0].unwrap_or(f64::NAN) <= w[1].unwrap_or(f64::NAN));
+        out.push(Verdict {
+            check: format!("{} mean: {}", o.metric, o.order.join(" <= ")),
+            baseline: "non-decreasing".into(),
+            measured: means.iter().map(|m| m.map_or("-".into(), |v| format!("{v:.4}"))).collect::<Vec<_>>().join(" / "),
+            tolerance: "-".into(),
+            pass,
+        });
+    }
+    for m in &baseline.metric {
+        let tol = m.abs_tol.max(m.rel_tol * m.mean.abs());
+        let measured = stats(&summary, &m.approach, &m.metric);
+        let pass = measured.is_some_and(|s| match m.direction {
+            Direction::LowerIsBetter => s.mean <= m.mean + tol,
+            Direction::HigherIsBetter => s.mean >= m.mean - tol,
+            Direction::Equal => (s.mean - m.mean).abs() <= tol,
+        });
+        let arrow = match m.direction {
+            Direction::LowerIsBetter => "<=",
+            Direction::HigherIsBetter => ">=",
+            Direction::Equal => "==",
+        };
+        out.push(Verdict {
+            check: format!("approach {} {} mean ({})", m.approach, m.metric, arrow),
+            baseline: format!("{:.4}", m.mean),
+            measured: measured.map_or("missing".into(), |s| format!("{:.4}", s.mean)),
+            tolerance: format!("±{tol:.4}"),
+            pass,
+        });
+        if let (Some(std), Some(std_tol)) = (m.std, m.std_abs_tol) {
+            let pass = measured.is_some_and(|s| (s.std - std).abs() <= std_tol);
+            out.push(Verdict {
+                check: format!("approach {} {} std (==)", m.approach, m.metric),
+                baseline: format!("{std:.4}"),
+                measured: measured.map_or("missing".into(), |s| format!("{:.4}", s.std)),
+                tolerance: format!("±{std_tol:.4}"),
+                pass,
+            });
+        }
+    }
+    out
+}
+
+/// The verdict table as text.
+pub fn verdict_table(verdicts: &[Verdict]) -> String {
+    let header = ["check", "baseline", "measured", "tolerance", "verdict"];
+    let rows: Vec<[String; 5]> = verdicts
+        .iter()
+        .map(|v| {
+            [
+                v.check.clone(),
+                v.baseline.clone(),
+                v.measured.clone(),
+                v.tolerance.clone(),
+                if v.pass { "pass" } else { "FAIL" }.into(),
+            ]
+        })
+        .collect();
+    let width: Vec<usize> =
+        (0..5).map(|c| rows.iter().map(|r| r[c].chars().count()).chain([header[c].len()]).max().unwrap_or(0)).collect();
+    let line = |cells: &[String]| -> String {
+        cells
+            .iter()
+            .enumerate()
+            .map(|(c, s)| format!("{s:<w$}", w = width[c]))
+            .collect::<Vec<_>>()
+            .join("  ")
+            .trim_end()
+            .to_string()
+            + "\n"
+    };
+    let mut text = line(&header.map(String::from));
+    text.push_str(&line(&width.iter().map(|w| "-".repeat(*w)).collect::<Vec<_>>()));
+    for r in &rows {
+        text.push_str(&line(r));
+    }
+    let failed = verdicts.iter().filter(|v| !v.pass).count();
+    text.push_str(&format!("{} passed, {failed} failed\n", verdicts.len() - failed));
+    text
+}
+
+/// Default direction of a metric when a baseline is first written.
+fn default_direction(metric: &str) -> Direction {
+    match metric {
+        "c_act_ws_pct" | "min_sep_moving_m" => Direction::HigherIsBetter,
+        _ => Direction::LowerIsBetter,
+    }
+}
+
+/// The metrics a fresh baseline checks (the fluency metrics and zone sizes of Table 2).
+pub const BASELINE_METRICS: [&str; 10] = [
+    "t_time_s",
+    "r_idle_pct",
+    "c_act_ws_pct",
+    "r_stops",
+    "ts_rms_s",
+    "rsz_rms_m_1",
+    "rsz_rms_m_2",
+    "rsz_rms_m_3",
+    "rsz_rms_m_4",
+    "min_sep_moving_m",
+];
+
+/// A baseline with the values of `rows`, keeping the tolerances, directions, orderings and rules
+/// of `previous` where it has them (defaults: 2 % relative, 1e-3 absolute).
+pub fn refreshed_baseline(rows: &[RunRow], previous: Option<&Baseline>) -> Baseline {
+    let order = approach_order(rows);
+    let summary = summarize_runs(rows, &order);
+    let mut metric = Vec::new();
+    for a in &order {
+        for m in BASELINE_METRICS {
+            let Some(s) = stats(&summary, a, m) else { continue };
+            let old = previous.and_then(|p| p.metric.iter().find(|c| &c.approach == a && c.metric == m));
+            metric.push(MetricCheck {
+                approach: a.clone(),
+                metric: m.into(),
+                mean: s.mean,
+                std: Some(s.std),
+                abs_tol: old.map_or(1e-3, |o| o.abs_tol),
+                rel_tol: old.map_or(0.02, |o| o.rel_tol),
+                std_abs_tol: old.and_then(|o| o.std_abs_tol),
+                direction: old.map_or(default_direction(m), |o| o.direction),
+            });
+        }
+    }
+    let ordering = previous
+        .map(|p| p.ordering.clone())
+        .unwrap_or_else(|| vec![OrderingCheck { metric: "t_time_s".into(), order: order.clone() }]);
+    Baseline { rules: previous.map(|p| p.rules.clone()).unwrap_or_default(), ordering, metric }
+}
+
+/// `safezones check`: returns whether every check passed.
+pub fn check_command(dir: &Path, baseline_path: &Path, write: bool) -> Result<bool> {
+    let rows = read_runs(&dir.join(crate::experiment::runner::RUNS), false)?;
+    if write {
+        let previous = if baseline_path.exists() { Some(read_baseline(baseline_path)?) } else { None };
+        let b = refreshed_baseline(&rows, previous.as_ref());
+        let text = format!(
+            "# Regression baseline written by `safezones check {} --baseline {} --write-baseline`.\n# Edit tolerances and directions freely; values are refreshed on rewrite.\n{}",
+            dir.display(),
+            baseline_path.display(),
+            toml::to_string(&b).expect("a baseline serialises")
+        );
+        if let Some(parent) = baseline_path.parent() {
+            std::fs::create_dir_all(parent).map_err(|source| Error::Io {
+                file: parent.into(),
+                action: "cannot create folder",
+                source,
+            })?;
+        }
+        write_atomic(baseline_path, text.as_bytes())?;
+        println!("wrote {} ({} metric checks)", baseline_path.display(), b.metric.len());
+    }
+    let baseline = read_baseline(baseline_path)?;
+    let verdicts = check_rows(&rows, &baseline);
+    print!("{}", verdict_table(&verdicts));
+    Ok(verdicts.iter().all(|v| v.pass))
+}

@@ -1,0 +1,205 @@
+//! Every class of bad input exits with code 2 and one clear message naming the file, the key and
+//! what is allowed — never a panic; a property test feeds arbitrary and mutated files to the
+//! loaders.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use proptest::prelude::*;
+use safezones::experiment::Plan;
+use safezones::human::HumanModel;
+use safezones::robot::RobotModel;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("safezones-bad-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The smoke experiment with absolute model paths, so that it can live anywhere.
+fn smoke() -> String {
+    std::fs::read_to_string(Path::new(ROOT).join("experiments/smoke.toml"))
+        .unwrap()
+        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
+        .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
+}
+
+/// Runs `safezones validate` on `text`; returns the exit code and stderr.
+fn validate(name: &str, text: &str) -> (i32, String) {
+    let dir = temp_dir(name);
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_safezones")).arg("validate").arg(&file).output().unwrap();
+    (o.status.code().unwrap(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+fn assert_clear(name: &str, text: &str, needles: &[&str]) {
+    let (code, err) = validate(name, text);
+    assert_eq!(code, 2, "{name}: exit code; stderr: {err}");
+    assert!(err.contains(&format!("{name}.toml")), "{name}: names the file: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: expected {n:?} in: {err}");
+    }
+    assert!(!err.contains("panicked") && !err.contains("backtrace"), "{name}: {err}");
+    assert_eq!(err.lines().filter(|l| l.starts_with("error")).count(), 1, "{name}: one message: {err}");
+}
+
+#[test]
+fn the_valid_file_validates() {
+    let (code, err) = validate("valid", &smoke());
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn syntax_error() {
+    assert_clear("syntax", &smoke().replace("[plant]", "[plant"), &["line", "TOML parse error"]);
+}
+
+#[test]
+fn unknown_key() {
+    assert_clear(
+        "unknown",
+        &smoke().replace("substeps = 1", "substeps = 1\nsubstep = 2"),
+        &["unknown field `substep`", "line"],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    assert_clear(
+        "wrongtype",
+        &smoke().replace("simulations = 4", "simulations = \"four\""),
+        &["simulations", "invalid type"],
+    );
+}
+
+#[test]
+fn missing_files() {
+    let dir = temp_dir("missing");
+    let o = Command::new(env!("CARGO_BIN_EXE_safezones")).arg("validate").arg(dir.join("nope.toml")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("nope.toml") && err.contains("cannot read"), "{err}");
+    assert_clear(
+        "missingrobot",
+        &smoke().replace("robots/panda.toml", "robots/nope.toml"),
+        &["experiment.robot", "nope.toml", "cannot read"],
+    );
+    assert!(!err.contains("(os error 2): No such file"), "said once: {err}");
+}
+
+#[test]
+fn value_out_of_range() {
+    assert_clear(
+        "range",
+        &smoke().replace("simulations = 4", "simulations = 0"),
+        &["experiment.simulations", "allowed"],
+    );
+    assert_clear(
+        "range2",
+        &smoke().replace("human_speed_mps = 1.6", "human_speed_mps = -1.6"),
+        &["supervisor.human_speed_mps", "> 0"],
+    );
+    assert_clear("range3", &smoke().replace("w1 = 0.5", "w1 = -0.5"), &["approach[0].params", "w1", ">= 0"]);
+}
+
+#[test]
+fn reaction_time_not_a_multiple_of_the_step() {
+    assert_clear(
+        "tr",
+        &smoke().replace("reaction_time_s = 0.005", "reaction_time_s = 0.0055"),
+        &["supervisor.reaction_time_s", "multiple", "dt_s"],
+    );
+}
+
+#[test]
+fn unknown_strategy_lists_the_known_ones() {
+    assert_clear(
+        "strategy",
+        &smoke().replace("strategy = \"tentative\"", "strategy = \"tentatve\""),
+        &["approach[1].strategy", "\"tentatve\"", "optimal, tentative, iso-static"],
+    );
+    assert_clear(
+        "param",
+        &smoke().replace("candidates = 10", "candidate = 10"),
+        &["approach[1].params", "unknown field `candidate`"],
+    );
+}
+
+#[test]
+fn empty_approach_list() {
+    let text = smoke();
+    let cut = text.find("[[approach]]").unwrap();
+    assert_clear("noapproach", &text[..cut], &["approach", "at least one", "optimal"]);
+}
+
+#[test]
+fn too_many_waypoints() {
+    assert_clear("waypoints", &smoke().replace("waypoints = 5", "waypoints = 1000"), &["task.waypoints", "1..=100"]);
+}
+
+#[test]
+fn duplicate_approach_names() {
+    assert_clear("dup", &smoke().replace("name = \"2\"", "name = \"1\""), &["approach[1].name", "twice"]);
+}
+
+fn mutate(text: &str, edits: &[(usize, u8, u8)]) -> String {
+    let mut bytes = text.as_bytes().to_vec();
+    for &(pos, op, byte) in edits {
+        if bytes.is_empty() {
+            break;
+        }
+        let i = pos % bytes.len();
+        match op % 3 {
+            0 => bytes[i] = byte,
+            1 => {
+                bytes.remove(i);
+            }
+            _ => bytes.insert(i, byte),
+        }
+    }
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+fn edits() -> impl Strategy<Value = Vec<(usize, u8, u8)>> {
+    prop::collection::vec(
+        (any::<usize>(), any::<u8>(), prop::sample::select(b"0123456789.-=[]\"e,\n nai".to_vec())),
+        1..6,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn loaders_never_panic_on_arbitrary_bytes(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = RobotModel::from_toml_str(Path::new("fuzz.toml"), &text);
+        let _ = HumanModel::from_toml_str(Path::new("fuzz.toml"), &text);
+        let _ = toml::from_str::<safezones::check::Baseline>(&text);
+    }
+
+    #[test]
+    fn loaders_never_panic_on_mutated_valid_files(e in edits()) {
+        let robot = mutate(include_str!("../robots/panda.toml"), &e);
+        let _ = RobotModel::from_toml_str(Path::new("fuzz.toml"), &robot);
+        let human = mutate(include_str!("../humans/operator-p95.toml"), &e);
+        let _ = HumanModel::from_toml_str(Path::new("fuzz.toml"), &human);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+    #[test]
+    fn experiment_loader_never_panics_on_mutated_files(e in edits()) {
+        let dir = std::env::temp_dir().join(format!("safezones-fuzz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("fuzz.toml");
+        std::fs::write(&file, mutate(&smoke(), &e)).unwrap();
+        let _ = Plan::load(&file);
+    }
+}

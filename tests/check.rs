@@ -1,0 +1,98 @@
+//! `safezones check` against the committed CI baseline: pass, regressions (exit 1), a malformed
+//! baseline (exit 2), and --write-baseline.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("safezones-check-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn check(results: &Path, baseline: &Path, extra: &[&str]) -> (i32, String, String) {
+    let o = bin().arg("check").arg(results).arg("--baseline").arg(baseline).args(extra).output().unwrap();
+    (
+        o.status.code().unwrap(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn check_passes_on_the_baseline_and_fails_on_regressions() {
+    let dir = temp_dir("ci");
+    let results = dir.join("results");
+    let o = bin().args(["run", "experiments/ci.toml", "--out"]).arg(&results).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/baseline/ci.toml");
+
+    let (code, out, _) = check(&results, &committed, &[]);
+    assert_eq!(code, 0, "the committed baseline passes:\n{out}");
+    assert!(out.contains("check") && out.contains("measured") && out.contains("tolerance") && out.contains("verdict"));
+    assert!(!out.contains("FAIL"));
+
+    let text = std::fs::read_to_string(&committed).unwrap();
+    // A baseline demanding a T-TIME one second lower for approach 1.
+    let demanding = dir.join("demanding.toml");
+    let mut b: toml::Value = toml::from_str(&text).unwrap();
+    for m in b["metric"].as_array_mut().unwrap() {
+        if m["approach"].as_str() == Some("1") && m["metric"].as_str() == Some("t_time_s") {
+            let mean = m["mean"].as_float().unwrap();
+            m["mean"] = toml::Value::Float(mean - 1.0);
+        }
+    }
+    std::fs::write(&demanding, toml::to_string(&b).unwrap()).unwrap();
+    let (code, out, _) = check(&results, &demanding, &[]);
+    assert_eq!(code, 1, "{out}");
+    let failed: Vec<&str> = out.lines().filter(|l| l.contains("FAIL")).collect();
+    assert_eq!(failed.len(), 1, "{out}");
+    assert!(failed[0].contains("approach 1 t_time_s"), "{out}");
+
+    // A broken ordering rule: approach 3 is not faster than approach 1.
+    let reversed = dir.join("reversed.toml");
+    let mut b: toml::Value = toml::from_str(&text).unwrap();
+    b["ordering"][0]["order"] = toml::Value::Array(["3", "2", "1"].map(|s| toml::Value::String(s.into())).to_vec());
+    std::fs::write(&reversed, toml::to_string(&b).unwrap()).unwrap();
+    let (code, out, _) = check(&results, &reversed, &[]);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.lines().any(|l| l.contains("t_time_s mean: 3 <= 2 <= 1") && l.contains("FAIL")), "{out}");
+
+    // Malformed baselines are input errors.
+    let broken = dir.join("broken.toml");
+    std::fs::write(&broken, text.replacen("direction = ", "directionn = ", 1)).unwrap();
+    let (code, _, err) = check(&results, &broken, &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("broken.toml") && err.contains("directionn"), "{err}");
+    std::fs::write(&broken, "[[metric]\n").unwrap();
+    let (code, _, err) = check(&results, &broken, &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("broken.toml") && err.contains("line 1"), "{err}");
+
+    // --write-baseline refreshes the values (here of the demanding baseline), keeps an edited
+    // tolerance, and then passes.
+    let fresh = dir.join("fresh.toml");
+    let edited = std::fs::read_to_string(&demanding).unwrap().replacen("rel_tol = 0.02", "rel_tol = 0.07", 1);
+    std::fs::write(&fresh, edited).unwrap();
+    let (code, out, _) = check(&results, &fresh, &["--write-baseline"]);
+    assert_eq!(code, 0, "{out}");
+    let rewritten: toml::Value = toml::from_str(&std::fs::read_to_string(&fresh).unwrap()).unwrap();
+    let original: toml::Value = toml::from_str(&text).unwrap();
+    let (new, old) = (rewritten["metric"].as_array().unwrap(), original["metric"].as_array().unwrap());
+    assert_eq!(new.len(), old.len());
+    for (n, o) in new.iter().zip(old) {
+        assert_eq!(n["mean"], o["mean"], "values refreshed from the results");
+    }
+    assert_eq!(new[0]["rel_tol"].as_float(), Some(0.07), "edited tolerance kept");
+    let new_base = dir.join("new.toml");
+    let (code, _, _) = check(&results, &new_base, &["--write-baseline"]);
+    assert_eq!(code, 0);
+    assert!(new_base.exists());
+}
