@@ -318,6 +318,22 @@ fn run_command(
     if shard.is_none() {
         println!("{}", std::fs::read_to_string(out.join("table2.md")).unwrap_or_default());
     }
+    let diverged: Vec<String> = outcome
+        .timing
+        .iter()
+        .filter_map(|t| t.diverged_at.map(|at| format!("sim {} approach {} at t = {at:.3} s", t.sim, t.approach)))
+        .collect();
+    if !diverged.is_empty() {
+        return Err(Error::invalid(
+            out.join("runs.csv"),
+            "status",
+            format!(
+                "{} run(s) diverged (state not finite): {}; all other runs finished and every output was written",
+                diverged.len(),
+                diverged.join("; ")
+            ),
+        ));
+    }
     Ok(())
 }
 

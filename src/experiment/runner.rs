@@ -54,6 +54,10 @@ pub struct RunTiming {
     pub wall_s: f64,
     /// Wall time of each decision [ns].
     pub decisions_ns: Vec<u32>,
+    /// Simulation index.
+    pub sim: usize,
+    /// Time [s] at which the run diverged, if it did.
+    pub diverged_at: Option<f64>,
 }
 
 /// What a batch produced.
@@ -183,6 +187,8 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
                     simulated_s: trace.t.len() as f64 * trace.dt,
                     wall_s: clock.elapsed().as_secs_f64(),
                     decisions_ns: trace.ticks.iter().filter(|t| t.decision.is_some()).map(|t| t.decision_ns).collect(),
+                    sim,
+                    diverged_at: trace.diverged_at,
                 };
                 {
                     let mut f = sink.lock().expect("no writer panics while holding the lock");

@@ -87,6 +87,8 @@ pub struct Trace {
     pub peak_demand_ratio: f64,
     /// Times [s] at which each waypoint was reached (nominal or after a restart).
     pub waypoint_times: Vec<f64>,
+    /// Time [s] at which the state was found non-finite.
+    pub diverged_at: Option<f64>,
 }
 
 /// Runs one simulation of `task` with `strategy`.
@@ -114,6 +116,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         saturated_steps: 0,
         peak_demand_ratio: 0.0,
         waypoint_times: Vec::new(),
+        diverged_at: None,
     };
     for k in 0..=steps_max {
         let t = k as f64 * dt;
@@ -121,6 +124,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         let (q, dq) = plant.state();
         if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) {
             trace.status = RunStatus::Diverged;
+            trace.diverged_at = Some(t);
             break;
         }
         if k % ticks_every == 0 {

@@ -13,6 +13,7 @@ use super::params::SupervisorParams;
 use super::stop::stop_trajectory;
 use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
 
+pub mod fault_nan;
 pub mod fixed_time;
 pub mod iso_static;
 pub mod optimal;
@@ -96,7 +97,8 @@ pub struct StrategyEntry {
 }
 
 /// All built-in strategies. Add yours here.
-pub const REGISTRY: &[StrategyEntry] = &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY, fixed_time::ENTRY];
+pub const REGISTRY: &[StrategyEntry] =
+    &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY, fixed_time::ENTRY, fault_nan::ENTRY];
 
 /// Looks up a strategy by name.
 pub fn find_strategy(name: &str) -> Option<&'static StrategyEntry> {

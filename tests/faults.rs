@@ -1,0 +1,103 @@
+//! Faults: a diverging run is recorded while the batch finishes (exit 2), an unusable output
+//! folder is a clear error, and readers never see a half-written output file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
+    c.current_dir(ROOT);
+    c
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("safezones-faults-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn smoke_with(extra: &str) -> String {
+    std::fs::read_to_string(Path::new(ROOT).join("experiments/smoke.toml"))
+        .unwrap()
+        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
+        .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
+        + extra
+}
+
+#[test]
+fn a_diverging_run_is_recorded_and_the_others_finish() {
+    let dir = temp_dir("diverge");
+    let file = dir.join("broken.toml");
+    std::fs::write(&file, smoke_with("\n[[approach]]\nname = \"broken\"\nstrategy = \"fault-nan\"\n")).unwrap();
+    let out = dir.join("out");
+    let o = bin().arg("run").arg(&file).args(["--simulations", "2", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("diverged")
+            && err.contains("sim 0 approach broken at t = ")
+            && err.contains("sim 1 approach broken"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = runs.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2 * 4, "every run has its row");
+    for r in &rows {
+        let expected = if r[1] == "broken" { "diverged" } else { "ok" };
+        assert_eq!(r[4], expected, "{r:?}");
+    }
+    for f in ["summary.csv", "table2.md", "fig10.png", "fig11.png", "timing.csv", "manifest.toml"] {
+        assert!(out.join(f).exists(), "{f} written despite the divergence");
+    }
+    assert!(!out.join("runs.partial.csv").exists());
+}
+
+#[test]
+fn an_unusable_output_folder_is_a_clear_error() {
+    let dir = temp_dir("unwritable");
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let out = blocker.join("results");
+    let o = bin().args(["run", "experiments/smoke.toml", "--simulations", "1", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(&out.display().to_string()) && err.contains("cannot create folder"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn readers_never_see_a_half_written_report() {
+    let dir = temp_dir("atomic");
+    let out = dir.join("out");
+    let o = bin().args(["run", "experiments/smoke.toml", "--simulations", "1", "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expected = std::fs::read(out.join("summary.csv")).unwrap();
+    let png = std::fs::read(out.join("fig10.png")).unwrap();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let reader = s.spawn(|| {
+            let mut reads = 0;
+            while !stop.load(std::sync::atomic::Ordering::SeqCst) {
+                assert_eq!(std::fs::read(out.join("summary.csv")).unwrap(), expected, "summary.csv read half-written");
+                assert_eq!(std::fs::read(out.join("fig10.png")).unwrap(), png, "fig10.png read half-written");
+                reads += 1;
+            }
+            reads
+        });
+        for _ in 0..15 {
+            safezones::experiment::outputs::write_reports(&out, "smoke: Table 2").unwrap();
+        }
+        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        assert!(reader.join().unwrap() > 10);
+    });
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
