@@ -45,6 +45,16 @@ fn quartiles_follow_linear_interpolation() {
     assert_eq!(b.whisker_lo, 1.0);
 }
 
+#[test]
+fn whiskers_never_end_inside_the_box() {
+    // Found by the property test: no datum between q3 = 20.9 and its fence, so the highest
+    // datum within the fence (0) lies below q3; the whisker must stop at q3, not inside the box.
+    let b = box_stats(&[0.0, 0.0, 0.0, 83.62844259860472]).unwrap();
+    assert_eq!(b.q3, 0.25 * 83.62844259860472);
+    assert_eq!(b.whisker_hi, b.q3);
+    assert_eq!(b.outliers, vec![83.62844259860472]);
+}
+
 proptest! {
     #[test]
     fn box_stats_are_consistent(values in prop::collection::vec(-1e3..1e3f64, 1..200)) {
@@ -54,7 +64,8 @@ proptest! {
         let iqr = b.q3 - b.q1;
         prop_assert!(b.whisker_lo >= b.q1 - 1.5 * iqr - 1e-9 && b.whisker_lo <= b.q1 + 1e-9);
         prop_assert!(b.whisker_hi <= b.q3 + 1.5 * iqr + 1e-9 && b.whisker_hi >= b.q3 - 1e-9);
-        prop_assert!(values.contains(&b.whisker_lo) && values.contains(&b.whisker_hi), "whiskers end on data");
+        prop_assert!(values.contains(&b.whisker_lo) || b.whisker_lo == b.q1, "a whisker ends on a datum or at the box");
+        prop_assert!(values.contains(&b.whisker_hi) || b.whisker_hi == b.q3, "a whisker ends on a datum or at the box");
         let inside = values.iter().filter(|v| **v >= b.whisker_lo && **v <= b.whisker_hi).count();
         prop_assert_eq!(inside + b.outliers.len(), values.len());
         prop_assert!(b.outliers.iter().all(|v| *v < b.q1 - 1.5 * iqr || *v > b.q3 + 1.5 * iqr));

@@ -42,7 +42,8 @@ pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Box-plot statistics: quartiles, whiskers at the most extreme data within 1.5 IQR of the
-/// box, and the outliers beyond them.
+/// box (never inside the box: a whisker with no datum between the quartile and its fence ends
+/// at the quartile, as in matplotlib), and the outliers beyond the fences.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoxStats {
     /// First quartile.
@@ -51,11 +52,11 @@ pub struct BoxStats {
     pub median: f64,
     /// Third quartile.
     pub q3: f64,
-    /// Lowest datum ≥ q1 − 1.5 IQR.
+    /// Lowest datum ≥ q1 − 1.5 IQR, or q1 if that datum lies above q1.
     pub whisker_lo: f64,
-    /// Highest datum ≤ q3 + 1.5 IQR.
+    /// Highest datum ≤ q3 + 1.5 IQR, or q3 if that datum lies below q3.
     pub whisker_hi: f64,
-    /// Data outside the whiskers, ascending.
+    /// Data beyond q1 − 1.5 IQR or q3 + 1.5 IQR, ascending.
     pub outliers: Vec<f64>,
 }
 
@@ -70,8 +71,8 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
         (quantile_sorted(&sorted, 0.25), quantile_sorted(&sorted, 0.5), quantile_sorted(&sorted, 0.75));
     let iqr = q3 - q1;
     let (lo_fence, hi_fence) = (q1 - 1.5 * iqr, q3 + 1.5 * iqr);
-    let whisker_lo = sorted.iter().copied().find(|v| *v >= lo_fence).unwrap_or(q1);
-    let whisker_hi = sorted.iter().rev().copied().find(|v| *v <= hi_fence).unwrap_or(q3);
-    let outliers = sorted.iter().copied().filter(|v| *v < whisker_lo || *v > whisker_hi).collect();
+    let whisker_lo = sorted.iter().copied().find(|v| *v >= lo_fence).unwrap_or(q1).min(q1);
+    let whisker_hi = sorted.iter().rev().copied().find(|v| *v <= hi_fence).unwrap_or(q3).max(q3);
+    let outliers = sorted.iter().copied().filter(|v| *v < lo_fence || *v > hi_fence).collect();
     Some(BoxStats { q1, median, q3, whisker_lo, whisker_hi, outliers })
 }
