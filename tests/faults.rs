@@ -101,3 +101,28 @@ fn readers_never_see_a_half_written_report() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
+
+/// A full disk: the batch fails with a clear error, no panic. Needs root to mount a tiny tmpfs
+/// (CI runs as root); elsewhere it says so and does nothing.
+#[test]
+fn a_full_disk_is_a_clear_error() {
+    let dir = temp_dir("fulldisk");
+    let mnt = dir.join("tiny");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=12k", "tmpfs"])
+        .arg(&mnt)
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("a_full_disk_is_a_clear_error: cannot mount a tmpfs here (not root?); not checked");
+        return;
+    }
+    let out = mnt.join("out");
+    let o = bin().args(["run", "experiments/smoke.toml", "--simulations", "1", "--out"]).arg(&out).output().unwrap();
+    let _ = Command::new("umount").arg(&mnt).status();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("No space left on device") && err.contains(&out.display().to_string()), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
