@@ -139,7 +139,10 @@ fn random_tasks_keep_the_human_safe_under_every_strategy() {
             assert_eq!(m.status, RunStatus::Ok, "{strategy}, sim {sim}");
             let sep = m.min_sep_moving_m.unwrap();
             assert!(sep > 0.0, "{strategy}, sim {sim}: minimum clearance while moving {sep}");
-            // Stops the strategy certified feasible are tracked without saturation.
+            // Every engaged stop ends at rest where it began, within the limits.
+            assert_stops_are_clean(&trace, &format!("{strategy}, sim {sim}"));
+            // Stops the strategy found feasible need no torque beyond the limits at all; a
+            // worst-case fallback (no feasible t_s existed) may be clipped at them.
             let engaged_feasible = trace
                 .ticks
                 .iter()
@@ -147,7 +150,6 @@ fn random_tasks_keep_the_human_safe_under_every_strategy() {
                 .all(|t| t.decision.is_some_and(|d| d.feasible));
             if engaged_feasible {
                 assert_eq!(trace.saturated_steps, 0, "{strategy}, sim {sim}: a feasible stop saturated");
-                assert_stops_are_clean(&trace, &format!("{strategy}, sim {sim}"));
             } else {
                 infeasible_stops += 1;
             }
