@@ -95,6 +95,30 @@ pub enum Command {
         #[arg(long)]
         write_baseline: bool,
     },
+    /// Write a Slurm job array (one `run --shard K/N` per task) and a merge job depending on it;
+    /// with --submit, submit both.
+    Sbatch {
+        /// Experiment file (TOML).
+        experiment: PathBuf,
+        /// Number of shards (array tasks).
+        #[arg(long)]
+        shards: usize,
+        /// Final results folder [default: results/<experiment name>]; shards go to its shards/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Slurm partition [default: the cluster's default].
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per task.
+        #[arg(long, default_value = "01:00:00")]
+        time: String,
+        /// CPUs per array task.
+        #[arg(long, default_value_t = 2)]
+        cpus_per_task: usize,
+        /// Submit with sbatch and print the job ids.
+        #[arg(long)]
+        submit: bool,
+    },
     /// List the registered stopping strategies and their parameters.
     Strategies,
     /// Check an experiment file and print the resolved plan.
@@ -144,8 +168,41 @@ fn run_other(cli: Cli) -> Result<()> {
             run_command(&experiment, out, threads, simulations, shard, resume, force)
         }
         Command::Report { dir } => report_command(&dir),
-        Command::Merge { shards, out, force } => crate::experiment::merge::merge(&shards, &out, force).map(|_| ()),
+        Command::Merge { shards, out, force } => {
+            let rows = crate::experiment::merge::merge(&shards, &out, force)?;
+            println!("merged {} runs from {} shards into {}", rows.len(), shards.len(), out.display());
+            Ok(())
+        }
         Command::Trace { experiment, sim, approach, out } => trace_command(&experiment, sim, &approach, out),
+        Command::Sbatch { experiment, shards, out, partition, time, cpus_per_task, submit } => {
+            let plan = Plan::load(&experiment)?;
+            let name = plan.spec.experiment.name.clone();
+            let out = out.unwrap_or_else(|| Path::new("results").join(&name));
+            let opts = crate::experiment::slurm::SbatchOptions {
+                experiment,
+                name,
+                shards,
+                out,
+                partition,
+                time,
+                cpus_per_task,
+            };
+            let (array, merge) = crate::experiment::slurm::write_scripts(&opts)?;
+            if submit {
+                let (a, m) = crate::experiment::slurm::submit(&array, &merge)?;
+                println!("submitted array job {a} ({shards} shards) and merge job {m} (afterok:{a})");
+            } else {
+                println!("wrote {} and {}", array.display(), merge.display());
+                println!(
+                    "submit with:
+  a=$(sbatch --parsable {})
+  sbatch --dependency=afterok:$a {}",
+                    array.display(),
+                    merge.display()
+                );
+            }
+            Ok(())
+        }
         Command::Strategies => {
             strategies_command();
             Ok(())

@@ -5,6 +5,7 @@ pub mod merge;
 pub mod outputs;
 pub mod plan;
 pub mod runner;
+pub mod slurm;
 pub mod spec;
 
 pub use plan::Plan;
