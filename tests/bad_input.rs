@@ -1,8 +1,10 @@
 //! Every class of bad input exits with code 2 and one clear message naming the file, the key and
 //! what is allowed — never a panic; a property test feeds arbitrary and mutated files to the
 //! loaders.
+mod common;
+use common::temp_dir;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use proptest::prelude::*;
@@ -10,21 +12,8 @@ use safezones::experiment::Plan;
 use safezones::human::HumanModel;
 use safezones::robot::RobotModel;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("safezones-bad-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// The smoke experiment with absolute model paths, so that it can live anywhere.
 fn smoke() -> String {
-    std::fs::read_to_string(Path::new(ROOT).join("experiments/smoke.toml"))
-        .unwrap()
-        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
-        .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
+    common::smoke_text()
 }
 
 /// Runs `safezones validate` on `text`; returns the exit code and stderr.

@@ -1,21 +1,9 @@
 //! `safezones check` against the committed CI baseline: pass, regressions (exit 1), a malformed
 //! baseline (exit 2), and --write-baseline.
+mod common;
+use common::{bin, temp_dir};
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("safezones-check-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use std::path::Path;
 
 fn check(results: &Path, baseline: &Path, extra: &[&str]) -> (i32, String, String) {
     let o = bin().arg("check").arg(results).arg("--baseline").arg(baseline).args(extra).output().unwrap();

@@ -1,21 +1,6 @@
 //! `safezones dynamics` reproduces the reference cases when run as a binary, and rejects bad CSV.
 mod common;
-
-use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("safezones-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{bin, temp_dir};
 
 fn header() -> String {
     ["q", "dq", "ddq"].iter().flat_map(|p| (1..=7).map(move |j| format!("{p}{j}"))).collect::<Vec<_>>().join(",")

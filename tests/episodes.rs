@@ -1,5 +1,7 @@
 //! Complete simulations: scenarios with a stationary human, the paper's Table 1 task, and
 //! random tasks under every strategy (safety guarantee, no divergence, stops on the trace).
+mod common;
+use common::TABLE1;
 
 use std::path::Path;
 
@@ -11,15 +13,6 @@ use safezones::safety::{Mode, SupervisorParams};
 use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec, RunStatus, Trace};
 use safezones::trajectory::{random_task, Task, TaskSpec};
 use safezones::JointVec;
-
-const TABLE1: [[f64; 7]; 6] = [
-    [0.469, -0.619, -2.637, -2.721, 1.101, 3.440, -2.208],
-    [2.788, 1.602, -2.541, -2.080, 0.014, 0.817, 0.103],
-    [0.903, -0.713, -2.674, -1.387, 1.050, 3.167, 2.698],
-    [-0.945, 1.604, -2.531, -0.573, -0.272, 0.554, 1.219],
-    [1.372, 0.532, -1.414, -2.074, 0.161, 1.008, -0.846],
-    [-0.496, -1.288, -2.126, -1.390, -2.615, 2.759, -0.022],
-];
 
 fn table1() -> Task {
     Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 }

@@ -1,30 +1,12 @@
 //! Faults: a diverging run is recorded while the batch finishes (exit 2), an unusable output
 //! folder is a clear error, and readers never see a half-written output file.
+mod common;
+use common::{bin, temp_dir};
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
-    c.current_dir(ROOT);
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("safezones-faults-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn smoke_with(extra: &str) -> String {
-    std::fs::read_to_string(Path::new(ROOT).join("experiments/smoke.toml"))
-        .unwrap()
-        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
-        .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
-        + extra
+    common::smoke_text() + extra
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Physics plant tests: rapier vs our forward dynamics, holding still, tracking, energy.
 mod common;
+use common::TABLE1;
 
 use common::Rng;
 use safezones::robot::{coriolis_vector, crba, gravity_vector, CrbaData, RneaData, RobotModel};
@@ -8,16 +9,6 @@ use safezones::sim::rapier_plant::RapierPlant;
 use safezones::sim::{track_reference, ControllerSpec, Plant, PlantEffects, TrackingController};
 use safezones::trajectory::PiecewiseQuintic;
 use safezones::{JointMat, JointVec};
-
-/// The paper's Table 1: initial configuration q_d,0 and five waypoints [rad].
-pub const TABLE1: [[f64; 7]; 6] = [
-    [0.469, -0.619, -2.637, -2.721, 1.101, 3.440, -2.208],
-    [2.788, 1.602, -2.541, -2.080, 0.014, 0.817, 0.103],
-    [0.903, -0.713, -2.674, -1.387, 1.050, 3.167, 2.698],
-    [-0.945, 1.604, -2.531, -0.573, -0.272, 0.554, 1.219],
-    [1.372, 0.532, -1.414, -2.074, 0.161, 1.008, -0.846],
-    [-0.496, -1.288, -2.126, -1.390, -2.615, 2.759, -0.022],
-];
 
 fn table1() -> PiecewiseQuintic {
     let wps: Vec<JointVec> = TABLE1.iter().map(|w| JointVec::from(*w)).collect();

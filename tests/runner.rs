@@ -1,22 +1,11 @@
 //! The runner end to end through the binary: determinism across threads, shards and resumption,
 //! refusing to overwrite, the runs.csv header, and a user strategy run beside approaches 1–3.
+mod common;
+use common::{bin, temp_dir};
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Stdio;
 use std::time::{Duration, Instant};
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("safezones-runner-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn run(args: &[&str], out: &Path) -> std::process::Output {
     let o = bin().arg("run").args(args).arg("--out").arg(out).output().unwrap();

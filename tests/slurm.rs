@@ -1,23 +1,9 @@
 //! Slurm scale-out without a cluster: the generated scripts, a missing sbatch, and merge refusing
 //! shards of different experiments. (The real-cluster test is tests/slurm/e2e.sh, run by .ci/run.)
+mod common;
+use common::{bin, temp_dir};
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_safezones"));
-    c.current_dir(ROOT);
-    c
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("safezones-slurm-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use std::path::Path;
 
 #[test]
 fn scripts_hold_the_array_the_shard_arguments_and_the_merge() {
@@ -89,10 +75,7 @@ fn submitting_without_sbatch_is_a_clear_error() {
 #[test]
 fn merge_refuses_shards_of_different_seeds() {
     let dir = temp_dir("seeds");
-    let base = std::fs::read_to_string(Path::new(ROOT).join("experiments/smoke.toml"))
-        .unwrap()
-        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
-        .replace("\"../humans/", &format!("\"{ROOT}/humans/"));
+    let base = common::smoke_text();
     let other = dir.join("other.toml");
     std::fs::write(&other, base.replace("seed = 2022", "seed = 2023")).unwrap();
     let (s1, s2) = (dir.join("s1"), dir.join("s2"));

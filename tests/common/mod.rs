@@ -56,3 +56,39 @@ impl Rng {
         JointVec::from_fn(|i, _| self.uniform(-bound[i], bound[i]))
     }
 }
+
+/// The paper's Table 1: initial configuration q_d,0 and five waypoints [rad].
+pub const TABLE1: [[f64; 7]; 6] = [
+    [0.469, -0.619, -2.637, -2.721, 1.101, 3.440, -2.208],
+    [2.788, 1.602, -2.541, -2.080, 0.014, 0.817, 0.103],
+    [0.903, -0.713, -2.674, -1.387, 1.050, 3.167, 2.698],
+    [-0.945, 1.604, -2.531, -0.573, -0.272, 0.554, 1.219],
+    [1.372, 0.532, -1.414, -2.074, 0.161, 1.008, -0.846],
+    [-0.496, -1.288, -2.126, -1.390, -2.615, 2.759, -0.022],
+];
+
+/// The crate's root folder.
+pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The `safezones` binary, run from the crate root.
+pub fn bin() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_safezones"));
+    c.current_dir(ROOT);
+    c
+}
+
+/// A fresh, empty temporary folder named after the test.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("safezones-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The smoke experiment with absolute model paths, so that a copy can live anywhere.
+pub fn smoke_text() -> String {
+    std::fs::read_to_string(std::path::Path::new(ROOT).join("experiments/smoke.toml"))
+        .unwrap()
+        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
+        .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
+}
