@@ -121,3 +121,26 @@ fn a_user_strategy_runs_beside_the_papers_approaches_on_the_same_tasks() {
     let list = bin().arg("strategies").output().unwrap();
     assert!(String::from_utf8_lossy(&list.stdout).contains("fixed-time"));
 }
+
+#[test]
+fn trace_writes_a_consistent_time_series_and_plots() {
+    let out = temp_dir("trace").join("t");
+    let o = bin().args(["trace", SMOKE, "--sim", "0", "--approach", "1", "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = read(&out.join("trace.csv"));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "t_s");
+    assert!(header.contains(&"rsz_m_4") && header.contains(&"mode") && header.contains(&"human_heading_rad"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.len() > 9000, "one row per 1 ms step of a ≥ 10 s run");
+    assert!(rows.iter().all(|r| r.len() == header.len()), "every row has every column");
+    let t: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.001).abs() < 1e-9), "uniform 1 ms steps");
+    for f in ["fig7.png", "fig8.png", "frames.png"] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 10_000, "{f}");
+    }
+    let o = bin().args(["trace", SMOKE, "--sim", "0", "--approach", "7"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("known: 1, 2, 3"));
+}

@@ -13,6 +13,8 @@ use crate::sim::EpisodeSetup;
 
 /// Most simulations an experiment may ask for.
 pub const MAX_SIMULATIONS: usize = 1_000_000;
+/// Longest simulated time a run may be given [s].
+pub const MAX_TIMEOUT_S: f64 = 3600.0;
 /// Most waypoints a task may have.
 pub const MAX_WAYPOINTS: usize = 100;
 
@@ -82,8 +84,11 @@ impl Plan {
         if !(1..=MAX_SIMULATIONS).contains(&e.simulations) {
             return Err(bad("experiment.simulations", format!("is {}, allowed: 1..={MAX_SIMULATIONS}", e.simulations)));
         }
-        if !(e.timeout_s.is_finite() && e.timeout_s > 0.0) {
-            return Err(bad("experiment.timeout_s", format!("is {}, allowed: a finite value > 0", e.timeout_s)));
+        if !(e.timeout_s.is_finite() && e.timeout_s > 0.0 && e.timeout_s <= MAX_TIMEOUT_S) {
+            return Err(bad(
+                "experiment.timeout_s",
+                format!("is {}, allowed: 0 < timeout_s <= {MAX_TIMEOUT_S}", e.timeout_s),
+            ));
         }
         let p = &spec.plant;
         if !(p.dt_s.is_finite() && p.dt_s > 0.0 && p.dt_s <= 0.01) {

@@ -34,14 +34,12 @@ fn held_decisions(trace: &Trace) -> Vec<Option<([f64; 4], f64)>> {
 pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
     let j = |p: &str| (1..=7).map(|i| format!("{p}{i}")).collect::<Vec<_>>().join(",");
     let mut text = format!(
-        "t_s,{},{},{},{},{},rsz_m_1,rsz_m_2,rsz_m_3,rsz_m_4,ts_s,mode,human_x_m,human_y_m,human_z_m,human_heading_rad\n",
+        "t_s,{},{},{},{},rsz_m_1,rsz_m_2,rsz_m_3,rsz_m_4,ts_s,mode,human_x_m,human_y_m,human_z_m,human_heading_rad\n",
         j("q_rad_"),
         j("qd_rad_"),
         j("dq_radps_"),
-        j("tau_nm_"),
-        "in_workspace"
-    )
-    .replace(",in_workspace,", ",");
+        j("tau_nm_")
+    );
     let held = held_decisions(trace);
     for i in 0..trace.t.len() {
         let h = human.state_at(trace.t[i]).body;
