@@ -65,17 +65,19 @@ pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f
 /// Unit vector from the human's closest point to the robot capsule's closest point, over the
 /// six human capsules shifted by `shift`; `None` when they touch.
 fn direction(robot: &Segment, human: &[Segment; N_HUMAN_CAPSULES], shift: &Vec3) -> Option<Vec3> {
+    // Shifting the human by `shift` is shifting the robot segment by −shift.
+    let moved = Segment::new(robot.a - shift, robot.b - shift);
     let mut best = (f64::INFINITY, Vec3::zeros());
     for h in human {
-        let moved = Segment::new(h.a + shift, h.b + shift);
-        let (cr, ch) = closest_points(robot, &moved);
+        let (cr, ch) = closest_points(&moved, h);
         let d = cr - ch;
-        let n = d.norm();
-        if n < best.0 {
-            best = (n, d);
+        let n2 = d.norm_squared();
+        if n2 < best.0 {
+            best = (n2, d);
         }
     }
-    (best.0 > 1e-9).then(|| best.1 / best.0)
+    let n = best.0.sqrt();
+    (n > 1e-9).then(|| best.1 / n)
 }
 
 /// S_s,k (eq. 3): distance covered by each capsule during the stop, the trapezoidal integral
