@@ -23,6 +23,9 @@ pub const PALETTE: [RGBColor; 7] = [
     RGBColor(227, 119, 194),
 ];
 
+/// Names of the [`PALETTE`] colours, for legends in titles.
+pub const COLOUR_NAMES: [&str; 7] = ["blue", "orange", "green", "red", "purple", "brown", "pink"];
+
 /// One box: its x slot, the data, the colour.
 struct BoxItem {
     x: f64,
@@ -150,7 +153,13 @@ pub fn draw_fig10(rows: &[RunRow], approaches: &[String], path: &Path) -> Result
             }
         }
         let caps: Vec<String> = (1..=4).map(|k| format!("r_SZ,{k}")).collect();
-        draw_panel(&panels[1], "(b) safety-zone radii, RMS per run", "r_SZ [m]", &caps, &radii, &[])?;
+        let legend = dynamic
+            .iter()
+            .map(|(i, a)| format!("({a}) {}", COLOUR_NAMES[i % COLOUR_NAMES.len()]))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let title = format!("(b) safety-zone radii, RMS per run: {legend}");
+        draw_panel(&panels[1], &title, "r_SZ [m]", &caps, &radii, &[])?;
         draw_panel(&panels[2], "(c) T-TIME", "T-TIME [s]", &names, &per_approach("t_time_s"), &[])?;
         draw_panel(&panels[3], "(d) R-IDLE", "R-IDLE [%]", &names, &per_approach("r_idle_pct"), &[])?;
         draw_panel(&panels[4], "(e) C-ACT-WS", "C-ACT-WS [%]", &names, &per_approach("c_act_ws_pct"), &[])?;
@@ -179,8 +188,13 @@ pub fn draw_fig11(rows: &[RunRow], approaches: &[String], tau_max: &[f64; 7], pa
         let limits: Vec<(f64, f64, f64, String)> = (0..7)
             .map(|j| (j as f64 - 0.45, j as f64 + 0.45, tau_max[j], format!("limit {} N·m", tau_max[j])))
             .collect();
-        let legend = approaches.iter().map(|a| format!("({a})")).collect::<Vec<_>>().join("  ");
-        let title = format!("Maximum torque during a stop, per run — approaches {legend} left to right");
+        let legend = approaches
+            .iter()
+            .enumerate()
+            .map(|(i, a)| format!("({a}) {}", COLOUR_NAMES[i % COLOUR_NAMES.len()]))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let title = format!("Maximum |torque| during a stop, per run: {legend}");
         draw_panel(root, &title, "max |tau| while stopping [N·m]", &joints, &items, &limits)
     })
 }
