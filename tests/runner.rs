@@ -4,7 +4,7 @@ mod common;
 use common::{bin, temp_dir};
 
 use std::path::Path;
-use std::process::Stdio;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn run(args: &[&str], out: &Path) -> std::process::Output {
@@ -58,28 +58,48 @@ tau_stop_max_nm_4,tau_stop_max_nm_5,tau_stop_max_nm_6,tau_stop_max_nm_7,min_sep_
     assert!(err.contains("missing") && err.contains("sim"), "{err}");
 }
 
+/// Starts a batch into `out` and waits until at least two rows are appended.
+fn start_and_wait_for_rows(out: &Path) -> std::process::Child {
+    let child = bin()
+        .args(["run", SMOKE, "--simulations", "3", "--threads", "1", "--out"])
+        .arg(out)
+        .stderr(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = out.join("runs.partial.csv");
+    let start = Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(&partial).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0);
+        if rows >= 2 {
+            return child;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no rows appeared");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn an_interrupted_batch_resumes_to_the_same_bytes() {
+    let dir = temp_dir("sigint");
+    let (whole, interrupted) = (dir.join("whole"), dir.join("interrupted"));
+    run(&[SMOKE, "--simulations", "3", "--threads", "1"], &whole);
+    let mut child = start_and_wait_for_rows(&interrupted);
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    assert!(!child.wait().unwrap().success(), "Ctrl-C stops the batch");
+    assert!(interrupted.join("runs.partial.csv").exists() && !interrupted.join("runs.csv").exists());
+    run(&[SMOKE, "--simulations", "3", "--resume"], &interrupted);
+    assert_eq!(read(&interrupted.join("runs.csv")), read(&whole.join("runs.csv")));
+}
+
 #[test]
 fn a_killed_batch_resumes_to_the_same_bytes() {
     let dir = temp_dir("resume");
     let (whole, killed) = (dir.join("whole"), dir.join("killed"));
     run(&[SMOKE, "--simulations", "3", "--threads", "1"], &whole);
-    let mut child = bin()
-        .args(["run", SMOKE, "--simulations", "3", "--threads", "1", "--out"])
-        .arg(&killed)
-        .stderr(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = start_and_wait_for_rows(&killed);
     let partial = killed.join("runs.partial.csv");
-    let start = Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(&partial).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0);
-        if rows >= 2 {
-            break;
-        }
-        assert!(start.elapsed() < Duration::from_secs(120), "no rows appeared");
-        std::thread::sleep(Duration::from_millis(20));
-    }
     child.kill().unwrap(); // SIGKILL: no chance to clean up
     child.wait().unwrap();
     assert!(!killed.join("runs.csv").exists(), "killed before the end");
