@@ -33,7 +33,7 @@ pub enum Command {
     Run {
         /// Experiment file (TOML).
         experiment: PathBuf,
-        /// Results folder [default: results/<experiment name>].
+        /// Results folder [default: results/NAME, NAME from the experiment file].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads [default: all cores].
@@ -80,7 +80,7 @@ pub enum Command {
         /// Approach name (as in the experiment file).
         #[arg(long)]
         approach: String,
-        /// Output folder [default: results/<experiment>/trace-sim<I>-<approach>].
+        /// Output folder [default: results/NAME/trace-simI-APPROACH].
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -103,7 +103,7 @@ pub enum Command {
         /// Number of shards (array tasks).
         #[arg(long)]
         shards: usize,
-        /// Final results folder [default: results/<experiment name>]; shards go to its shards/.
+        /// Final results folder [default: results/NAME]; shards go to its shards/.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Slurm partition [default: the cluster's default].

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Number of robot joints (the Panda has 7).
 pub const N_JOINTS: usize = 7;
 
-/// A joint-space vector (positions [rad], velocities [rad/s], torques [N·m], …), joints 1..7.
+/// A joint-space vector (positions \[rad\], velocities [rad/s], torques [N·m], …), joints 1..7.
 pub type JointVec = SVector<f64, N_JOINTS>;
 
 /// A joint-space matrix, e.g. the mass matrix M(q) [kg·m²].
@@ -17,13 +17,13 @@ pub type Vec3 = Vector3<f64>;
 /// A 3×3 matrix (rotations, inertia tensors).
 pub type Mat3 = Matrix3<f64>;
 
-/// Rotation about x by `angle` [rad].
+/// Rotation about x by `angle` \[rad\].
 pub fn rot_x(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
-/// Rotation about z by `angle` [rad].
+/// Rotation about z by `angle` \[rad\].
 pub fn rot_z(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)

@@ -62,7 +62,7 @@ fn percentile(sorted: &[u32], p: f64) -> f64 {
 }
 
 /// `timing.csv`: per approach and in total, simulated seconds per wall second and the wall time
-/// of one supervisor decision (p50, p99, max) [µs]. Machine-dependent, so never in `runs.csv`.
+/// of one supervisor decision (p50, p99, max) \[µs\]. Machine-dependent, so never in `runs.csv`.
 pub fn write_timing(dir: &Path, timing: &[RunTiming], wall_s: f64, threads: usize) -> Result<String> {
     let mut text = String::from(
         "approach,strategy,runs,simulated_s,run_wall_s,sim_s_per_wall_s,tick_p50_us,tick_p99_us,tick_max_us\n",

@@ -13,7 +13,7 @@ use crate::sim::EpisodeSetup;
 
 /// Most simulations an experiment may ask for.
 pub const MAX_SIMULATIONS: usize = 1_000_000;
-/// Longest simulated time a run may be given [s].
+/// Longest simulated time a run may be given \[s\].
 pub const MAX_TIMEOUT_S: f64 = 3600.0;
 /// Most waypoints a task may have.
 pub const MAX_WAYPOINTS: usize = 100;

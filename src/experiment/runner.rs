@@ -48,15 +48,15 @@ pub struct RunTiming {
     pub approach: String,
     /// Strategy name.
     pub strategy: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub simulated_s: f64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_s: f64,
-    /// Wall time of each decision [ns].
+    /// Wall time of each decision \[ns\].
     pub decisions_ns: Vec<u32>,
     /// Simulation index.
     pub sim: usize,
-    /// Time [s] at which the run diverged, if it did.
+    /// Time \[s\] at which the run diverged, if it did.
     pub diverged_at: Option<f64>,
 }
 
@@ -66,7 +66,7 @@ pub struct Outcome {
     pub rows: Vec<RunRow>,
     /// Timing of the runs done by this invocation.
     pub timing: Vec<RunTiming>,
-    /// Wall time of this invocation [s].
+    /// Wall time of this invocation \[s\].
     pub wall_s: f64,
 }
 

@@ -43,7 +43,7 @@ pub struct ExperimentSection {
     pub robot: String,
     /// Human file, relative to the experiment file.
     pub human: String,
-    /// Simulated time after which an unfinished run is a timeout [s].
+    /// Simulated time after which an unfinished run is a timeout \[s\].
     #[serde(default = "default_timeout")]
     pub timeout_s: f64,
 }

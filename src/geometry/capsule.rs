@@ -3,7 +3,7 @@
 use super::segment_distance::segment_distance;
 use crate::math::Vec3;
 
-/// A line segment from `a` to `b` [m].
+/// A line segment from `a` to `b` \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
     /// First end point.
@@ -25,12 +25,12 @@ impl Segment {
     }
 }
 
-/// A capsule: the Minkowski sum of a segment and a ball of `radius` [m].
+/// A capsule: the Minkowski sum of a segment and a ball of `radius` \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capsule {
     /// The axis segment.
     pub segment: Segment,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f64,
 }
 
@@ -41,14 +41,14 @@ impl Capsule {
     }
 }
 
-/// Clearance between two capsules [m]: segment distance minus both radii (negative when they
+/// Clearance between two capsules \[m\]: segment distance minus both radii (negative when they
 /// overlap).
 #[inline]
 pub fn capsule_clearance(a: &Capsule, b: &Capsule) -> f64 {
     segment_distance(&a.segment, &b.segment) - a.radius - b.radius
 }
 
-/// Horizontal (xy) distance from the z axis to the closest point of `segment` [m].
+/// Horizontal (xy) distance from the z axis to the closest point of `segment` \[m\].
 pub fn horizontal_distance_to_z_axis(segment: &Segment) -> f64 {
     let (a, b) = (segment.a.xy(), segment.b.xy());
     let d = b - a;

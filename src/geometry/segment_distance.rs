@@ -20,7 +20,7 @@ fn parameter(loc: SegmentPointLocation) -> f64 {
     }
 }
 
-/// Parameters (s, t) ∈ [0,1]² of the closest points `a.at(s)`, `b.at(t)`.
+/// Parameters (s, t) ∈ \[0,1\]² of the closest points `a.at(s)`, `b.at(t)`.
 #[inline]
 pub fn closest_parameters(a: &Segment, b: &Segment) -> (f64, f64) {
     let (la, lb) = closest_points_segment_segment_with_locations_nD(
@@ -30,14 +30,14 @@ pub fn closest_parameters(a: &Segment, b: &Segment) -> (f64, f64) {
     (parameter(la), parameter(lb))
 }
 
-/// Closest points (on `a`, on `b`) between two segments [m].
+/// Closest points (on `a`, on `b`) between two segments \[m\].
 #[inline]
 pub fn closest_points(a: &Segment, b: &Segment) -> (Vec3, Vec3) {
     let (s, t) = closest_parameters(a, b);
     (a.at(s), b.at(t))
 }
 
-/// Minimum distance between two segments [m].
+/// Minimum distance between two segments \[m\].
 #[inline]
 pub fn segment_distance(a: &Segment, b: &Segment) -> f64 {
     let (p, q) = closest_points(a, b);

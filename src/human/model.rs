@@ -40,7 +40,7 @@ pub mod spec {
     pub struct HumanSection {
         /// Human-readable name.
         pub name: String,
-        /// Height of the table top (the robot base) above the human's floor [m].
+        /// Height of the table top (the robot base) above the human's floor \[m\].
         pub table_height_m: f64,
     }
 
@@ -48,11 +48,11 @@ pub mod spec {
     #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct VerticalCapsule {
-        /// Lower end point above the floor [m].
+        /// Lower end point above the floor \[m\].
         pub bottom_z_m: f64,
-        /// Upper end point above the floor [m].
+        /// Upper end point above the floor \[m\].
         pub top_z_m: f64,
-        /// [m]
+        /// \[m\]
         pub radius_m: f64,
     }
 
@@ -60,9 +60,9 @@ pub mod spec {
     #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Limb {
-        /// Distance between the segment's end points [m].
+        /// Distance between the segment's end points \[m\].
         pub length_m: f64,
-        /// [m]
+        /// \[m\]
         pub radius_m: f64,
     }
 
@@ -75,9 +75,9 @@ pub mod spec {
         pub torso: VerticalCapsule,
         /// Head capsule.
         pub head: VerticalCapsule,
-        /// Lateral offset of each shoulder joint centre from the torso axis [m].
+        /// Lateral offset of each shoulder joint centre from the torso axis \[m\].
         pub shoulder_y_m: f64,
-        /// Height of the shoulder joint centres above the floor [m].
+        /// Height of the shoulder joint centres above the floor \[m\].
         pub shoulder_z_m: f64,
         /// Upper arm: shoulder joint to elbow joint.
         pub upper_arm: Limb,
@@ -90,17 +90,17 @@ pub mod spec {
     #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
     #[serde(untagged)]
     pub enum Angle {
-        /// A constant angle [rad].
+        /// A constant angle \[rad\].
         Constant(f64),
         /// A sinusoid.
         Sine {
-            /// [rad]
+            /// \[rad\]
             offset_rad: f64,
-            /// [rad]
+            /// \[rad\]
             amplitude_rad: f64,
-            /// [s]
+            /// \[s\]
             period_s: f64,
-            /// [rad]
+            /// \[rad\]
             #[serde(default)]
             phase_rad: f64,
         },
@@ -130,7 +130,7 @@ pub mod spec {
         pub elbow_flexion: Angle,
     }
 
-    /// `[pose]`: joint angles [rad] of both arms.
+    /// `[pose]`: joint angles \[rad\] of both arms.
     #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Pose {
@@ -148,48 +148,48 @@ pub mod spec {
     pub enum Motion {
         /// Walk a closed polyline: one trapezoidal speed profile per side, a turn at every corner.
         Path {
-            /// Corners (x, y) in the robot base frame [m]; the last must equal the first.
+            /// Corners (x, y) in the robot base frame \[m\]; the last must equal the first.
             corners_m: Vec<[f64; 2]>,
             /// Peak walking speed on every side [m/s].
             speed_mps: f64,
-            /// Time of one lap [s].
+            /// Time of one lap \[s\].
             lap_time_s: f64,
-            /// Duration of the turn at each corner [s], centred on the corner.
+            /// Duration of the turn at each corner \[s\], centred on the corner.
             turn_time_s: f64,
-            /// Time offset into the lap at t = 0 [s].
+            /// Time offset into the lap at t = 0 \[s\].
             #[serde(default)]
             start_time_s: f64,
         },
         /// Stand still.
         Stationary {
-            /// Body position (x, y) in the robot base frame [m].
+            /// Body position (x, y) in the robot base frame \[m\].
             position_m: [f64; 2],
-            /// Facing direction: angle of the body's x axis from the base x axis [rad].
+            /// Facing direction: angle of the body's x axis from the base x axis \[rad\].
             heading_rad: f64,
         },
     }
 }
 
-/// An arm joint angle as a function of time [rad].
+/// An arm joint angle as a function of time \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AngleFn {
     /// Constant.
     Constant(f64),
     /// `offset + amplitude·sin(omega t + phase)`.
     Sine {
-        /// [rad]
+        /// \[rad\]
         offset: f64,
-        /// [rad]
+        /// \[rad\]
         amplitude: f64,
         /// [rad/s]
         omega: f64,
-        /// [rad]
+        /// \[rad\]
         phase: f64,
     },
 }
 
 impl AngleFn {
-    /// Angle at time `t` [s].
+    /// Angle at time `t` \[s\].
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
         match *self {
@@ -215,17 +215,17 @@ pub type ArmFns = [AngleFn; 4];
 pub struct HumanModel {
     /// Human-readable name.
     pub name: String,
-    /// Floor height in the robot base frame [m] (= −table height).
+    /// Floor height in the robot base frame \[m\] (= −table height).
     pub floor_z: f64,
-    /// Torso capsule (bottom z, top z, radius) above the floor [m].
+    /// Torso capsule (bottom z, top z, radius) above the floor \[m\].
     pub torso: (f64, f64, f64),
-    /// Head capsule (bottom z, top z, radius) above the floor [m].
+    /// Head capsule (bottom z, top z, radius) above the floor \[m\].
     pub head: (f64, f64, f64),
-    /// Shoulder joint centre offset (lateral y, height z) [m].
+    /// Shoulder joint centre offset (lateral y, height z) \[m\].
     pub shoulder: (f64, f64),
-    /// Upper arm (length, radius) [m].
+    /// Upper arm (length, radius) \[m\].
     pub upper_arm: (f64, f64),
-    /// Forearm with hand (length, radius) [m].
+    /// Forearm with hand (length, radius) \[m\].
     pub forearm_hand: (f64, f64),
     /// Arm joint-angle functions: left, right.
     pub arms: [ArmFns; 2],
@@ -339,7 +339,7 @@ impl HumanModel {
         })
     }
 
-    /// Radii of the six capsules [m], in the order of [`HUMAN_CAPSULE_NAMES`].
+    /// Radii of the six capsules \[m\], in the order of [`HUMAN_CAPSULE_NAMES`].
     pub fn radii(&self) -> [f64; N_HUMAN_CAPSULES] {
         [self.torso.2, self.head.2, self.upper_arm.1, self.upper_arm.1, self.forearm_hand.1, self.forearm_hand.1]
     }

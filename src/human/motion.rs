@@ -9,11 +9,11 @@ use crate::error::{Error, Result};
 /// Position, heading and their rates of the body frame in the robot base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyState {
-    /// Position of the body origin (floor, under the torso axis) [m].
+    /// Position of the body origin (floor, under the torso axis) \[m\].
     pub x: f64,
-    /// [m]
+    /// \[m\]
     pub y: f64,
-    /// Heading: angle of the body's x (forward) axis from the base x axis [rad], unwrapped.
+    /// Heading: angle of the body's x (forward) axis from the base x axis \[rad\], unwrapped.
     pub heading: f64,
     /// Velocity [m/s].
     pub vx: f64,
@@ -30,17 +30,17 @@ pub enum Motion {
     Path(PathMotion),
     /// Stands still.
     Stationary {
-        /// [m]
+        /// \[m\]
         x: f64,
-        /// [m]
+        /// \[m\]
         y: f64,
-        /// [rad]
+        /// \[rad\]
         heading: f64,
     },
 }
 
 impl Motion {
-    /// Body state at time `t` [s].
+    /// Body state at time `t` \[s\].
     pub fn body_at(&self, t: f64) -> BodyState {
         match self {
             Motion::Path(p) => p.body_at(t),
@@ -54,17 +54,17 @@ impl Motion {
 /// One straight side of the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Side {
-    /// Start corner (x, y) [m].
+    /// Start corner (x, y) \[m\].
     pub start: [f64; 2],
     /// Unit direction.
     pub dir: [f64; 2],
-    /// Length [m].
+    /// Length \[m\].
     pub length: f64,
-    /// Duration of its trapezoidal profile [s].
+    /// Duration of its trapezoidal profile \[s\].
     pub duration: f64,
-    /// Start time within the lap [s].
+    /// Start time within the lap \[s\].
     pub t_start: f64,
-    /// Heading while walking it [rad], unwrapped within the lap.
+    /// Heading while walking it \[rad\], unwrapped within the lap.
     pub heading: f64,
 }
 
@@ -78,13 +78,13 @@ pub struct PathMotion {
     pub speed: f64,
     /// Acceleration and deceleration of every ramp [m/s²].
     pub acceleration: f64,
-    /// Lap time [s].
+    /// Lap time \[s\].
     pub lap_time: f64,
-    /// Turn duration at each corner [s].
+    /// Turn duration at each corner \[s\].
     pub turn_time: f64,
-    /// Heading gained per lap [rad] (±2π for a simple loop).
+    /// Heading gained per lap \[rad\] (±2π for a simple loop).
     pub heading_per_lap: f64,
-    /// Time offset into the lap at t = 0 [s].
+    /// Time offset into the lap at t = 0 \[s\].
     pub start_time: f64,
 }
 
@@ -228,14 +228,14 @@ impl PathMotion {
         }
     }
 
-    /// Unwrapped heading of side `k` of lap `lap` [rad].
+    /// Unwrapped heading of side `k` of lap `lap` \[rad\].
     fn side_heading(&self, lap: f64, k: isize) -> f64 {
         let n = self.sides.len() as isize;
         let laps = lap + k.div_euclid(n) as f64;
         self.sides[k.rem_euclid(n) as usize].heading + laps * self.heading_per_lap
     }
 
-    /// Body state at time `t` [s].
+    /// Body state at time `t` \[s\].
     pub fn body_at(&self, t: f64) -> BodyState {
         let t = t + self.start_time;
         let lap = (t / self.lap_time).floor();

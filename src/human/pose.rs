@@ -40,7 +40,7 @@ fn arm_points(model: &HumanModel, arm: &ArmFns, side: f64, t: f64) -> (Vec3, Vec
 }
 
 impl HumanModel {
-    /// The human at time `t` [s].
+    /// The human at time `t` \[s\].
     pub fn state_at(&self, t: f64) -> HumanState {
         let body = self.motion.body_at(t);
         let r = rot_z(body.heading);
@@ -93,7 +93,7 @@ impl HumanModel {
         max
     }
 
-    /// Whether any capsule reaches into the vertical cylinder of `radius` [m] around the
+    /// Whether any capsule reaches into the vertical cylinder of `radius` \[m\] around the
     /// base z axis (the human is at least partially in the robot workspace).
     pub fn in_workspace(state: &HumanState, radius: f64) -> bool {
         state.capsules.iter().any(|c| crate::geometry::horizontal_distance_to_z_axis(&c.segment) - c.radius < radius)

@@ -15,7 +15,7 @@ pub const IDLE_SPEED_RADPS: f64 = 1e-3;
 pub struct RunMetrics {
     /// How the run ended.
     pub status: RunStatus,
-    /// T-TIME [s]: time until the last waypoint was reached.
+    /// T-TIME \[s\]: time until the last waypoint was reached.
     pub t_time_s: Option<f64>,
     /// R-IDLE [%]: share of the run with ‖dq‖ < 1e-3 rad/s.
     pub r_idle_pct: f64,
@@ -24,14 +24,14 @@ pub struct RunMetrics {
     pub c_act_ws_pct: Option<f64>,
     /// R-STOPS: stops engaged.
     pub r_stops: usize,
-    /// RMS of t_s over the ticks with a decision [s].
+    /// RMS of t_s over the ticks with a decision \[s\].
     pub ts_rms_s: Option<f64>,
-    /// RMS of r_SZ,k over the ticks with a decision [m].
+    /// RMS of r_SZ,k over the ticks with a decision \[m\].
     pub rsz_rms_m: [Option<f64>; N_ROBOT_CAPSULES],
     /// Max |commanded torque| per joint while stopping [N·m]; None without stops.
     pub tau_stop_max_nm: [Option<f64>; N_JOINTS],
     /// Minimum actual clearance while the robot is active (‖dq‖ ≥ 1e-3 rad/s) and the
-    /// supervisor has it moving or stopping [m]; None if it never moved. Once a stop has
+    /// supervisor has it moving or stopping \[m\]; None if it never moved. Once a stop has
     /// ended the robot is at rest by SSM's definition, however small its settling motion.
     pub min_sep_moving_m: Option<f64>,
 }

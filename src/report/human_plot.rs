@@ -8,7 +8,7 @@ use super::plot::{err, stadium, write_png, FONT};
 use crate::error::Result;
 use crate::human::{HumanModel, Motion};
 
-/// Draws the top view at the instants `times` [s] into `path` (PNG).
+/// Draws the top view at the instants `times` \[s\] into `path` (PNG).
 pub fn draw_human_top_view(human: &HumanModel, workspace_radius: f64, times: &[f64], path: &Path) -> Result<()> {
     let mut corners: Vec<(f64, f64)> = match &human.motion {
         Motion::Path(p) => p.sides.iter().map(|s| (s.start[0], s.start[1])).collect(),

@@ -10,7 +10,7 @@ use crate::math::{rot_z, JointVec, Mat3, Vec3, N_JOINTS};
 pub struct FramePoses {
     /// Rotation of frame k in the base frame.
     pub rot: [Mat3; N_JOINTS + 2],
-    /// Origin of frame k in the base frame [m].
+    /// Origin of frame k in the base frame \[m\].
     pub pos: [Vec3; N_JOINTS + 2],
 }
 
@@ -21,12 +21,12 @@ impl Default for FramePoses {
 }
 
 impl FramePoses {
-    /// Position in the base frame of a point attached to a frame [m].
+    /// Position in the base frame of a point attached to a frame \[m\].
     pub fn point(&self, at: &Attachment) -> Vec3 {
         self.pos[at.frame] + self.rot[at.frame] * at.offset
     }
 
-    /// Flange position in the base frame [m].
+    /// Flange position in the base frame \[m\].
     pub fn flange_position(&self) -> Vec3 {
         self.pos[FLANGE]
     }

@@ -46,7 +46,7 @@ pub mod spec {
         pub name: String,
         /// Gravity magnitude along −z0 [m/s²].
         pub gravity_mps2: f64,
-        /// Maximum horizontal reach from the base z axis [m] (the paper's r_ws).
+        /// Maximum horizontal reach from the base z axis \[m\] (the paper's r_ws).
         pub reach_m: f64,
     }
 
@@ -54,13 +54,13 @@ pub mod spec {
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Kinematics {
-        /// a_{i-1} [m]
+        /// a_{i-1} \[m\]
         pub a_m: [f64; 7],
-        /// d_i [m]
+        /// d_i \[m\]
         pub d_m: [f64; 7],
-        /// alpha_{i-1} [rad]
+        /// alpha_{i-1} \[rad\]
         pub alpha_rad: [f64; 7],
-        /// theta_i = q_i + theta_offset_i [rad]
+        /// theta_i = q_i + theta_offset_i \[rad\]
         pub theta_offset_rad: [f64; 7],
         /// Fixed transform frame 7 → flange.
         pub flange: Flange,
@@ -70,13 +70,13 @@ pub mod spec {
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Flange {
-        /// [m]
+        /// \[m\]
         pub a_m: f64,
-        /// [m]
+        /// \[m\]
         pub d_m: f64,
-        /// [rad]
+        /// \[rad\]
         pub alpha_rad: f64,
-        /// [rad]
+        /// \[rad\]
         pub theta_rad: f64,
     }
 
@@ -84,9 +84,9 @@ pub mod spec {
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Limits {
-        /// [rad]
+        /// \[rad\]
         pub q_min_rad: [f64; 7],
-        /// [rad]
+        /// \[rad\]
         pub q_max_rad: [f64; 7],
         /// [rad/s]
         pub dq_max_radps: [f64; 7],
@@ -104,9 +104,9 @@ pub mod spec {
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Link {
-        /// [kg]
+        /// \[kg\]
         pub mass_kg: f64,
-        /// Centre of mass in Craig frame i [m].
+        /// Centre of mass in Craig frame i \[m\].
         pub com_m: [f64; 3],
         /// Inertia about the COM, axes of frame i: [Ixx, Ixy, Ixz, Iyy, Iyz, Izz] [kg·m²].
         pub inertia_com_kgm2: [f64; 6],
@@ -130,7 +130,7 @@ pub mod spec {
     pub struct Capsule {
         /// Name used in plots and logs.
         pub name: String,
-        /// r_v [m]
+        /// r_v \[m\]
         pub radius_m: f64,
         /// First end point.
         pub a: Attachment,
@@ -144,7 +144,7 @@ pub mod spec {
     pub struct Attachment {
         /// `"frame0"` … `"frame7"` or `"flange"`.
         pub frame: String,
-        /// Offset in that frame [m].
+        /// Offset in that frame \[m\].
         pub offset_m: [f64; 3],
     }
 
@@ -154,7 +154,7 @@ pub mod spec {
     pub struct Collision {
         /// Capsule pairs (1-based) that must not overlap.
         pub self_collision_pairs: Vec<[usize; 2]>,
-        /// Height of the table top in the base frame [m].
+        /// Height of the table top in the base frame \[m\].
         pub table_z_m: f64,
         /// Capsules (1-based) that must stay above the table.
         pub table_capsules: Vec<usize>,
@@ -166,9 +166,9 @@ pub mod spec {
 pub struct DhJoint {
     /// RotX(alpha_{i-1}).
     pub rot_alpha: Mat3,
-    /// Origin of frame i in frame i−1 [m] (independent of q_i).
+    /// Origin of frame i in frame i−1 \[m\] (independent of q_i).
     pub origin: Vec3,
-    /// Offset added to q_i [rad].
+    /// Offset added to q_i \[rad\].
     pub theta_offset: f64,
 }
 
@@ -183,9 +183,9 @@ impl DhJoint {
 /// Inertial parameters of one link, in its Craig frame.
 #[derive(Debug, Clone, Copy)]
 pub struct LinkInertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Centre of mass [m].
+    /// Centre of mass \[m\].
     pub com: Vec3,
     /// First moment m·c [kg·m].
     pub first_moment: Vec3,
@@ -198,9 +198,9 @@ pub struct LinkInertia {
 /// Joint-space limits, joints 1..7.
 #[derive(Debug, Clone, Copy)]
 pub struct Limits {
-    /// Lower position limit [rad].
+    /// Lower position limit \[rad\].
     pub q_min: JointVec,
-    /// Upper position limit [rad].
+    /// Upper position limit \[rad\].
     pub q_max: JointVec,
     /// Velocity limit [rad/s].
     pub dq_max: JointVec,
@@ -232,7 +232,7 @@ pub struct FrictionParams {
 pub struct Attachment {
     /// Frame index (0 = base, 1..7 = links, 8 = flange).
     pub frame: usize,
-    /// Offset in that frame [m].
+    /// Offset in that frame \[m\].
     pub offset: Vec3,
 }
 
@@ -241,7 +241,7 @@ pub struct Attachment {
 pub struct RobotCapsule {
     /// Name used in plots and logs.
     pub name: String,
-    /// Radius r_v that encloses the link geometry [m].
+    /// Radius r_v that encloses the link geometry \[m\].
     pub radius: f64,
     /// End point a.
     pub a: Attachment,
@@ -256,13 +256,13 @@ pub struct RobotModel {
     pub name: String,
     /// Gravity magnitude along −z0 [m/s²].
     pub gravity: f64,
-    /// Workspace radius r_ws [m]: maximum horizontal reach from the base z axis.
+    /// Workspace radius r_ws \[m\]: maximum horizontal reach from the base z axis.
     pub reach: f64,
     /// Craig transforms of joints 1..7.
     pub joints: [DhJoint; N_JOINTS],
     /// Fixed transform frame 7 → flange: rotation.
     pub flange_rot: Mat3,
-    /// Fixed transform frame 7 → flange: origin of the flange in frame 7 [m].
+    /// Fixed transform frame 7 → flange: origin of the flange in frame 7 \[m\].
     pub flange_origin: Vec3,
     /// Link inertial parameters, links 1..7.
     pub links: [LinkInertia; N_JOINTS],
@@ -274,7 +274,7 @@ pub struct RobotModel {
     pub capsules: [RobotCapsule; N_ROBOT_CAPSULES],
     /// Capsule index pairs (0-based) that must not overlap.
     pub self_collision_pairs: Vec<(usize, usize)>,
-    /// Table top height in the base frame [m].
+    /// Table top height in the base frame \[m\].
     pub table_z: f64,
     /// Capsules (0-based) that must stay above the table.
     pub table_capsules: Vec<usize>,

@@ -28,15 +28,15 @@ pub enum StopEngagement {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SupervisorParams {
-    /// Reaction time t_r = supervisor period [s]; a whole multiple of the plant step.
+    /// Reaction time t_r = supervisor period \[s\]; a whole multiple of the plant step.
     pub reaction_time_s: f64,
     /// Human speed v_h assumed by the supervisor [m/s] (eq. 4).
     pub human_speed_mps: f64,
-    /// Shortest stop time considered, t_s,min [s].
+    /// Shortest stop time considered, t_s,min \[s\].
     pub stop_time_min_s: f64,
-    /// Worst-case stop time t_s,wc [s] (fallback when no stop is feasible).
+    /// Worst-case stop time t_s,wc \[s\] (fallback when no stop is feasible).
     pub stop_time_worst_case_s: f64,
-    /// Extra margin ξ of eq. (1) [m].
+    /// Extra margin ξ of eq. (1) \[m\].
     pub xi_m: f64,
     /// Direction handling of directed strategies.
     pub delta: DeltaMode,

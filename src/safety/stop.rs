@@ -18,17 +18,17 @@ use crate::math::{JointVec, N_JOINTS};
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
-/// The stop quintic from `start` (the state at t0 + t_r) back to rest at `start.q` in `t_s` [s].
+/// The stop quintic from `start` (the state at t0 + t_r) back to rest at `start.q` in `t_s` \[s\].
 pub fn stop_trajectory(start: &JointState, t_s: f64) -> Quintic {
     Quintic::new(start, &JointState::at_rest(start.q), t_s)
 }
 
-/// Largest |tau_i| / tau_max,i and the position-limit violation [rad] over `samples` samples.
+/// Largest |tau_i| / tau_max,i and the position-limit violation \[rad\] over `samples` samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopLoad {
     /// max_i,k |tau_i(t_k)| / tau_max,i.
     pub torque_ratio: f64,
-    /// max_i,k of how far q_i(t_k) lies outside [q_min,i, q_max,i] [rad] (0 inside).
+    /// max_i,k of how far q_i(t_k) lies outside [q_min,i, q_max,i] \[rad\] (0 inside).
     pub position_excess: f64,
 }
 

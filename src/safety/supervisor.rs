@@ -48,7 +48,7 @@ impl Mode {
 /// One supervisor tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TickRecord {
-    /// Tick time t0 [s].
+    /// Tick time t0 \[s\].
     pub t: f64,
     /// Mode when the tick ran.
     pub mode: Mode,
@@ -56,7 +56,7 @@ pub struct TickRecord {
     pub decision: Option<Decision>,
     /// Whether the zones intersected the human (a stop was engaged or the robot stays stopped).
     pub danger: bool,
-    /// Wall time of the strategy's decision [ns] (0 without a decision); for timing reports
+    /// Wall time of the strategy's decision \[ns\] (0 without a decision); for timing reports
     /// only, never for results.
     pub decision_ns: u32,
 }
@@ -81,11 +81,11 @@ struct PendingStop {
 /// An engaged stop, for metrics and plots.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StopEvent {
-    /// Time the stop trajectory was engaged (t0 + t_r) [s].
+    /// Time the stop trajectory was engaged (t0 + t_r) \[s\].
     pub engaged_s: f64,
-    /// Its stop time t_s [s].
+    /// Its stop time t_s \[s\].
     pub stop_time_s: f64,
-    /// Time the robot was released for a restart [s] (None if never).
+    /// Time the robot was released for a restart \[s\] (None if never).
     pub restarted_s: Option<f64>,
 }
 
@@ -107,7 +107,7 @@ pub struct Supervisor {
     rnea: RneaData,
     /// Stops engaged so far.
     pub stops: Vec<StopEvent>,
-    /// Times [s] at which waypoints 1, 2, … were reached.
+    /// Times \[s\] at which waypoints 1, 2, … were reached.
     pub arrivals: Vec<f64>,
 }
 
@@ -140,7 +140,7 @@ impl Supervisor {
         self.mode
     }
 
-    /// Time the last waypoint was reached (T-TIME) [s], once done.
+    /// Time the last waypoint was reached (T-TIME) \[s\], once done.
     pub fn finish_time(&self) -> Option<f64> {
         self.finish_time
     }
@@ -280,5 +280,5 @@ impl Supervisor {
     }
 }
 
-/// Shortest restart [s] (a robot stopped exactly at its waypoint needs no motion at all).
+/// Shortest restart \[s\] (a robot stopped exactly at its waypoint needs no motion at all).
 const MIN_RESTART_S: f64 = 0.01;

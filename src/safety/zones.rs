@@ -163,7 +163,7 @@ pub fn zones_intersect(robot: &[Segment; N_ROBOT_CAPSULES], radii: &CapsuleValue
         .any(|(r, rz)| human.capsules.iter().any(|h| segment_distance(r, &h.segment) < rz + h.radius))
 }
 
-/// Smallest actual clearance [m] between robot capsules (r_v) and human capsules.
+/// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules.
 pub fn min_clearance(model: &RobotModel, robot: &[Segment; N_ROBOT_CAPSULES], human: &HumanState) -> f64 {
     let mut min = f64::INFINITY;
     for (k, r) in robot.iter().enumerate() {

@@ -52,24 +52,24 @@ pub struct EpisodeSetup<'a> {
     pub controller: ControllerSpec,
     /// Supervisor parameters.
     pub supervisor: SupervisorParams,
-    /// Simulated time after which a run that has not finished is a timeout [s].
+    /// Simulated time after which a run that has not finished is a timeout \[s\].
     pub timeout_s: f64,
 }
 
 /// The recorded time series of one run (one sample per plant step, one record per tick).
 #[derive(Debug, Clone)]
 pub struct Trace {
-    /// Plant step [s].
+    /// Plant step \[s\].
     pub dt: f64,
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Measured joint positions [rad].
+    /// Measured joint positions \[rad\].
     pub q: Vec<JointVec>,
     /// Measured joint velocities [rad/s].
     pub dq: Vec<JointVec>,
     /// Commanded torques [N·m].
     pub tau_cmd: Vec<JointVec>,
-    /// Reference positions [rad].
+    /// Reference positions \[rad\].
     pub q_d: Vec<JointVec>,
     /// Supervisor mode during the step.
     pub mode: Vec<Mode>,
@@ -77,7 +77,7 @@ pub struct Trace {
     pub ticks: Vec<TickRecord>,
     /// Engaged stops.
     pub stops: Vec<StopEvent>,
-    /// T-TIME [s], when the last waypoint was reached.
+    /// T-TIME \[s\], when the last waypoint was reached.
     pub t_time: Option<f64>,
     /// How the run ended.
     pub status: RunStatus,
@@ -85,9 +85,9 @@ pub struct Trace {
     pub saturated_steps: u64,
     /// Largest torque demand before clipping, as a fraction of the limit.
     pub peak_demand_ratio: f64,
-    /// Times [s] at which each waypoint was reached (nominal or after a restart).
+    /// Times \[s\] at which each waypoint was reached (nominal or after a restart).
     pub waypoint_times: Vec<f64>,
-    /// Time [s] at which the state was found non-finite.
+    /// Time \[s\] at which the state was found non-finite.
     pub diverged_at: Option<f64>,
 }
 

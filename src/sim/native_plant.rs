@@ -28,7 +28,7 @@ pub struct NativePlant {
 }
 
 impl NativePlant {
-    /// A plant of `model` with step `dt` [s] split into `substeps` integrator steps.
+    /// A plant of `model` with step `dt` \[s\] split into `substeps` integrator steps.
     pub fn new(model: &RobotModel, dt: f64, substeps: u32, integrator: Integrator, effects: PlantEffects) -> Self {
         let mut model = model.clone();
         if !effects.gravity {

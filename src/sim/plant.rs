@@ -15,13 +15,13 @@ use crate::robot::RobotModel;
 pub trait Plant: Send {
     /// Name used in manifests and logs.
     fn name(&self) -> &'static str;
-    /// Step length dt [s].
+    /// Step length dt \[s\].
     fn dt(&self) -> f64;
-    /// Puts the robot at joint positions `q` [rad] and velocities `dq` [rad/s].
+    /// Puts the robot at joint positions `q` \[rad\] and velocities `dq` [rad/s].
     fn reset(&mut self, q: &JointVec, dq: &JointVec);
     /// Advances one step of dt with `tau_cmd` [N·m] held constant (zero-order hold).
     fn step(&mut self, tau_cmd: &JointVec);
-    /// Joint positions [rad] and velocities [rad/s] now.
+    /// Joint positions \[rad\] and velocities [rad/s] now.
     fn state(&self) -> (JointVec, JointVec);
 }
 
@@ -60,7 +60,7 @@ pub struct PlantSpec {
     /// Plant implementation.
     #[serde(default = "default_kind")]
     pub kind: PlantKind,
-    /// Step of plant and controller [s] (the paper: 1 ms).
+    /// Step of plant and controller \[s\] (the paper: 1 ms).
     #[serde(default = "default_dt")]
     pub dt_s: f64,
     /// Integration substeps per step (rapier: solver substeps; native: integrator steps).

@@ -43,7 +43,7 @@ pub struct RapierPlant {
 }
 
 impl RapierPlant {
-    /// Builds the multibody at q = 0, at rest, with step `dt` [s] and `substeps` solver substeps.
+    /// Builds the multibody at q = 0, at rest, with step `dt` \[s\] and `substeps` solver substeps.
     pub fn new(model: &RobotModel, dt: f64, substeps: u32, effects: PlantEffects) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = if effects.gravity { DVec3::new(0.0, 0.0, -model.gravity) } else { DVec3::ZERO };
@@ -113,7 +113,7 @@ impl RapierPlant {
         self.bodies[1..].iter().any(|h| self.world.bodies[*h].is_sleeping())
     }
 
-    /// Mass [kg] rapier uses for link `i` (0-based).
+    /// Mass \[kg\] rapier uses for link `i` (0-based).
     pub fn link_mass(&self, i: usize) -> f64 {
         self.world.bodies[self.bodies[i + 1]].mass()
     }

@@ -9,29 +9,29 @@ use crate::trajectory::JointState;
 /// Time series of one tracked reference, one sample per control step (plus the final state).
 #[derive(Debug, Clone, Default)]
 pub struct TrackingTrace {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Measured joint positions [rad].
+    /// Measured joint positions \[rad\].
     pub q: Vec<JointVec>,
     /// Measured joint velocities [rad/s].
     pub dq: Vec<JointVec>,
     /// Commanded torques [N·m] (applied during the following step).
     pub tau_cmd: Vec<JointVec>,
-    /// Reference positions [rad].
+    /// Reference positions \[rad\].
     pub q_d: Vec<JointVec>,
     /// Control steps with at least one saturated joint.
     pub saturated_steps: u64,
 }
 
 impl TrackingTrace {
-    /// Largest |q − q_d| over all samples and joints [rad].
+    /// Largest |q − q_d| over all samples and joints \[rad\].
     pub fn max_tracking_error(&self) -> f64 {
         self.q.iter().zip(&self.q_d).map(|(q, qd)| (q - qd).amax()).fold(0.0, f64::max)
     }
 }
 
 /// Starts the plant at the reference's initial state and tracks `reference(t)` for
-/// `duration` [s] (rounded to whole plant steps).
+/// `duration` \[s\] (rounded to whole plant steps).
 pub fn track_reference(
     model: &RobotModel,
     plant: &mut dyn Plant,

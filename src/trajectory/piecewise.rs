@@ -7,7 +7,7 @@ use crate::math::JointVec;
 #[derive(Debug, Clone, PartialEq)]
 pub struct PiecewiseQuintic {
     segments: Vec<Quintic>,
-    /// Start time of each segment [s] (the first is 0).
+    /// Start time of each segment \[s\] (the first is 0).
     starts: Vec<f64>,
 }
 
@@ -34,12 +34,12 @@ impl PiecewiseQuintic {
         &self.segments
     }
 
-    /// Total duration [s].
+    /// Total duration \[s\].
     pub fn duration(&self) -> f64 {
         self.starts.last().zip(self.segments.last()).map_or(0.0, |(t, s)| t + s.duration())
     }
 
-    /// State at time `t` [s] (held at the ends outside [0, duration]).
+    /// State at time `t` \[s\] (held at the ends outside [0, duration]).
     pub fn eval(&self, t: f64) -> JointState {
         let k = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
         self.segments[k].eval(t - self.starts[k])

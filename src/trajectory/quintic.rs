@@ -13,7 +13,7 @@ pub const REST_TO_REST_PEAK_ACCELERATION: f64 = 5.773_502_691_896_258;
 /// Position, velocity and acceleration of a joint-space trajectory at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointState {
-    /// [rad]
+    /// \[rad\]
     pub q: JointVec,
     /// [rad/s]
     pub dq: JointVec,
@@ -38,7 +38,7 @@ pub struct Quintic {
 
 impl Quintic {
     /// The unique quintic meeting position, velocity and acceleration at both ends in time
-    /// `duration` [s] (> 0).
+    /// `duration` \[s\] (> 0).
     pub fn new(start: &JointState, end: &JointState, duration: f64) -> Self {
         debug_assert!(duration > 0.0, "quintic duration must be positive");
         let t = duration;
@@ -53,17 +53,17 @@ impl Quintic {
         Quintic { coeffs: [*q0, *v0, a0 * 0.5, c3, c4, c5], duration }
     }
 
-    /// Rest-to-rest quintic from `q0` to `q1` in `duration` [s].
+    /// Rest-to-rest quintic from `q0` to `q1` in `duration` \[s\].
     pub fn rest_to_rest(q0: &JointVec, q1: &JointVec, duration: f64) -> Self {
         Self::new(&JointState::at_rest(*q0), &JointState::at_rest(*q1), duration)
     }
 
-    /// Duration T [s].
+    /// Duration T \[s\].
     pub fn duration(&self) -> f64 {
         self.duration
     }
 
-    /// State at time `t` [s] from the start (clamped to [0, T]). A non-finite duration (a
+    /// State at time `t` \[s\] from the start (clamped to [0, T]). A non-finite duration (a
     /// faulty strategy's stop time) yields a non-finite state, which the episode records as a
     /// divergence, rather than a panic.
     pub fn eval(&self, t: f64) -> JointState {
@@ -86,13 +86,13 @@ impl Quintic {
     }
 }
 
-/// Shortest duration [s] of a rest-to-rest quintic over `dq_span` = q1 − q0 whose peak
+/// Shortest duration \[s\] of a rest-to-rest quintic over `dq_span` = q1 − q0 whose peak
 /// velocity stays within `dq_max` (one joint reaches it exactly).
 pub fn velocity_limited_duration(dq_span: &JointVec, dq_max: &JointVec) -> f64 {
     (0..N_JOINTS).map(|i| REST_TO_REST_PEAK_VELOCITY * dq_span[i].abs() / dq_max[i]).fold(0.0, f64::max)
 }
 
-/// Shortest duration [s] of a rest-to-rest quintic over `dq_span` whose peak acceleration
+/// Shortest duration \[s\] of a rest-to-rest quintic over `dq_span` whose peak acceleration
 /// stays within `ddq_max` (one joint reaches it exactly).
 pub fn acceleration_limited_duration(dq_span: &JointVec, ddq_max: &JointVec) -> f64 {
     (0..N_JOINTS).map(|i| (REST_TO_REST_PEAK_ACCELERATION * dq_span[i].abs() / ddq_max[i]).sqrt()).fold(0.0, f64::max)

@@ -13,9 +13,9 @@ use crate::robot::{capsule_segments, forward_kinematics, inverse_dynamics, RneaD
 /// A task: `waypoints[0]` is q_d,0, each following one is reached `segment_s` after the last.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {
-    /// q_d,0 and the waypoints [rad].
+    /// q_d,0 and the waypoints \[rad\].
     pub waypoints: Vec<JointVec>,
-    /// Duration of each segment t_wp [s].
+    /// Duration of each segment t_wp \[s\].
     pub segment_s: f64,
 }
 
@@ -38,7 +38,7 @@ pub struct TaskSpec {
     /// Waypoints after q_d,0 (the paper: 5).
     #[serde(default = "default_waypoints")]
     pub waypoints: usize,
-    /// t_wp [s] (the paper: 2 s).
+    /// t_wp \[s\] (the paper: 2 s).
     #[serde(default = "default_segment")]
     pub segment_time_s: f64,
     /// Samples per segment for the torque, self-collision and table checks.
@@ -50,7 +50,7 @@ pub struct TaskSpec {
     /// Resampling attempts per waypoint before the task is declared impossible.
     #[serde(default = "default_attempts")]
     pub max_attempts: usize,
-    /// Explicit configurations (q_d,0 first), instead of random ones [rad].
+    /// Explicit configurations (q_d,0 first), instead of random ones \[rad\].
     #[serde(default)]
     pub explicit_rad: Option<Vec<[f64; N_JOINTS]>>,
 }

@@ -37,7 +37,7 @@ fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
 /// Zones for a stop of fixed duration.
 #[derive(Debug, Clone)]
 pub struct FixedTime {
-    /// t_s [s]; None: t_s,wc.
+    /// t_s \[s\]; None: t_s,wc.
     pub stop_time_s: Option<f64>,
     /// Directed stop distance (eq. 9).
     pub directed: bool,

@@ -61,7 +61,7 @@ pub struct IsoStatic {
 }
 
 impl IsoStatic {
-    /// The static radius [m] for `model` and `params`.
+    /// The static radius \[m\] for `model` and `params`.
     pub fn radius(&self, model: &RobotModel, params: &SupervisorParams) -> f64 {
         let r_v = model.capsules.iter().map(|c| c.radius).fold(0.0, f64::max);
         let horizon = params.reaction_time_s + params.stop_time_worst_case_s;

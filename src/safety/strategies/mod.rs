@@ -22,9 +22,9 @@ pub mod tentative;
 /// What a strategy decides at one supervisor tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
-    /// Stop time t_s of the stop that would be engaged at t0 + t_r [s].
+    /// Stop time t_s of the stop that would be engaged at t0 + t_r \[s\].
     pub stop_time_s: f64,
-    /// Safety-zone radii r_SZ,k of the four capsules [m].
+    /// Safety-zone radii r_SZ,k of the four capsules \[m\].
     pub radii_m: CapsuleValues,
     /// Whether a stop meeting eq. (7) was found (false: the worst-case fallback).
     pub feasible: bool,

@@ -79,7 +79,7 @@ pub struct Optimal {
     pub w0: f64,
     /// Weight of |t_s − t_s,prev|.
     pub w1: f64,
-    /// Bisection tolerance [s].
+    /// Bisection tolerance \[s\].
     pub tolerance_s: f64,
     /// Bracketing grid size.
     pub bracket_points: usize,

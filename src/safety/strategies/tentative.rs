@@ -1,4 +1,4 @@
-//! Approach (2), after the paper's ref. [22]: the first feasible of n linearly spaced
+//! Approach (2), after the paper's ref. \[22\]: the first feasible of n linearly spaced
 //! candidate stop times t_s,wc·j/n, j = 1..n; undirected zones.
 
 use serde::Deserialize;
