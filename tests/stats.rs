@@ -33,6 +33,13 @@ fn summary_matches_a_hand_computed_example() {
 }
 
 #[test]
+fn a_constant_sample_has_exactly_that_mean_and_no_spread() {
+    let r = 0.085 + (2.0 + 1.7) * (0.005 + 0.4);
+    let s = summarize(&vec![r; 100]).unwrap();
+    assert_eq!((s.mean, s.std, s.min, s.max), (r, 0.0, r, r));
+}
+
+#[test]
 fn quartiles_follow_linear_interpolation() {
     let sorted = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 100.0];
     assert_eq!(quantile_sorted(&sorted, 0.25), 3.25);

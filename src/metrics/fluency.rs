@@ -36,13 +36,17 @@ pub struct RunMetrics {
     pub min_sep_moving_m: Option<f64>,
 }
 
-fn rms(values: impl Iterator<Item = f64>) -> Option<f64> {
+/// Root mean square, scaled by the largest magnitude so that a constant sample returns exactly
+/// that constant (sqrt(mean(x²)) alone rounds it in the last digit).
+fn rms(values: impl Iterator<Item = f64> + Clone) -> Option<f64> {
+    let scale = values.clone().fold(0.0, |m: f64, v| m.max(v.abs()));
     let (mut sum, mut n) = (0.0, 0usize);
     for v in values {
-        sum += v * v;
+        let r = if scale > 0.0 { v / scale } else { 0.0 };
+        sum += r * r;
         n += 1;
     }
-    (n > 0).then(|| (sum / n as f64).sqrt())
+    (n > 0).then(|| scale * (sum / n as f64).sqrt())
 }
 
 /// Computes the metrics of a run from its trace; the human and the clearances are re-evaluated
@@ -84,5 +88,20 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel) -> Run
         rsz_rms_m: std::array::from_fn(|k| rms(decisions.iter().map(|d| d.radii_m[k]))),
         tau_stop_max_nm: tau_stop,
         min_sep_moving_m: min_sep,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rms;
+
+    #[test]
+    fn rms_of_a_constant_is_that_constant_exactly() {
+        let r = 0.085 + (2.0 + 1.7) * (0.005 + 0.4);
+        let values = vec![r; 4321];
+        assert_eq!(rms(values.iter().copied()), Some(r));
+        assert_eq!(rms([3.0, 4.0].into_iter()), Some(12.5f64.sqrt()));
+        assert_eq!(rms([0.0, 0.0].into_iter()), Some(0.0));
+        assert_eq!(rms(std::iter::empty()), None);
     }
 }

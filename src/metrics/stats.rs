@@ -21,7 +21,10 @@ pub fn summarize(values: &[f64]) -> Option<Summary> {
     if n == 0 {
         return None;
     }
-    let mean = values.iter().sum::<f64>() / n as f64;
+    // Summing deviations from the first value keeps a constant sample's mean exact and loses
+    // less to cancellation than a plain sum.
+    let shift = values[0];
+    let mean = shift + values.iter().map(|v| v - shift).sum::<f64>() / n as f64;
     let std =
         if n > 1 { (values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64).sqrt() } else { 0.0 };
     let min = values.iter().copied().fold(f64::INFINITY, f64::min);
