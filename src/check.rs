@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{parse_toml, Error, Result};
 use crate::experiment::outputs::approach_order;
 use crate::io::write_atomic;
-use crate::report::csv::{read_runs, RunRow};
+use crate::report::csv::{read_runs, RunRow, METRIC_COLUMNS};
 use crate::report::table::{summarize_runs, SummaryRow};
 
 /// Which way a metric may move without failing.
@@ -124,15 +124,11 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
     })?;
     let b: Baseline = parse_toml(path, &text)?;
     for (i, m) in b.metric.iter().enumerate() {
-        if !crate::report::csv::METRIC_COLUMNS.contains(&m.metric.as_str()) {
+        if !METRIC_COLUMNS.contains(&m.metric.as_str()) {
             return Err(Error::invalid(
                 path,
                 format!("metric[{i}].metric"),
-                format!(
-                    "{:?} is not a runs.csv column; allowed: {}",
-                    m.metric,
-                    crate::report::csv::METRIC_COLUMNS.join(", ")
-                ),
+                format!("{:?} is not a runs.csv column; allowed: {}", m.metric, METRIC_COLUMNS.join(", ")),
             ));
         }
         for (key, v) in [("mean", m.mean), ("abs_tol", m.abs_tol), ("rel_tol", m.rel_tol)] {
@@ -275,19 +271,11 @@ fn default_direction(metric: &str) -> Direction {
     }
 }
 
-/// The metrics a fresh baseline checks (the fluency metrics and zone sizes of Table 2).
-pub const BASELINE_METRICS: [&str; 10] = [
-    "t_time_s",
-    "r_idle_pct",
-    "c_act_ws_pct",
-    "r_stops",
-    "ts_rms_s",
-    "rsz_rms_m_1",
-    "rsz_rms_m_2",
-    "rsz_rms_m_3",
-    "rsz_rms_m_4",
-    "min_sep_moving_m",
-];
+/// The metrics a fresh baseline checks: every runs.csv metric but the per-joint stop torques
+/// (the fluency metrics, stop time, zone radii and clearance of Table 2).
+pub fn baseline_metrics() -> impl Iterator<Item = &'static str> {
+    METRIC_COLUMNS.iter().copied().filter(|m| !m.starts_with("tau_stop_max"))
+}
 
 /// A baseline with the values of `rows`, keeping the tolerances, directions, orderings and rules
 /// of `previous` where it has them (defaults: 2 % relative, 1e-3 absolute).
@@ -296,7 +284,7 @@ pub fn refreshed_baseline(rows: &[RunRow], previous: Option<&Baseline>) -> Basel
     let summary = summarize_runs(rows, &order);
     let mut metric = Vec::new();
     for a in &order {
-        for m in BASELINE_METRICS {
+        for m in baseline_metrics() {
             let Some(s) = stats(&summary, a, m) else { continue };
             let old = previous.and_then(|p| p.metric.iter().find(|c| &c.approach == a && c.metric == m));
             metric.push(MetricCheck {
