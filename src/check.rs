@@ -117,11 +117,7 @@ pub struct Verdict {
 
 /// Loads a baseline file.
 pub fn read_baseline(path: &Path) -> Result<Baseline> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        file: path.into(),
-        action: "cannot read",
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))?;
     let b: Baseline = parse_toml(path, &text)?;
     for (i, m) in b.metric.iter().enumerate() {
         if !METRIC_COLUMNS.contains(&m.metric.as_str()) {
@@ -318,11 +314,7 @@ pub fn check_command(dir: &Path, baseline_path: &Path, write: bool) -> Result<bo
             toml::to_string(&b).expect("a baseline serialises")
         );
         if let Some(parent) = baseline_path.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| Error::Io {
-                file: parent.into(),
-                action: "cannot create folder",
-                source,
-            })?;
+            std::fs::create_dir_all(parent).map_err(Error::io(parent, "cannot create folder"))?;
         }
         write_atomic(baseline_path, text.as_bytes())?;
         println!("wrote {} ({} metric checks)", baseline_path.display(), b.metric.len());

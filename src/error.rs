@@ -41,6 +41,11 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// A `map_err` adapter for I/O on `file`: `.map_err(Error::io(path, "cannot read"))`.
+    pub fn io<'a>(file: &'a std::path::Path, action: &'static str) -> impl FnOnce(std::io::Error) -> Error + 'a {
+        move |source| Error::Io { file: file.to_path_buf(), action, source }
+    }
+
     /// Shorthand for [`Error::Invalid`].
     pub fn invalid(file: impl Into<PathBuf>, key: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid { file: file.into(), key: key.into(), message: message.into() }

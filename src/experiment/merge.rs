@@ -5,22 +5,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::outputs::write_reports;
-use super::runner::{MANIFEST, PARTIAL, RUNS};
+use super::runner::{same_plan, MANIFEST, PARTIAL, RUNS};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use crate::report::csv::{read_runs, runs_text, RunRow};
 
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io {
-        file: path.to_path_buf(),
-        action: "cannot read",
-        source,
-    })
-}
-
-/// The manifest without provenance (which may differ between shard processes).
-fn body(text: &str) -> &str {
-    text.split_once("[experiment]").map_or(text, |(_, b)| b)
+    std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))
 }
 
 /// Merges `shards` into `out`; returns the merged rows.
@@ -29,7 +20,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>>
     let mut rows = Vec::new();
     for dir in shards {
         let manifest = read(&dir.join(MANIFEST))?;
-        if body(&manifest) != body(&first) {
+        if !same_plan(&manifest, &first) {
             return Err(Error::invalid(
                 dir.join(MANIFEST),
                 "experiment",
@@ -94,11 +85,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>>
             "already holds results; allowed: a new folder or --force".to_string(),
         ));
     }
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
-        file: out.to_path_buf(),
-        action: "cannot create folder",
-        source,
-    })?;
+    std::fs::create_dir_all(out).map_err(Error::io(out, "cannot create folder"))?;
     write_atomic(&out.join(MANIFEST), first.as_bytes())?;
     write_atomic(&out.join(RUNS), runs_text(&mut rows, &approaches).as_bytes())?;
     let name = exp["experiment"]["name"].as_str().unwrap_or("merged").to_string();

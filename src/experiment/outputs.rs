@@ -25,11 +25,7 @@ pub fn approach_order(rows: &[RunRow]) -> Vec<String> {
 /// Torque limits recorded in a folder's manifest.
 fn manifest_tau_max(dir: &Path) -> Result<[f64; 7]> {
     let path = dir.join(MANIFEST);
-    let text = std::fs::read_to_string(&path).map_err(|source| Error::Io {
-        file: path.clone(),
-        action: "cannot read",
-        source,
-    })?;
+    let text = std::fs::read_to_string(&path).map_err(Error::io(&path, "cannot read"))?;
     let value: toml::Value =
         toml::from_str(&text).map_err(|e| Error::Parse { file: path.clone(), message: e.to_string() })?;
     let limits =

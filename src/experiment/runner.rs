@@ -4,7 +4,7 @@
 
 use std::collections::HashSet;
 use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -91,13 +91,11 @@ pub fn pairs(plan: &Plan, shard: Option<(usize, usize)>) -> Vec<(usize, usize)> 
         .collect()
 }
 
-fn manifest_body(text: &str) -> String {
-    // Provenance (git revision, file path) may differ between sessions of one batch.
-    text.split_once("[experiment]").map_or(text.to_string(), |(_, rest)| rest.to_string())
-}
-
-fn io_err<'a>(file: &'a Path, action: &'static str) -> impl FnOnce(std::io::Error) -> Error + 'a {
-    move |source| Error::Io { file: file.to_path_buf(), action, source }
+/// Whether two manifests describe the same plan: everything but the provenance (git revision,
+/// file path), which may differ between the sessions or shards of one batch.
+pub fn same_plan(a: &str, b: &str) -> bool {
+    let body = |t: &str| t.split_once("[experiment]").map_or(t.to_string(), |(_, rest)| rest.to_string());
+    body(a) == body(b)
 }
 
 /// Prepares `out`: refuses to overwrite without `force`; with `resume` checks that the folder
@@ -106,8 +104,9 @@ fn prepare(plan: &Plan, opts: &RunOptions, manifest: &str) -> Result<Vec<RunRow>
     let out = &opts.out;
     let existing = [RUNS, PARTIAL, MANIFEST].iter().any(|f| out.join(f).exists());
     if existing && opts.resume {
-        let found = std::fs::read_to_string(out.join(MANIFEST)).map_err(io_err(&out.join(MANIFEST), "cannot read"))?;
-        if manifest_body(&found) != manifest_body(manifest) {
+        let found =
+            std::fs::read_to_string(out.join(MANIFEST)).map_err(Error::io(&out.join(MANIFEST), "cannot read"))?;
+        if !same_plan(&found, manifest) {
             return Err(Error::invalid(
                 out.join(MANIFEST),
                 "experiment",
@@ -134,7 +133,7 @@ fn prepare(plan: &Plan, opts: &RunOptions, manifest: &str) -> Result<Vec<RunRow>
                 .to_string(),
         ));
     }
-    std::fs::create_dir_all(out).map_err(io_err(out, "cannot create folder"))?;
+    std::fs::create_dir_all(out).map_err(Error::io(out, "cannot create folder"))?;
     for f in [RUNS, PARTIAL] {
         let _ = std::fs::remove_file(out.join(f));
     }
@@ -160,9 +159,11 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
         text.push_str(&r.to_line());
         text.push('\n');
     }
-    std::fs::write(&partial_path, text).map_err(io_err(&partial_path, "cannot write"))?;
-    let file =
-        std::fs::OpenOptions::new().append(true).open(&partial_path).map_err(io_err(&partial_path, "cannot open"))?;
+    std::fs::write(&partial_path, text).map_err(Error::io(&partial_path, "cannot write"))?;
+    let file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&partial_path)
+        .map_err(Error::io(&partial_path, "cannot open"))?;
     let sink = Mutex::new(file);
     let progress = Progress::new(todo.len());
 
@@ -194,7 +195,7 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
                     let mut f = sink.lock().expect("no writer panics while holding the lock");
                     writeln!(f, "{}", row.to_line())
                         .and_then(|_| f.flush())
-                        .map_err(io_err(&partial_path, "cannot append"))?;
+                        .map_err(Error::io(&partial_path, "cannot append"))?;
                 }
                 progress.tick(&format!("sim {sim} approach {}", approach.name));
                 Ok((row, timing))
@@ -212,7 +213,7 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
     let order: Vec<String> = plan.approaches.iter().map(|a| a.name.clone()).collect();
     let text = runs_text(&mut rows, &order);
     write_atomic(&opts.out.join(RUNS), text.as_bytes())?;
-    std::fs::remove_file(&partial_path).map_err(io_err(&partial_path, "cannot remove"))?;
+    std::fs::remove_file(&partial_path).map_err(Error::io(&partial_path, "cannot remove"))?;
     Ok(Outcome { rows, timing, wall_s: start.elapsed().as_secs_f64() })
 }
 

@@ -27,7 +27,7 @@ pub struct SbatchOptions {
 }
 
 fn absolute(p: &Path) -> Result<PathBuf> {
-    std::path::absolute(p).map_err(|source| Error::Io { file: p.to_path_buf(), action: "cannot resolve path", source })
+    std::path::absolute(p).map_err(Error::io(&p, "cannot resolve path"))
 }
 
 fn quote(p: &Path) -> String {
@@ -46,22 +46,10 @@ pub fn write_scripts(o: &SbatchOptions) -> Result<(PathBuf, PathBuf)> {
     }
     let out = absolute(&o.out)?;
     let dir = out.join("slurm");
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
-        file: dir.clone(),
-        action: "cannot create folder",
-        source,
-    })?;
-    let exe = std::env::current_exe().map_err(|source| Error::Io {
-        file: "safezones".into(),
-        action: "cannot locate the binary",
-        source,
-    })?;
+    std::fs::create_dir_all(&dir).map_err(Error::io(&dir, "cannot create folder"))?;
+    let exe = std::env::current_exe().map_err(Error::io(Path::new("safezones"), "cannot locate the binary"))?;
     let experiment = absolute(&o.experiment)?;
-    let cwd = std::env::current_dir().map_err(|source| Error::Io {
-        file: ".".into(),
-        action: "cannot read the working folder",
-        source,
-    })?;
+    let cwd = std::env::current_dir().map_err(Error::io(Path::new("."), "cannot read the working folder"))?;
     let partition = o.partition.as_ref().map_or(String::new(), |p| format!("#SBATCH --partition={p}\n"));
     let shard_dir = |k: &str| out.join("shards").join(format!("shard-{k}"));
     let array = format!(

@@ -112,11 +112,7 @@ pub fn parse_line(line: &str) -> Option<RunRow> {
 /// Reads a runs file. With `tolerate_torn_tail`, a malformed last line (a write cut short) is
 /// dropped; anywhere else a malformed line is an error naming the line.
 pub fn read_runs(path: &Path, tolerate_torn_tail: bool) -> Result<Vec<RunRow>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        file: path.into(),
-        action: "cannot read",
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))?;
     let mut lines = text.lines();
     match lines.next() {
         Some(h) if h == runs_header() => {}

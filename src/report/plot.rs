@@ -30,23 +30,19 @@ pub fn write_png(
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> std::result::Result<(), String>,
 ) -> Result<()> {
     init_fonts();
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}.png", std::process::id()));
+    // The image encoder picks the format from the extension, so the temporary name ends in .png.
+    let tmp = crate::io::temporary_sibling(path, ".png");
     let result = (|| {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         draw(&root)?;
         root.present().map_err(|e| e.to_string())
     })();
-    let fail = |message: String| {
+    result.map_err(|message| {
         let _ = std::fs::remove_file(&tmp);
-        Error::Io { file: path.to_path_buf(), action: "cannot draw plot", source: std::io::Error::other(message) }
-    };
-    result.map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::Io { file: path.to_path_buf(), action: "cannot rename into place", source }
-    })
+        Error::io(path, "cannot draw plot")(std::io::Error::other(message))
+    })?;
+    crate::io::rename_into_place(&tmp, path)
 }
 
 /// Outline of a capsule projected on a plane: the stadium around the segment (a, b) with

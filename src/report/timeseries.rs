@@ -227,11 +227,7 @@ pub fn draw_frames(trace: &Trace, robot: &RobotModel, human: &HumanModel, times:
 
 /// Writes `trace.csv`, `fig7.png`, `fig8.png` and `frames.png` of one run into `dir`.
 pub fn write_trace(dir: &Path, trace: &Trace, robot: &RobotModel, human: &HumanModel) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| crate::Error::Io {
-        file: dir.to_path_buf(),
-        action: "cannot create folder",
-        source,
-    })?;
+    std::fs::create_dir_all(dir).map_err(crate::Error::io(dir, "cannot create folder"))?;
     write_atomic(&dir.join("trace.csv"), trace_csv(trace, human).as_bytes())?;
     draw_fig7(trace, &dir.join("fig7.png"))?;
     draw_fig8(trace, human, &dir.join("fig8.png"))?;
