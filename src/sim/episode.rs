@@ -1,8 +1,8 @@
-//! One complete simulation (SPEC §8–9): plant and controller at dt, the human updated every
-//! step, the supervisor every t_r, until the last waypoint is reached or the timeout.
+//! One complete simulation (SPEC §8–9): plant and controller at dt, the supervisor (and the
+//! human it sees) every t_r, until the last waypoint is reached or the timeout.
 //!
-//! The loop body reads like the paper's Fig. 5: update human → supervisor tick (every t_r) →
-//! reference → controller → record → plant step.
+//! The loop body reads like the paper's Fig. 5: supervisor tick with the human posed now
+//! (every t_r) → reference → controller → record → plant step.
 
 use serde::Serialize;
 
@@ -101,14 +101,16 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
     let ticks_every = (setup.supervisor.reaction_time_s / dt).round().max(1.0) as usize;
     let steps_max = (setup.timeout_s / dt).ceil() as usize;
     plant.reset(&task.waypoints[0], &JointVec::zeros());
+    // Room for a typical run (the nominal task is 10 s) without reserving the whole timeout.
+    let cap = steps_max.min(40_000);
     let mut trace = Trace {
         dt,
-        t: Vec::with_capacity(steps_max.min(40_000)),
-        q: Vec::with_capacity(steps_max.min(40_000)),
-        dq: Vec::with_capacity(steps_max.min(40_000)),
-        tau_cmd: Vec::with_capacity(steps_max.min(40_000)),
-        q_d: Vec::with_capacity(steps_max.min(40_000)),
-        mode: Vec::with_capacity(steps_max.min(40_000)),
+        t: Vec::with_capacity(cap),
+        q: Vec::with_capacity(cap),
+        dq: Vec::with_capacity(cap),
+        tau_cmd: Vec::with_capacity(cap),
+        q_d: Vec::with_capacity(cap),
+        mode: Vec::with_capacity(cap),
         ticks: Vec::new(),
         stops: Vec::new(),
         t_time: None,
@@ -120,7 +122,6 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
     };
     for k in 0..=steps_max {
         let t = k as f64 * dt;
-        let human = setup.human.state_at(t);
         let (q, dq) = plant.state();
         if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) {
             trace.status = RunStatus::Diverged;
@@ -128,6 +129,9 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             break;
         }
         if k % ticks_every == 0 {
+            // The human is kinematic: only the supervisor looks at him during the run (metrics
+            // re-evaluate him from the trace), so he is posed at its ticks only.
+            let human = setup.human.state_at(t);
             let record = supervisor.tick(model, strategy, t, &q, &human);
             trace.ticks.push(record);
         }
