@@ -47,19 +47,46 @@ fn max_speed(v: &(Vec3, Vec3)) -> f64 {
     v.0.norm().max(v.1.norm())
 }
 
-fn trapezoid(values: &[CapsuleValues], dt: f64) -> CapsuleValues {
-    let n = values.len();
-    std::array::from_fn(|k| {
-        let inner: f64 = values[1..n - 1].iter().map(|v| v[k]).sum();
-        dt * (inner + 0.5 * (values[0][k] + values[n - 1][k]))
-    })
+/// Trapezoidal integral of per-capsule values sampled every `dt`, accumulated one sample at a
+/// time (no buffer): dt·(v_1 + … + v_{n−2} + (v_0 + v_{n−1})/2).
+struct Trapezoid {
+    first: Option<CapsuleValues>,
+    pending: Option<CapsuleValues>,
+    inner: CapsuleValues,
+}
+
+impl Trapezoid {
+    fn new() -> Self {
+        Trapezoid { first: None, pending: None, inner: [0.0; N_ROBOT_CAPSULES] }
+    }
+
+    fn push(&mut self, v: CapsuleValues) {
+        if self.first.is_none() {
+            self.first = Some(v);
+            return;
+        }
+        if let Some(p) = self.pending.replace(v) {
+            for k in 0..N_ROBOT_CAPSULES {
+                self.inner[k] += p[k];
+            }
+        }
+    }
+
+    fn integral(&self, dt: f64) -> CapsuleValues {
+        let first = self.first.unwrap_or([0.0; N_ROBOT_CAPSULES]);
+        let last = self.pending.unwrap_or(first);
+        std::array::from_fn(|k| dt * (self.inner[k] + 0.5 * (first[k] + last[k])))
+    }
 }
 
 /// S_r,k (eq. 2): distance travelled by each capsule's end caps during the reaction time,
 /// the trapezoidal integral of their speed over the states at t0, t0 + t_r/2, t0 + t_r.
 pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f64) -> CapsuleValues {
-    let speeds: [CapsuleValues; 3] = reaction.map(|s| end_caps(model, &s.q, &s.dq).velocities.map(|v| max_speed(&v)));
-    trapezoid(&speeds, t_r / 2.0)
+    let mut integral = Trapezoid::new();
+    for s in reaction {
+        integral.push(end_caps(model, &s.q, &s.dq).velocities.map(|v| max_speed(&v)));
+    }
+    integral.integral(t_r / 2.0)
 }
 
 /// Unit vector from the human's closest point to the robot capsule's closest point, over the
@@ -92,20 +119,14 @@ pub fn stop_distances(
     directed: Option<(&HumanState, &SupervisorParams)>,
 ) -> CapsuleValues {
     let dt = stop.duration() / (samples - 1) as f64;
-    let mut speeds = [[0.0; N_ROBOT_CAPSULES]; 64];
-    let mut heap = Vec::new();
-    let speeds: &mut [CapsuleValues] = if samples <= 64 {
-        &mut speeds[..samples]
-    } else {
-        heap.resize(samples, [0.0; N_ROBOT_CAPSULES]);
-        &mut heap
-    };
+    let mut integral = Trapezoid::new();
     let human_segments = directed.map(|(h, _)| h.segments());
     let mut shift = [Vec3::zeros(); N_ROBOT_CAPSULES];
     let mut fixed: [Option<Vec3>; N_ROBOT_CAPSULES] = [None; N_ROBOT_CAPSULES];
-    for (j, speed) in speeds.iter_mut().enumerate() {
+    for j in 0..samples {
         let s = stop.eval(dt * j as f64);
         let caps = end_caps(model, &s.q, &s.dq);
+        let mut speed = [0.0; N_ROBOT_CAPSULES];
         for k in 0..N_ROBOT_CAPSULES {
             let v = &caps.velocities[k];
             speed[k] = match (directed, &human_segments) {
@@ -138,8 +159,9 @@ pub fn stop_distances(
                 _ => max_speed(v),
             };
         }
+        integral.push(speed);
     }
-    trapezoid(speeds, dt)
+    integral.integral(dt)
 }
 
 /// Radii r_SZ,k = r_v,k + S_h + S_r,k + S_s,k + ξ (eq. 1, 4, 5).
