@@ -358,7 +358,8 @@ fn run_command(
     let threads_used = threads.unwrap_or_else(rayon::current_num_threads);
     let opts = RunOptions { out: out.clone(), threads, shard, resume, force };
     let outcome = run_plan(&plan, &opts)?;
-    let timing = write_timing(&out, &outcome.timing, outcome.wall_s, threads_used)?;
+    let order: Vec<String> = plan.approaches.iter().map(|a| a.name.clone()).collect();
+    let timing = write_timing(&out, &outcome.timing, &order, outcome.wall_s, threads_used)?;
     if shard.is_none() {
         write_reports(&out, &format!("{}: Table 2", plan.spec.experiment.name))?;
     }

@@ -59,20 +59,17 @@ fn percentile(sorted: &[u32], p: f64) -> f64 {
 
 /// `timing.csv`: per approach and in total, simulated seconds per wall second and the wall time
 /// of one supervisor decision (p50, p99, max) \[µs\]. Machine-dependent, so never in `runs.csv`.
-pub fn write_timing(dir: &Path, timing: &[RunTiming], wall_s: f64, threads: usize) -> Result<String> {
+/// Rows follow `order` (the experiment's approaches); approaches without runs in this batch
+/// (all resumed, or another shard's) are left out.
+pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: f64, threads: usize) -> Result<String> {
     let mut text = String::from(
         "approach,strategy,runs,simulated_s,run_wall_s,sim_s_per_wall_s,tick_p50_us,tick_p99_us,tick_max_us\n",
     );
-    let order: Vec<String> = timing.iter().fold(Vec::new(), |mut o, t| {
-        if !o.contains(&t.approach) {
-            o.push(t.approach.clone());
-        }
-        o
-    });
-    let mut sorted_order = order.clone();
-    sorted_order.sort();
-    for a in &sorted_order {
+    for a in order {
         let runs: Vec<&RunTiming> = timing.iter().filter(|t| &t.approach == a).collect();
+        if runs.is_empty() {
+            continue;
+        }
         let sim: f64 = runs.iter().map(|t| t.simulated_s).sum();
         let wall: f64 = runs.iter().map(|t| t.wall_s).sum();
         let mut ns: Vec<u32> = runs.iter().flat_map(|t| t.decisions_ns.iter().copied()).collect();
