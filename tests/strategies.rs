@@ -83,6 +83,7 @@ fn optimal_with_a_heavy_smoothness_weight_stays_at_the_previous_stop_time() {
     let params = SupervisorParams::default();
     let sticky = Optimal { w0: 1.0, w1: 2.0, ..Optimal::default() };
     let states = sample_states(5, 10);
+    let mut sticking = 0;
     for reaction in &states {
         let smallest = with_ctx(reaction, 0.0, &params, |ctx| Optimal::default().minimise(ctx, 0.4));
         let Some(smallest) = smallest else { continue };
@@ -91,9 +92,11 @@ fn optimal_with_a_heavy_smoothness_weight_stays_at_the_previous_stop_time() {
         let chosen = with_ctx(reaction, 0.0, &params, |ctx| sticky.minimise(ctx, prev)).unwrap();
         if feasible_prev {
             assert!((chosen - prev).abs() < 1e-12, "chose {chosen}, t_prev {prev} is feasible");
+            sticking += 1;
         }
         assert!(chosen >= smallest - 1e-4);
     }
+    assert!(sticking >= 25, "only {sticking} of {} states had a feasible t_s,prev to stick to", states.len());
 }
 
 #[test]
