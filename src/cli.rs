@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use clap::{Parser, Subcommand};
 
 use crate::error::{Error, Result};
-use crate::experiment::outputs::{write_reports, write_timing};
+use crate::experiment::outputs::{write_reports, write_sweep_reports, write_timing};
+use crate::experiment::runner::run_sweep;
+use crate::experiment::sweep::{Experiment, Sweep};
 use crate::experiment::{run_plan, Plan, RunOptions};
 use crate::math::{JointVec, N_JOINTS};
 use crate::robot::{forward_kinematics, friction_torque, gravity_vector, inverse_dynamics, RneaData, RobotModel};
@@ -29,7 +31,8 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run every (simulation, approach) pair of an experiment and write runs.csv, summary.csv,
-    /// table2.md, fig10.png, fig11.png, timing.csv and manifest.toml.
+    /// table2.md, fig10.png, fig11.png, timing.csv and manifest.toml; for a sweep, every point
+    /// into points/K/ and sweep.csv with its figures at the top.
     Run {
         /// Experiment file (TOML).
         experiment: PathBuf,
@@ -52,7 +55,8 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Regenerate summary.csv, table2.md and the plots of a results folder from its runs.csv.
+    /// Regenerate summary.csv, table2.md and the plots of a results folder from its runs.csv
+    /// (for a sweep: every point's summary, sweep.csv and the sweep figures).
     Report {
         /// Results folder.
         dir: PathBuf,
@@ -80,7 +84,11 @@ pub enum Command {
         /// Approach name (as in the experiment file).
         #[arg(long)]
         approach: String,
-        /// Output folder [default: results/NAME/trace-simI-APPROACH].
+        /// Sweep point (for an experiment file with a [sweep]).
+        #[arg(long)]
+        point: Option<usize>,
+        /// Output folder [default: results/NAME/trace-simI-APPROACH, or
+        /// results/NAME/points/K/trace-simI-APPROACH for a sweep point].
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -121,7 +129,7 @@ pub enum Command {
     },
     /// List the registered stopping strategies and their parameters.
     Strategies,
-    /// Check an experiment file and print the resolved plan.
+    /// Check an experiment file and print the resolved plan (for a sweep: its grid).
     Validate {
         /// Experiment file (TOML).
         experiment: PathBuf,
@@ -169,14 +177,15 @@ fn run_other(cli: Cli) -> Result<()> {
         }
         Command::Report { dir } => report_command(&dir),
         Command::Merge { shards, out, force } => {
-            let rows = crate::experiment::merge::merge(&shards, &out, force)?;
-            println!("merged {} runs from {} shards into {}", rows.len(), shards.len(), out.display());
+            let runs = crate::experiment::merge::merge(&shards, &out, force)?;
+            println!("merged {runs} runs from {} shards into {}", shards.len(), out.display());
             Ok(())
         }
-        Command::Trace { experiment, sim, approach, out } => trace_command(&experiment, sim, &approach, out),
+        Command::Trace { experiment, sim, approach, point, out } => {
+            trace_command(&experiment, sim, &approach, point, out)
+        }
         Command::Sbatch { experiment, shards, out, partition, time, cpus_per_task, submit } => {
-            let plan = Plan::load(&experiment)?;
-            let name = plan.spec.experiment.name.clone();
+            let name = Experiment::load(&experiment)?.name().to_string();
             let out = out.unwrap_or_else(|| Path::new("results").join(&name));
             let opts = crate::experiment::slurm::SbatchOptions {
                 experiment,
@@ -208,8 +217,10 @@ fn run_other(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Validate { experiment } => {
-            let plan = Plan::load(&experiment)?;
-            print!("{}", plan.manifest());
+            match Experiment::load(&experiment)? {
+                Experiment::Single(plan) => print!("{}", plan.manifest()),
+                Experiment::Sweep(sweep) => print!("{}", grid_text(&sweep)),
+            }
             eprintln!("{}: valid", experiment.display());
             Ok(())
         }
@@ -338,6 +349,48 @@ fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {
     }
 }
 
+/// Nominal simulated time of one run of `plan` (the task's segments, no stops) [s].
+fn nominal_run_s(plan: &Plan) -> f64 {
+    let t = &plan.spec.task;
+    let segments = t.explicit_rad.as_ref().map_or(t.waypoints, |w| w.len() - 1);
+    segments as f64 * t.segment_time_s
+}
+
+/// What `validate` prints for a sweep: its size and every point's values.
+fn grid_text(sweep: &Sweep) -> String {
+    let lens: Vec<String> = sweep.axes.iter().map(|a| format!("{} ({} values)", a.key, a.values.len())).collect();
+    let simulated: f64 = sweep
+        .points
+        .iter()
+        .map(|p| (p.plan.spec.experiment.simulations * p.plan.approaches.len()) as f64 * nominal_run_s(&p.plan))
+        .sum();
+    let first = &sweep.points[0].plan;
+    let mut text = format!(
+        "# sweep {}: {} points, {} {}\n# {} simulations × {} approaches per point = {} runs, at least {:.0} simulated s \
+         (nominal task time; stops lengthen runs)\n",
+        sweep.base.experiment.name,
+        sweep.points.len(),
+        match (sweep.zip, sweep.axes.len()) {
+            (_, 1) => "one axis,",
+            (true, _) => "zipped axes",
+            (false, _) => "the product of",
+        },
+        lens.join(if sweep.zip { ", " } else { " × " }),
+        first.spec.experiment.simulations,
+        first.approaches.len(),
+        sweep.runs(),
+        simulated
+    );
+    let keys: Vec<String> =
+        sweep.axes.iter().map(|a| crate::report::sweep::csv_cell(&toml::Value::String(a.key.clone()))).collect();
+    text.push_str(&format!("point,{}\n", keys.join(",")));
+    for p in &sweep.points {
+        let cells: Vec<String> = p.values.iter().map(crate::report::sweep::csv_cell).collect();
+        text.push_str(&format!("{},{}\n", p.index, cells.join(",")));
+    }
+    text
+}
+
 fn run_command(
     experiment: &Path,
     out: Option<PathBuf>,
@@ -347,39 +400,74 @@ fn run_command(
     resume: bool,
     force: bool,
 ) -> Result<()> {
-    let mut plan = Plan::load(experiment)?;
+    let mut loaded = Experiment::load(experiment)?;
     if let Some(n) = simulations {
         if !(1..=crate::experiment::plan::MAX_SIMULATIONS).contains(&n) {
             return Err(Error::invalid(experiment, "--simulations", format!("is {n}, allowed: 1..=1000000")));
         }
-        plan.spec.experiment.simulations = n;
+        match &mut loaded {
+            Experiment::Single(plan) => plan.spec.experiment.simulations = n,
+            Experiment::Sweep(sweep) => {
+                sweep.base.experiment.simulations = n;
+                for p in &mut sweep.points {
+                    p.plan.spec.experiment.simulations = n;
+                }
+            }
+        }
     }
-    let out = out.unwrap_or_else(|| Path::new("results").join(&plan.spec.experiment.name));
+    let name = loaded.name().to_string();
+    let out = out.unwrap_or_else(|| Path::new("results").join(&name));
     let threads_used = threads.unwrap_or_else(rayon::current_num_threads);
     let opts = RunOptions { out: out.clone(), threads, shard, resume, force };
-    let outcome = run_plan(&plan, &opts)?;
-    let order: Vec<String> = plan.approaches.iter().map(|a| a.name.clone()).collect();
-    let timing = write_timing(&out, &outcome.timing, &order, outcome.wall_s, threads_used)?;
+    let (timings, wall_s, order) = match &loaded {
+        Experiment::Single(plan) => {
+            let outcome = run_plan(plan, &opts)?;
+            (outcome.timing, outcome.wall_s, plan.approaches.iter().map(|a| a.name.clone()).collect::<Vec<_>>())
+        }
+        Experiment::Sweep(sweep) => {
+            let outcomes = run_sweep(sweep, &opts)?;
+            let wall_s = outcomes.first().map_or(0.0, |o| o.wall_s);
+            let order = sweep.points[0].plan.approaches.iter().map(|a| a.name.clone()).collect();
+            (outcomes.into_iter().flat_map(|o| o.timing).collect(), wall_s, order)
+        }
+    };
+    let timing = write_timing(&out, &timings, &order, wall_s, threads_used)?;
+    let mut written = Vec::new();
     if shard.is_none() {
-        write_reports(&out, &format!("{}: Table 2", plan.spec.experiment.name))?;
+        match &loaded {
+            Experiment::Single(_) => {
+                write_reports(&out, &format!("{name}: Table 2"))?;
+            }
+            Experiment::Sweep(_) => written = write_sweep_reports(&out)?,
+        }
     }
-    let runs = outcome.timing.len();
-    let simulated: f64 = outcome.timing.iter().map(|t| t.simulated_s).sum();
+    let simulated: f64 = timings.iter().map(|t| t.simulated_s).sum();
     eprintln!(
         "{} runs in {:.1} s wall on {threads_used} threads ({:.1} simulated s per wall s); results in {}",
-        runs,
-        outcome.wall_s,
-        simulated / outcome.wall_s.max(1e-9),
+        timings.len(),
+        wall_s,
+        simulated / wall_s.max(1e-9),
         out.display()
     );
     eprint!("{timing}");
-    if shard.is_none() {
-        println!("{}", std::fs::read_to_string(out.join("table2.md")).unwrap_or_default());
+    match &loaded {
+        Experiment::Single(_) if shard.is_none() => {
+            println!("{}", std::fs::read_to_string(out.join("table2.md")).unwrap_or_default())
+        }
+        Experiment::Sweep(sweep) if shard.is_none() => {
+            println!("sweep of {} points: points/K/ for each point, and", sweep.points.len());
+            for f in &written {
+                println!("  {}", f.display());
+            }
+        }
+        _ => {}
     }
-    let diverged: Vec<String> = outcome
-        .timing
+    let diverged: Vec<String> = timings
         .iter()
-        .filter_map(|t| t.diverged_at.map(|at| format!("sim {} approach {} at t = {at:.3} s", t.sim, t.approach)))
+        .filter_map(|t| {
+            let point = t.point.map_or(String::new(), |p| format!("point {p} "));
+            t.diverged_at.map(|at| format!("{point}sim {} approach {} at t = {at:.3} s", t.sim, t.approach))
+        })
         .collect();
     if !diverged.is_empty() {
         return Err(Error::invalid(
@@ -396,6 +484,12 @@ fn run_command(
 }
 
 fn report_command(dir: &Path) -> Result<()> {
+    if crate::experiment::outputs::read_grid(dir)?.is_some() {
+        for f in write_sweep_reports(dir)? {
+            println!("wrote {}", f.display());
+        }
+        return Ok(());
+    }
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     write_reports(dir, &format!("{name}: Table 2"))?;
     println!("{}", std::fs::read_to_string(dir.join("table2.md")).unwrap_or_default());
@@ -411,8 +505,39 @@ fn strategies_command() {
     }
 }
 
-fn trace_command(experiment: &Path, sim: usize, approach: &str, out: Option<PathBuf>) -> Result<()> {
-    let plan = Plan::load(experiment)?;
+fn trace_command(
+    experiment: &Path,
+    sim: usize,
+    approach: &str,
+    point: Option<usize>,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let plan = match (Experiment::load(experiment)?, point) {
+        (Experiment::Single(plan), None) => *plan,
+        (Experiment::Single(_), Some(_)) => {
+            return Err(Error::invalid(
+                experiment,
+                "--point",
+                "is given, but the file has no [sweep]; allowed: no --point",
+            ))
+        }
+        (Experiment::Sweep(sweep), k) => {
+            let n = sweep.points.len();
+            match k.filter(|k| *k < n) {
+                Some(k) => sweep.points.into_iter().nth(k).expect("k < n").plan,
+                None => {
+                    return Err(Error::invalid(
+                        experiment,
+                        "--point",
+                        format!(
+                            "{}; allowed: 0..{n} (`validate` lists the points)",
+                            k.map_or("is missing for a sweep".to_string(), |k| format!("is {k}"))
+                        ),
+                    ))
+                }
+            }
+        }
+    };
     let a = plan.approaches.iter().find(|a| a.name == approach).ok_or_else(|| {
         let names: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
         Error::invalid(
@@ -432,7 +557,12 @@ fn trace_command(experiment: &Path, sim: usize, approach: &str, out: Option<Path
     let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
     let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human);
     let out = out.unwrap_or_else(|| {
-        Path::new("results").join(&plan.spec.experiment.name).join(format!("trace-sim{sim}-{approach}"))
+        let base = Path::new("results").join(&plan.spec.experiment.name);
+        let base = match &plan.point {
+            Some(p) => crate::experiment::outputs::point_dir(&base, p.index),
+            None => base,
+        };
+        base.join(format!("trace-sim{sim}-{approach}"))
     });
     crate::report::timeseries::write_trace(&out, &trace, &plan.robot, &plan.human)?;
     println!(

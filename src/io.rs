@@ -27,3 +27,88 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })?;
     rename_into_place(&tmp, path)
 }
+
+/// Name of the lock file a run holds in its results folder.
+pub const LOCK: &str = ".safezones.lock";
+
+/// An exclusive advisory lock on a results folder (`flock` on `<dir>/.safezones.lock`), held
+/// while a run writes it. The kernel releases it when the holder exits, however it exits, so
+/// a killed run leaves no stale lock; the file records the holder's pid for the message and
+/// is removed when the lock is dropped.
+#[derive(Debug)]
+pub struct FolderLock {
+    file: std::fs::File,
+    path: PathBuf,
+}
+
+impl FolderLock {
+    /// Takes the lock of `dir` (creating the folder), or fails at once naming the holder.
+    pub fn acquire(dir: &Path) -> Result<FolderLock> {
+        std::fs::create_dir_all(dir).map_err(Error::io(dir, "cannot create folder"))?;
+        let path = dir.join(LOCK);
+        loop {
+            let file = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .map_err(Error::io(&path, "cannot open"))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    let holder = holder.trim();
+                    return Err(Error::invalid(
+                        &path,
+                        "--out",
+                        format!(
+                            "the folder is locked by a run that is still writing it ({}); allowed: wait for it to \
+                             finish, or another --out",
+                            if holder.is_empty() { "holder unknown".to_string() } else { holder.to_string() }
+                        ),
+                    ));
+                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, "cannot lock")(e)),
+            }
+            // A holder that was finishing may have removed the file between our open and our
+            // lock: then we hold a lock on a file no one else can find, so take the new one.
+            if same_file(&file, &path) {
+                let mut lock = FolderLock { file, path };
+                lock.record_holder()?;
+                return Ok(lock);
+            }
+        }
+    }
+
+    fn record_holder(&mut self) -> Result<()> {
+        use std::io::{Seek, Write};
+        let text = format!("pid {}", std::process::id());
+        self.file
+            .set_len(0)
+            .and_then(|_| self.file.seek(std::io::SeekFrom::Start(0)))
+            .and_then(|_| self.file.write_all(text.as_bytes()))
+            .map_err(Error::io(&self.path, "cannot write"))
+    }
+}
+
+#[cfg(unix)]
+fn same_file(file: &std::fs::File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(_file: &std::fs::File, path: &Path) -> bool {
+    path.exists()
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        // Removed while still held, so no one can lock the old file and find it gone later.
+        let _ = std::fs::remove_file(&self.path);
+    }
+}

@@ -1,7 +1,9 @@
-//! Statistics: summary.csv against a hand-computed example, box-plot statistics by property.
+//! Statistics: summary.csv against a hand-computed example, box-plot statistics by property,
+//! the bootstrap interval against an independent computation, and sweep.csv cells.
+mod common;
 
 use proptest::prelude::*;
-use safezones::metrics::stats::{box_stats, quantile_sorted, summarize};
+use safezones::metrics::stats::{box_stats, quantile_sorted, sample_stats, summarize, Bootstrap};
 use safezones::report::csv::{RunRow, METRIC_COLUMNS};
 use safezones::report::table::{summarize_runs, summary_text};
 
@@ -79,4 +81,100 @@ proptest! {
         let s = summarize(&values).unwrap();
         prop_assert!(s.min <= s.mean + 1e-9 && s.mean <= s.max + 1e-9 && s.std >= 0.0);
     }
+}
+
+/// The percentile bootstrap written out independently: SplitMix64 from `seed` (the tests' own
+/// copy), indices by multiply-shift, plain means, type-7 quantiles.
+fn bootstrap_by_hand(values: &[f64], resamples: usize, level: f64, seed: u64) -> (f64, f64) {
+    let n = values.len();
+    let mut rng = common::Rng(seed);
+    let mut means: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let sum: f64 = (0..n).map(|_| values[((rng.next_u64() as u128 * n as u128) >> 64) as usize]).sum();
+            sum / n as f64
+        })
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let h = (resamples - 1) as f64 * p;
+        let lo = h.floor() as usize;
+        means[lo] + (h - h.floor()) * (means[(lo + 1).min(resamples - 1)] - means[lo])
+    };
+    let tail = (1.0 - level) / 2.0;
+    (q(tail), q(1.0 - tail))
+}
+
+#[test]
+fn the_bootstrap_interval_is_reproducible_from_its_seed() {
+    let sample = [10.2, 11.7, 9.9, 14.1, 10.0, 12.5, 10.4, 18.3, 10.1, 11.0];
+    let mut b = Bootstrap::new(10_000, 0.95, 2022);
+    let (lo, hi) = b.mean_ci(&sample).unwrap();
+    let (lo_ref, hi_ref) = bootstrap_by_hand(&sample, 10_000, 0.95, 2022);
+    assert!((lo - lo_ref).abs() < 1e-12 && (hi - hi_ref).abs() < 1e-12, "({lo}, {hi}) vs ({lo_ref}, {hi_ref})");
+    let mean = sample.iter().sum::<f64>() / 10.0;
+    assert!(lo < mean && mean < hi);
+    // The normal-theory interval mean ± 1.96 s/√n is [10.47, 13.17]; the skewed sample's
+    // bootstrap interval is about as wide and shifted up.
+    assert!(lo > 10.2 && lo < 11.2 && hi > 12.6 && hi < 13.8, "({lo}, {hi})");
+    // Same seed, same interval; another seed, a slightly different one.
+    assert_eq!(Bootstrap::new(10_000, 0.95, 2022).mean_ci(&sample), Some((lo, hi)));
+    assert_ne!(Bootstrap::new(10_000, 0.95, 7).mean_ci(&sample), Some((lo, hi)));
+    // Cached and uncached index tables give the same answer (a large n takes the uncached path).
+    let big: Vec<f64> = (0..2000).map(|i| ((i * 7919) % 1000) as f64).collect();
+    let (a, b2) = Bootstrap::new(10_000, 0.9, 3).mean_ci(&big).unwrap();
+    let (ra, rb) = bootstrap_by_hand(&big, 10_000, 0.9, 3);
+    assert!((a - ra).abs() < 1e-9 && (b2 - rb).abs() < 1e-9);
+}
+
+#[test]
+fn degenerate_samples_have_degenerate_intervals() {
+    let mut b = Bootstrap::new(1000, 0.95, 1);
+    assert_eq!(b.mean_ci(&[]), None);
+    assert_eq!(b.mean_ci(&[3.25]), Some((3.25, 3.25)));
+    assert_eq!(b.mean_ci(&[1.5835; 100]), Some((1.5835, 1.5835)), "a constant sample, exactly");
+    let s = sample_stats(&[1.0, 2.0, 3.0, 10.0], &mut b).unwrap();
+    assert_eq!((s.summary.mean, s.median, s.summary.min, s.summary.max), (4.0, 2.5, 1.0, 10.0));
+    assert!(s.mean_ci.0 >= 1.0 && s.mean_ci.1 <= 10.0 && s.mean_ci.0 < 4.0 && s.mean_ci.1 > 4.0);
+}
+
+proptest! {
+    #[test]
+    fn the_interval_lies_within_the_sample_range_and_holds_its_mean(
+        values in proptest::collection::vec(-100.0f64..100.0, 1..60), seed in 0u64..1000
+    ) {
+        let (lo, hi) = Bootstrap::new(500, 0.95, seed).mean_ci(&values).unwrap();
+        let s = summarize(&values).unwrap();
+        let eps = 1e-9 * (1.0 + s.max.abs().max(s.min.abs()));
+        prop_assert!(s.min - eps <= lo && lo <= hi && hi <= s.max + eps);
+    }
+}
+
+#[test]
+fn sweep_cells_take_ok_runs_and_write_one_row_per_point_and_approach() {
+    use safezones::report::sweep::{sweep_cells, sweep_csv, PointRows};
+    let rows_a =
+        vec![row(0, "1", "ok", Some(10.0), 1.0), row(1, "1", "timeout", None, 4.0), row(0, "2", "ok", Some(11.0), 2.0)];
+    let rows_b = vec![row(0, "1", "ok", Some(12.0), 3.0), row(0, "2", "ok", Some(13.0), 0.0)];
+    let values_a = [toml::Value::Float(0.005), toml::Value::String("a,b".into())];
+    let values_b = [toml::Value::Float(0.01), toml::Value::String("c".into())];
+    let points = [
+        PointRows { index: 0, values: &values_a, rows: &rows_a },
+        PointRows { index: 1, values: &values_b, rows: &rows_b },
+    ];
+    let cells = sweep_cells(&points, &["1".to_string(), "2".to_string()]);
+    assert_eq!(cells.len(), 4);
+    assert_eq!((cells[0].runs, cells[0].ok), (2, 1), "the timeout counts as a run, not in the statistics");
+    assert_eq!(cells[0].metric("r_stops").unwrap().summary.mean, 1.0);
+    assert_eq!(cells[3].metric("t_time_s").unwrap().summary.mean, 13.0);
+    assert!(cells[0].metric("ts_rms_s").is_none(), "no values, no statistics");
+    let text = sweep_csv(&["supervisor.reaction_time_s".into(), "human.posture".into()], &cells);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("# ") && lines[0].contains("10000 resamples"));
+    assert!(
+        lines[1].starts_with("point,supervisor.reaction_time_s,human.posture,approach,strategy,runs,ok,t_time_s_n,")
+    );
+    assert!(lines[2].starts_with("0,0.005,\"a,b\",1,optimal,2,1,1,10,"), "{}", lines[2]);
+    assert_eq!(lines.len(), 2 + 4);
+    let columns = lines[1].split(',').count();
+    assert_eq!(columns, 7 + 8 * METRIC_COLUMNS.len());
 }

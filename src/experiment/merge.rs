@@ -4,18 +4,72 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::outputs::write_reports;
-use super::runner::{same_plan, MANIFEST, PARTIAL, RUNS};
+use super::outputs::{point_dir, read_grid, write_reports, write_sweep_reports, POINTS};
+use super::runner::{holds_results, same_plan, MANIFEST, PARTIAL, RUNS};
+use super::sweep::Grid;
 use crate::error::{Error, Result};
-use crate::io::write_atomic;
+use crate::io::{write_atomic, FolderLock};
 use crate::report::csv::{read_runs, runs_text, RunRow};
 
 fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))
 }
 
-/// Merges `shards` into `out`; returns the merged rows.
-pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>> {
+/// Merges `shards` (of one experiment or of one sweep) into `out`, holding its lock, and writes
+/// the reports; returns the number of merged runs.
+pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<usize> {
+    let _lock = FolderLock::acquire(out)?;
+    match read_grid(&shards[0])? {
+        None => {
+            let rows = merge_folder(shards, out, force)?;
+            let name = manifest_name(out)?;
+            write_reports(out, &format!("{name}: Table 2"))?;
+            Ok(rows.len())
+        }
+        Some(grid) => merge_sweep(shards, out, force, &grid),
+    }
+}
+
+fn manifest_name(dir: &Path) -> Result<String> {
+    let path = dir.join(MANIFEST);
+    let value: toml::Value = crate::error::parse_toml(&path, &read(&path)?)?;
+    Ok(value["experiment"]["experiment"]["name"].as_str().unwrap_or("merged").to_string())
+}
+
+/// Merges the shards of a sweep point by point; the sweep manifests must agree.
+fn merge_sweep(shards: &[PathBuf], out: &Path, force: bool, grid: &Grid) -> Result<usize> {
+    let first = read(&shards[0].join(MANIFEST))?;
+    for dir in &shards[1..] {
+        if !same_plan(&read(&dir.join(MANIFEST))?, &first) {
+            return Err(Error::invalid(
+                dir.join(MANIFEST),
+                "experiment",
+                format!(
+                    "differs from {}: the shards come from different sweeps, experiment files, models or seeds",
+                    shards[0].join(MANIFEST).display()
+                ),
+            ));
+        }
+    }
+    if (holds_results(out) || out.join(POINTS).exists()) && !force {
+        return Err(Error::invalid(
+            out,
+            "--out",
+            "already holds results; allowed: a new folder or --force".to_string(),
+        ));
+    }
+    let mut runs = 0;
+    for p in &grid.point {
+        let parts: Vec<PathBuf> = shards.iter().map(|s| point_dir(s, p.index)).collect();
+        runs += merge_folder(&parts, &point_dir(out, p.index), true)?.len();
+    }
+    write_atomic(&out.join(MANIFEST), first.as_bytes())?;
+    write_sweep_reports(out)?;
+    Ok(runs)
+}
+
+/// Merges the `runs.csv` of `shards` into `out` (manifest and runs.csv only); returns the rows.
+fn merge_folder(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>> {
     let first = read(&shards[0].join(MANIFEST))?;
     let mut rows = Vec::new();
     for dir in shards {
@@ -78,7 +132,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>>
             ),
         ));
     }
-    if [RUNS, MANIFEST].iter().any(|f| out.join(f).exists()) && !force {
+    if holds_results(out) && !force {
         return Err(Error::invalid(
             out,
             "--out",
@@ -88,7 +142,5 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>>
     std::fs::create_dir_all(out).map_err(Error::io(out, "cannot create folder"))?;
     write_atomic(&out.join(MANIFEST), first.as_bytes())?;
     write_atomic(&out.join(RUNS), runs_text(&mut rows, &approaches).as_bytes())?;
-    let name = exp["experiment"]["name"].as_str().unwrap_or("merged").to_string();
-    write_reports(out, &format!("{name}: Table 2"))?;
     Ok(rows)
 }

@@ -7,6 +7,7 @@ pub mod plan;
 pub mod runner;
 pub mod slurm;
 pub mod spec;
+pub mod sweep;
 
 pub use plan::Plan;
 pub use runner::{run_plan, RunOptions};

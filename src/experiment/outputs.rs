@@ -2,13 +2,16 @@
 //! `merge` regenerate them byte for byte): `summary.csv`, `table2.md`, `fig10.png`,
 //! `fig11.png`; and `timing.csv` from a batch's timing.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::runner::{RunTiming, MANIFEST, RUNS};
-use crate::error::{Error, Result};
+use super::sweep::{value_text, Grid, GridAxis};
+use crate::error::{parse_toml, Error, Result};
 use crate::io::write_atomic;
 use crate::report::boxplot::{draw_fig10, draw_fig11};
 use crate::report::csv::{read_runs, RunRow};
+use crate::report::sweep::{sweep_cells, sweep_csv, PointRows};
+use crate::report::sweep_plot::{draw_sweep_heatmaps, draw_sweep_lines, Heatmap, XAxis};
 use crate::report::table::{summarize_runs, summary_text, table2_markdown};
 
 /// Approach names in the order of their first appearance (rows are sorted by sim, then approach).
@@ -37,16 +40,141 @@ fn manifest_tau_max(dir: &Path) -> Result<[f64; 7]> {
     }
 }
 
-/// Writes summary, table and plots of the folder `dir` from its `runs.csv`.
-pub fn write_reports(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
+/// Writes `summary.csv` and `table2.md` of the folder `dir` from its `runs.csv`.
+pub fn write_summary(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
     let rows = read_runs(&dir.join(RUNS), false)?;
     let order = approach_order(&rows);
     let summary = summarize_runs(&rows, &order);
     write_atomic(&dir.join("summary.csv"), summary_text(&summary).as_bytes())?;
     write_atomic(&dir.join("table2.md"), table2_markdown(&summary, &order, title).as_bytes())?;
+    Ok(rows)
+}
+
+/// Writes summary, table and plots of the folder `dir` from its `runs.csv`.
+pub fn write_reports(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
+    let rows = write_summary(dir, title)?;
+    let order = approach_order(&rows);
     draw_fig10(&rows, &order, &dir.join("fig10.png"))?;
     draw_fig11(&rows, &order, &manifest_tau_max(dir)?, &dir.join("fig11.png"))?;
     Ok(rows)
+}
+
+/// Folder of the sweep points, inside a sweep's results folder.
+pub const POINTS: &str = "points";
+/// The per-point statistics of a sweep.
+pub const SWEEP_CSV: &str = "sweep.csv";
+
+/// Results folder of point `k` of the sweep whose results folder is `dir`.
+pub fn point_dir(dir: &Path, k: usize) -> PathBuf {
+    dir.join(POINTS).join(k.to_string())
+}
+
+fn read_manifest(dir: &Path) -> Result<(PathBuf, toml::Table)> {
+    let path = dir.join(MANIFEST);
+    let text = std::fs::read_to_string(&path).map_err(Error::io(&path, "cannot read"))?;
+    let table = parse_toml(&path, &text)?;
+    Ok((path, table))
+}
+
+/// The grid of a sweep's results folder, or None for the folder of one experiment.
+pub fn read_grid(dir: &Path) -> Result<Option<Grid>> {
+    let (path, mut manifest) = read_manifest(dir)?;
+    match manifest.remove("grid") {
+        None => Ok(None),
+        Some(g) => g.try_into().map(Some).map_err(|e: toml::de::Error| {
+            Error::invalid(
+                path,
+                "grid",
+                format!("{}; allowed: the grid `run` writes for a sweep", e.to_string().trim_end()),
+            )
+        }),
+    }
+}
+
+/// Experiment name and approach names (in file order) recorded in a folder's manifest.
+fn manifest_names(dir: &Path) -> Result<(String, Vec<String>)> {
+    let (path, manifest) = read_manifest(dir)?;
+    let exp = manifest.get("experiment");
+    let name = exp.and_then(|e| e.get("experiment")).and_then(|e| e.get("name")).and_then(|n| n.as_str());
+    let approaches: Option<Vec<String>> = exp
+        .and_then(|e| e.get("approach"))
+        .and_then(|a| a.as_array())
+        .map(|a| a.iter().filter_map(|x| x.get("name").and_then(|n| n.as_str()).map(String::from)).collect());
+    match (name, approaches) {
+        (Some(n), Some(a)) if !a.is_empty() => Ok((n.to_string(), a)),
+        _ => Err(Error::invalid(path, "experiment", "has no name or approaches; allowed: the manifest `run` writes")),
+    }
+}
+
+/// A file-name-safe form of a key.
+fn file_key(key: &str) -> String {
+    key.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect()
+}
+
+/// Writes the reports of a sweep's results folder from its points' `runs.csv`: each point's
+/// `summary.csv` and `table2.md`, `sweep.csv`, and the figures (for one axis, or zipped axes,
+/// `sweep-<key>.png`; for two crossed axes, `sweep-heatmap-<approach>.png`; none for more).
+/// Returns the files written at the top.
+pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
+    let grid = read_grid(dir)?.ok_or_else(|| {
+        Error::invalid(dir.join(MANIFEST), "grid", "is missing: the folder holds one experiment, not a sweep")
+    })?;
+    let (name, order) = manifest_names(dir)?;
+    let mut rows = Vec::with_capacity(grid.point.len());
+    for p in &grid.point {
+        rows.push(write_summary(&point_dir(dir, p.index), &format!("{name}, point {}: Table 2", p.index))?);
+    }
+    let points: Vec<PointRows> =
+        grid.point.iter().zip(&rows).map(|(p, r)| PointRows { index: p.index, values: &p.values, rows: r }).collect();
+    let cells = sweep_cells(&points, &order);
+    let keys: Vec<String> = grid.axis.iter().map(|a| a.key.clone()).collect();
+    let csv = dir.join(SWEEP_CSV);
+    write_atomic(&csv, sweep_csv(&keys, &cells).as_bytes())?;
+    let mut written = vec![csv];
+    if grid.zip || grid.axis.len() == 1 {
+        let first: Vec<&toml::Value> = grid.point.iter().map(|p| &p.values[0]).collect();
+        let numbers: Option<Vec<f64>> =
+            first.iter().map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect();
+        let x = match numbers {
+            Some(n) => XAxis::Numbers(n),
+            None => XAxis::Labels(first.iter().map(|v| value_text(v)).collect()),
+        };
+        let path = dir.join(format!("sweep-{}.png", keys.iter().map(|k| file_key(k)).collect::<Vec<_>>().join("+")));
+        draw_sweep_lines(&path, &keys.join(" / "), &x, &order, &cells)?;
+        written.push(path);
+    } else if grid.axis.len() == 2 {
+        let labels = |a: &GridAxis| a.values.iter().map(value_text).collect::<Vec<_>>();
+        let (rows_l, cols_l) = (labels(&grid.axis[0]), labels(&grid.axis[1]));
+        for (ai, approach) in order.iter().enumerate() {
+            let map = |metric: &str| -> Vec<Vec<Option<f64>>> {
+                (0..rows_l.len())
+                    .map(|i| {
+                        (0..cols_l.len())
+                            .map(|j| {
+                                let cell = &cells[(i * cols_l.len() + j) * order.len() + ai];
+                                cell.metric(metric).map(|s| s.summary.mean)
+                            })
+                            .collect()
+                    })
+                    .collect()
+            };
+            let maps = [
+                Heatmap { title: "mean T-TIME [s]", values: map("t_time_s"), decimals: 2 },
+                Heatmap { title: "mean R-STOPS [no.]", values: map("r_stops"), decimals: 1 },
+            ];
+            let path = dir.join(format!("sweep-heatmap-{}.png", file_key(approach)));
+            let strategy = cells.get(ai).map_or("", |c| c.strategy.as_str());
+            draw_sweep_heatmaps(
+                &path,
+                &format!("{name}: approach ({approach}) {strategy}, mean over each point's ok runs"),
+                (&keys[0], &rows_l),
+                (&keys[1], &cols_l),
+                &maps,
+            )?;
+            written.push(path);
+        }
+    }
+    Ok(written)
 }
 
 fn percentile(sorted: &[u32], p: f64) -> f64 {

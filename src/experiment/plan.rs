@@ -6,7 +6,9 @@ use serde::Serialize;
 
 use super::spec::{ApproachSpec, ExperimentFile};
 use crate::error::{read_toml, Error, Result};
+use crate::human::model::spec::HumanFile;
 use crate::human::HumanModel;
+use crate::robot::model::spec::RobotFile;
 use crate::robot::RobotModel;
 use crate::safety::strategies::{find_strategy, strategy_names, StopStrategy};
 use crate::sim::EpisodeSetup;
@@ -44,6 +46,17 @@ pub struct Plan {
     pub human_file: PathBuf,
     /// The approaches, in file order.
     pub approaches: Vec<Approach>,
+    /// The sweep point this plan is, if it is one.
+    pub point: Option<PointRecord>,
+}
+
+/// Which point of a sweep a plan is: written into its manifest.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PointRecord {
+    /// Index in the sweep's grid.
+    pub index: usize,
+    /// The swept keys and their values at this point.
+    pub values: toml::Table,
 }
 
 /// What the manifest records: the resolved plan and provenance.
@@ -51,6 +64,9 @@ pub struct Plan {
 pub struct Manifest<'a> {
     /// Provenance.
     pub provenance: Provenance,
+    /// The sweep point, for a point of a sweep.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point: Option<&'a PointRecord>,
     /// The experiment as run (paths resolved).
     pub experiment: &'a ExperimentFile,
     /// The robot as loaded.
@@ -72,10 +88,43 @@ pub struct Provenance {
     pub seed: u64,
 }
 
+impl Provenance {
+    /// The provenance of a run of `file` with master seed `seed`, now.
+    pub fn of(file: &Path, seed: u64) -> Self {
+        Provenance {
+            experiment_file: file.display().to_string(),
+            crate_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_revision: git_revision(),
+            seed,
+        }
+    }
+}
+
 impl Plan {
-    /// Loads and validates an experiment file.
+    /// Loads and validates an experiment file without a `[sweep]` (see
+    /// [`super::sweep::Experiment::load`] for files that may hold one).
     pub fn load(file: &Path) -> Result<Plan> {
         let spec: ExperimentFile = read_toml(file)?;
+        if spec.sweep.is_some() {
+            return Err(Error::invalid(
+                file,
+                "sweep",
+                "this command takes one experiment, and the file is a sweep; allowed: a file without [sweep]",
+            ));
+        }
+        Plan::from_spec(file, spec, None, None)
+    }
+
+    /// Validates a parsed experiment (any `[sweep]` in it is ignored). The robot and human
+    /// come from `robot` and `human` when given (a sweep point's edited files, whose own
+    /// errors are returned as the loaders give them), else from the files the experiment names.
+    pub fn from_spec(
+        file: &Path,
+        mut spec: ExperimentFile,
+        robot: Option<RobotFile>,
+        human: Option<HumanFile>,
+    ) -> Result<Plan> {
+        spec.sweep = None;
         let bad = |key: &str, msg: String| Error::invalid(file, key, msg);
         let e = &spec.experiment;
         if e.name.is_empty() || !e.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
@@ -166,13 +215,17 @@ impl Plan {
                 ));
             }
         }
-        let base = file.parent().unwrap_or(Path::new("."));
-        let robot_file = base.join(&e.robot);
-        let human_file = base.join(&e.human);
+        let (robot_file, human_file) = referenced_files(file, &spec);
         let referenced =
             |key: &str, e: Error| Error::invalid(file, key, format!("names a file that cannot be used: {e}"));
-        let robot = RobotModel::from_file(&robot_file).map_err(|e| referenced("experiment.robot", e))?;
-        let human = HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?;
+        let robot = match robot {
+            Some(r) => RobotModel::from_spec(&robot_file, r)?,
+            None => RobotModel::from_file(&robot_file).map_err(|e| referenced("experiment.robot", e))?,
+        };
+        let human = match human {
+            Some(h) => HumanModel::from_spec(&human_file, h)?,
+            None => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
+        };
         if let Some(w) = &t.explicit_rad {
             for (i, q) in w.iter().enumerate() {
                 if !robot.within_position_limits(&crate::JointVec::from(*q)) {
@@ -183,7 +236,7 @@ impl Plan {
                 }
             }
         }
-        Ok(Plan { file: file.to_path_buf(), spec, robot, human, robot_file, human_file, approaches })
+        Ok(Plan { file: file.to_path_buf(), spec, robot, human, robot_file, human_file, approaches, point: None })
     }
 
     /// The per-run setup shared by all runs.
@@ -204,18 +257,20 @@ impl Plan {
         resolved.experiment.robot = self.robot_file.display().to_string();
         resolved.experiment.human = self.human_file.display().to_string();
         let manifest = Manifest {
-            provenance: Provenance {
-                experiment_file: self.file.display().to_string(),
-                crate_version: env!("CARGO_PKG_VERSION").to_string(),
-                git_revision: git_revision(),
-                seed: self.spec.experiment.seed,
-            },
+            provenance: Provenance::of(&self.file, self.spec.experiment.seed),
+            point: self.point.as_ref(),
             experiment: &resolved,
             robot: &self.robot.spec,
             human: &self.human.spec,
         };
         toml::to_string(&manifest).expect("the manifest serialises")
     }
+}
+
+/// The robot and human files an experiment names, resolved against the experiment file's folder.
+pub fn referenced_files(file: &Path, spec: &ExperimentFile) -> (PathBuf, PathBuf) {
+    let base = file.parent().unwrap_or(Path::new("."));
+    (base.join(&spec.experiment.robot), base.join(&spec.experiment.human))
 }
 
 fn build_approach(file: &Path, i: usize, a: &ApproachSpec) -> Result<Approach> {

@@ -4,15 +4,17 @@
 
 use std::collections::HashSet;
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::outputs::{point_dir, POINTS};
 use super::plan::Plan;
+use super::sweep::Sweep;
 use crate::error::{Error, Result};
-use crate::io::write_atomic;
+use crate::io::{write_atomic, FolderLock};
 use crate::metrics::run_metrics;
 use crate::report::csv::{read_runs, runs_header, runs_text, RunRow};
 use crate::rng::run_seed;
@@ -56,6 +58,8 @@ pub struct RunTiming {
     pub decisions_ns: Vec<u32>,
     /// Simulation index.
     pub sim: usize,
+    /// Sweep point, for a point of a sweep.
+    pub point: Option<usize>,
     /// Time \[s\] at which the run diverged, if it did.
     pub diverged_at: Option<f64>,
 }
@@ -94,38 +98,51 @@ pub fn pairs(plan: &Plan, shard: Option<(usize, usize)>) -> Vec<(usize, usize)> 
 /// Whether two manifests describe the same plan: everything but the provenance (git revision,
 /// file path), which may differ between the sessions or shards of one batch.
 pub fn same_plan(a: &str, b: &str) -> bool {
-    let body = |t: &str| t.split_once("[experiment]").map_or(t.to_string(), |(_, rest)| rest.to_string());
-    body(a) == body(b)
+    let body = |t: &str| {
+        toml::from_str::<toml::Table>(t).ok().map(|mut m| {
+            m.remove("provenance");
+            m
+        })
+    };
+    matches!((body(a), body(b)), (Some(x), Some(y)) if x == y)
 }
 
-/// Prepares `out`: refuses to overwrite without `force`; with `resume` checks that the folder
-/// belongs to the same plan and returns the rows already done.
-fn prepare(plan: &Plan, opts: &RunOptions, manifest: &str) -> Result<Vec<RunRow>> {
-    let out = &opts.out;
-    let existing = [RUNS, PARTIAL, MANIFEST].iter().any(|f| out.join(f).exists());
-    if existing && opts.resume {
-        let found =
-            std::fs::read_to_string(out.join(MANIFEST)).map_err(Error::io(&out.join(MANIFEST), "cannot read"))?;
+/// One results folder of a batch: a plan and where its rows go.
+pub struct Job<'a> {
+    /// The plan.
+    pub plan: &'a Plan,
+    /// Its results folder.
+    pub out: PathBuf,
+}
+
+/// Whether `dir` holds the outputs of a run (finished or not).
+pub fn holds_results(dir: &Path) -> bool {
+    [RUNS, PARTIAL, MANIFEST].iter().any(|f| dir.join(f).exists())
+}
+
+/// Checks `job.out` against the options before anything is written: a folder with results
+/// needs `--force`, or `--resume` with the same plan.
+fn check_folder(job: &Job, opts: &RunOptions, manifest: &str) -> Result<()> {
+    let out = &job.out;
+    if !holds_results(out) {
+        return Ok(());
+    }
+    if opts.resume {
+        let path = out.join(MANIFEST);
+        let found = std::fs::read_to_string(&path).map_err(Error::io(&path, "cannot read"))?;
         if !same_plan(&found, manifest) {
             return Err(Error::invalid(
-                out.join(MANIFEST),
+                path,
                 "experiment",
                 format!(
                     "was written by a different experiment, robot, human or seed than {}; --resume needs the same one",
-                    plan.file.display()
+                    job.plan.file.display()
                 ),
             ));
         }
-        let mut done = Vec::new();
-        for f in [RUNS, PARTIAL] {
-            let path = out.join(f);
-            if path.exists() {
-                done.extend(read_runs(&path, f == PARTIAL)?);
-            }
-        }
-        return Ok(done);
+        return Ok(());
     }
-    if existing && !opts.force {
+    if !opts.force {
         return Err(Error::invalid(
             out,
             "--out",
@@ -133,52 +150,138 @@ fn prepare(plan: &Plan, opts: &RunOptions, manifest: &str) -> Result<Vec<RunRow>
                 .to_string(),
         ));
     }
+    Ok(())
+}
+
+/// Prepares a checked folder: with `resume` returns the rows already done, else clears them.
+fn prepare_folder(out: &Path, opts: &RunOptions) -> Result<Vec<RunRow>> {
     std::fs::create_dir_all(out).map_err(Error::io(out, "cannot create folder"))?;
+    let mut done = Vec::new();
     for f in [RUNS, PARTIAL] {
-        let _ = std::fs::remove_file(out.join(f));
+        let path = out.join(f);
+        if opts.resume && path.exists() {
+            done.extend(read_runs(&path, f == PARTIAL)?);
+        } else if !opts.resume {
+            let _ = std::fs::remove_file(&path);
+        }
     }
-    Ok(Vec::new())
+    Ok(done)
 }
 
 /// Runs a plan into `opts.out`.
 pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
-    let start = Instant::now();
-    let manifest = plan.manifest();
-    let done = prepare(plan, opts, &manifest)?;
-    write_atomic(&opts.out.join(MANIFEST), manifest.as_bytes())?;
-    let done_keys: HashSet<(usize, String)> = done.iter().map(|r| (r.sim, r.approach.clone())).collect();
-    let todo: Vec<(usize, usize)> = pairs(plan, opts.shard)
-        .into_iter()
-        .filter(|(s, a)| !done_keys.contains(&(*s, plan.approaches[*a].name.clone())))
-        .collect();
+    let _lock = FolderLock::acquire(&opts.out)?;
+    let jobs = [Job { plan, out: opts.out.clone() }];
+    Ok(run_jobs(&jobs, opts)?.pop().expect("one job, one outcome"))
+}
 
-    // Rows go to the partial file as they finish; it is rewritten first with the rows kept.
-    let partial_path = opts.out.join(PARTIAL);
-    let mut text = runs_header() + "\n";
-    for r in &done {
-        text.push_str(&r.to_line());
-        text.push('\n');
+/// Runs every point of a sweep into `opts.out/points/<k>/`, after writing the sweep's
+/// manifest to `opts.out`; the folder is locked throughout. With `--force`, point folders
+/// beyond the grid (left by a larger sweep) are removed at the end.
+pub fn run_sweep(sweep: &Sweep, opts: &RunOptions) -> Result<Vec<Outcome>> {
+    let _lock = FolderLock::acquire(&opts.out)?;
+    let manifest = sweep.manifest();
+    let top = opts.out.join(MANIFEST);
+    if holds_results(&opts.out) || opts.out.join(POINTS).exists() {
+        if opts.resume {
+            let found = std::fs::read_to_string(&top).map_err(Error::io(&top, "cannot read"))?;
+            if !same_plan(&found, &manifest) {
+                return Err(Error::invalid(
+                    &top,
+                    "experiment",
+                    format!(
+                        "was written by a different sweep, experiment, robot, human or seed than {}; --resume \
+                         needs the same one",
+                        sweep.file.display()
+                    ),
+                ));
+            }
+        } else if !opts.force {
+            return Err(Error::invalid(
+                &opts.out,
+                "--out",
+                "already holds results; allowed: a new folder, --force to overwrite it, or --resume to complete it"
+                    .to_string(),
+            ));
+        }
     }
-    std::fs::write(&partial_path, text).map_err(Error::io(&partial_path, "cannot write"))?;
-    let file = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&partial_path)
-        .map_err(Error::io(&partial_path, "cannot open"))?;
-    let sink = Mutex::new(file);
-    let progress = Progress::new(todo.len());
+    let jobs: Vec<Job> =
+        sweep.points.iter().map(|p| Job { plan: &p.plan, out: point_dir(&opts.out, p.index) }).collect();
+    write_atomic(&top, manifest.as_bytes())?;
+    let outcomes = run_jobs(&jobs, opts)?;
+    if opts.force {
+        remove_points_beyond(&opts.out, sweep.points.len())?;
+    }
+    Ok(outcomes)
+}
 
+/// Removes `dir/points/<k>` for every k ≥ `n`.
+fn remove_points_beyond(dir: &Path, n: usize) -> Result<()> {
+    let points = dir.join(POINTS);
+    let entries = std::fs::read_dir(&points).map_err(Error::io(&points, "cannot list"))?;
+    for entry in entries.flatten() {
+        let stale = entry.file_name().to_str().and_then(|k| k.parse::<usize>().ok()).is_some_and(|k| k >= n);
+        if stale {
+            std::fs::remove_dir_all(entry.path()).map_err(Error::io(&entry.path(), "cannot remove"))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs every job's (simulation, approach) pairs on one pool: the triples (job, simulation,
+/// approach) are numbered job by job in canonical order, and a shard K/N takes those whose
+/// number is K − 1 modulo N. Every folder is checked before any is written. The caller holds
+/// the lock of the folder that contains them.
+pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
+    let start = Instant::now();
+    let manifests: Vec<String> = jobs.iter().map(|j| j.plan.manifest()).collect();
+    for (job, manifest) in jobs.iter().zip(&manifests) {
+        check_folder(job, opts, manifest)?;
+    }
+    let mut done = Vec::with_capacity(jobs.len());
+    let mut todo: Vec<(usize, usize, usize)> = Vec::new();
+    let mut offset = 0;
+    for (j, (job, manifest)) in jobs.iter().zip(&manifests).enumerate() {
+        let rows = prepare_folder(&job.out, opts)?;
+        write_atomic(&job.out.join(MANIFEST), manifest.as_bytes())?;
+        // Rows go to the partial file as they finish; it is rewritten first with the rows kept.
+        let mut text = runs_header() + "\n";
+        for r in &rows {
+            text.push_str(&r.to_line());
+            text.push('\n');
+        }
+        let partial = job.out.join(PARTIAL);
+        std::fs::write(&partial, text).map_err(Error::io(&partial, "cannot write"))?;
+        let keys: HashSet<(usize, &str)> = rows.iter().map(|r| (r.sim, r.approach.as_str())).collect();
+        let n_app = job.plan.approaches.len();
+        for (sim, a) in pairs(job.plan, None) {
+            let global = offset + sim * n_app + a;
+            let in_shard = opts.shard.is_none_or(|(k, n)| global % n == k - 1);
+            if in_shard && !keys.contains(&(sim, job.plan.approaches[a].name.as_str())) {
+                todo.push((j, sim, a));
+            }
+        }
+        offset += job.plan.spec.experiment.simulations * n_app;
+        done.push(rows);
+    }
+
+    // One append at a time; files are opened per row so that a sweep of many points holds
+    // no descriptor per point.
+    let sink = Mutex::new(());
+    let progress = Progress::new(todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::invalid(&opts.out, "--threads", e.to_string()))?;
-    let setup = plan.setup();
-    let results: Vec<Result<(RunRow, RunTiming)>> = pool.install(|| {
+    let setups: Vec<_> = jobs.iter().map(|j| j.plan.setup()).collect();
+    let results: Vec<Result<(usize, RunRow, RunTiming)>> = pool.install(|| {
         todo.par_iter()
-            .map(|&(sim, a)| {
+            .map(|&(j, sim, a)| {
+                let plan = jobs[j].plan;
                 let approach = &plan.approaches[a];
                 let task = task_for(plan, sim)?;
                 let clock = Instant::now();
-                let trace = run_episode(&setup, &task, approach.strategy.as_ref());
+                let trace = run_episode(&setups[j], &task, approach.strategy.as_ref());
                 let metrics = run_metrics(&trace, &plan.robot, &plan.human);
                 let seed = run_seed(plan.spec.experiment.seed, sim as u64);
                 let row = RunRow::new(sim, &approach.name, &approach.strategy_name, seed, &metrics);
@@ -189,32 +292,42 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
                     wall_s: clock.elapsed().as_secs_f64(),
                     decisions_ns: trace.ticks.iter().filter(|t| t.decision.is_some()).map(|t| t.decision_ns).collect(),
                     sim,
+                    point: plan.point.as_ref().map(|p| p.index),
                     diverged_at: trace.diverged_at,
                 };
+                let partial = jobs[j].out.join(PARTIAL);
                 {
-                    let mut f = sink.lock().expect("no writer panics while holding the lock");
-                    writeln!(f, "{}", row.to_line())
-                        .and_then(|_| f.flush())
-                        .map_err(Error::io(&partial_path, "cannot append"))?;
+                    let _guard = sink.lock().expect("no writer panics while holding the lock");
+                    std::fs::OpenOptions::new()
+                        .append(true)
+                        .open(&partial)
+                        .and_then(|mut f| writeln!(f, "{}", row.to_line()))
+                        .map_err(Error::io(&partial, "cannot append"))?;
                 }
-                progress.tick(&format!("sim {sim} approach {}", approach.name));
-                Ok((row, timing))
+                let point = plan.point.as_ref().map_or(String::new(), |p| format!("point {} ", p.index));
+                progress.tick(&format!("{point}sim {sim} approach {}", approach.name));
+                Ok((j, row, timing))
             })
             .collect()
     });
     progress.finish();
-    let mut rows = done;
-    let mut timing = Vec::new();
+    let mut outcomes: Vec<Outcome> =
+        done.into_iter().map(|rows| Outcome { rows, timing: Vec::new(), wall_s: 0.0 }).collect();
     for r in results {
-        let (row, t) = r?;
-        rows.push(row);
-        timing.push(t);
+        let (j, row, t) = r?;
+        outcomes[j].rows.push(row);
+        outcomes[j].timing.push(t);
     }
-    let order: Vec<String> = plan.approaches.iter().map(|a| a.name.clone()).collect();
-    let text = runs_text(&mut rows, &order);
-    write_atomic(&opts.out.join(RUNS), text.as_bytes())?;
-    std::fs::remove_file(&partial_path).map_err(Error::io(&partial_path, "cannot remove"))?;
-    Ok(Outcome { rows, timing, wall_s: start.elapsed().as_secs_f64() })
+    let wall_s = start.elapsed().as_secs_f64();
+    for (job, outcome) in jobs.iter().zip(&mut outcomes) {
+        let order: Vec<String> = job.plan.approaches.iter().map(|a| a.name.clone()).collect();
+        let text = runs_text(&mut outcome.rows, &order);
+        write_atomic(&job.out.join(RUNS), text.as_bytes())?;
+        let partial = job.out.join(PARTIAL);
+        std::fs::remove_file(&partial).map_err(Error::io(&partial, "cannot remove"))?;
+        outcome.wall_s = wall_s;
+    }
+    Ok(outcomes)
 }
 
 /// A progress bar on a terminal, plain lines (every 10 %) otherwise.
@@ -260,5 +373,22 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::same_plan;
+
+    const MANIFEST: &str = "[provenance]\nexperiment_file = \"a.toml\"\ngit_revision = \"1111\"\nseed = 1\n\n\
+                            [experiment.experiment]\nname = \"x\"\nseed = 1\n\n[experiment.plant]\ndt_s = 0.001\n";
+
+    #[test]
+    fn same_plan_ignores_provenance_only() {
+        let other_checkout = MANIFEST.replace("1111", "2222").replace("a.toml", "/elsewhere/a.toml");
+        assert!(same_plan(MANIFEST, &other_checkout), "another git revision or path is the same plan");
+        assert!(!same_plan(MANIFEST, &MANIFEST.replace("dt_s = 0.001", "dt_s = 0.002")));
+        assert!(!same_plan(MANIFEST, &MANIFEST.replace("name = \"x\"", "name = \"y\"")));
+        assert!(!same_plan(MANIFEST, "not toml ["), "an unreadable manifest is never the same plan");
     }
 }

@@ -27,6 +27,9 @@ pub struct ExperimentFile {
     /// `[[approach]]`, compared on the same tasks.
     #[serde(default)]
     pub approach: Vec<ApproachSpec>,
+    /// `[sweep]`: a grid of variants of this experiment (see [`super::sweep`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepSpec>,
 }
 
 /// `[experiment]`
@@ -63,4 +66,32 @@ pub struct ApproachSpec {
     /// The strategy's parameters.
     #[serde(default)]
     pub params: toml::Table,
+}
+
+/// `[sweep]`: axes of values, each replacing one key of the experiment, an approach's
+/// parameters or the referenced human or robot file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// `[[sweep.axis]]`, in file order.
+    #[serde(default)]
+    pub axis: Vec<AxisSpec>,
+    /// Pair the axes element-wise instead of forming their cartesian product.
+    #[serde(default)]
+    pub zip: bool,
+}
+
+/// `[[sweep.axis]]`: one key and its values (`values` or `range`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// Dotted key, e.g. `supervisor.reaction_time_s`, `human.motion.speed_mps`,
+    /// `approach.1.w1`, `robot.link[2].mass_kg`.
+    pub key: String,
+    /// The values, in order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<toml::Value>>,
+    /// `[start, stop, step]`: start + i·step up to stop inclusive.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<[f64; 3]>,
 }

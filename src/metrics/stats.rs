@@ -79,3 +79,80 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
     let outliers = sorted.iter().copied().filter(|v| *v < lo_fence || *v > hi_fence).collect();
     Some(BoxStats { q1, median, q3, whisker_lo, whisker_hi, outliers })
 }
+
+/// Percentile-bootstrap confidence intervals of the mean (Efron & Tibshirani 1993, ch. 13):
+/// `resamples` resamples of size n drawn with replacement, their means sorted, the interval
+/// between the (1 − level)/2 and (1 + level)/2 quantiles (type 7). The resample indices come
+/// from SplitMix64 seeded with `seed` and depend on n only, so every sample of one size is
+/// resampled with the same indices: reproducible by hand, and paired across the samples.
+#[derive(Debug, Clone)]
+pub struct Bootstrap {
+    resamples: usize,
+    level: f64,
+    seed: u64,
+    indices: std::collections::HashMap<usize, Vec<u32>>,
+}
+
+/// Largest index table (resamples × n) a [`Bootstrap`] keeps per sample size.
+const BOOTSTRAP_CACHE: usize = 1 << 24;
+
+impl Bootstrap {
+    /// A bootstrap of `resamples` ≥ 1 resamples at confidence `level` ∈ (0, 1).
+    pub fn new(resamples: usize, level: f64, seed: u64) -> Self {
+        assert!(resamples >= 1 && level > 0.0 && level < 1.0, "resamples >= 1 and 0 < level < 1");
+        Bootstrap { resamples, level, seed, indices: Default::default() }
+    }
+
+    /// The resample indices for samples of size `n`, resample after resample.
+    fn draw(seed: u64, resamples: usize, n: usize) -> impl Iterator<Item = u32> {
+        let mut rng = crate::rng::Rng::new(seed);
+        // Lemire's multiply-shift maps 64 random bits onto 0..n without a division.
+        (0..resamples * n).map(move |_| ((rng.next_u64() as u128 * n as u128) >> 64) as u32)
+    }
+
+    /// The interval (lo, hi) for the mean of `values`; None for an empty sample.
+    pub fn mean_ci(&mut self, values: &[f64]) -> Option<(f64, f64)> {
+        let n = values.len();
+        if n == 0 {
+            return None;
+        }
+        let (r, seed) = (self.resamples, self.seed);
+        let shift = values[0];
+        let mean_of = |idx: &[u32]| shift + idx.iter().map(|&i| values[i as usize] - shift).sum::<f64>() / n as f64;
+        let mut means = Vec::with_capacity(r);
+        if r * n <= BOOTSTRAP_CACHE {
+            let table = self.indices.entry(n).or_insert_with(|| Self::draw(seed, r, n).collect());
+            means.extend(table.chunks_exact(n).map(mean_of));
+        } else {
+            let (mut draw, mut buf) = (Self::draw(seed, r, n), Vec::with_capacity(n));
+            for _ in 0..r {
+                buf.clear();
+                buf.extend(draw.by_ref().take(n));
+                means.push(mean_of(&buf));
+            }
+        }
+        means.sort_by(f64::total_cmp);
+        let tail = (1.0 - self.level) / 2.0;
+        Some((quantile_sorted(&means, tail), quantile_sorted(&means, 1.0 - tail)))
+    }
+}
+
+/// Mean, std, median, min, max and a bootstrap interval of the mean of one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleStats {
+    /// Mean, sample std, min, max.
+    pub summary: Summary,
+    /// Median (type 7).
+    pub median: f64,
+    /// Confidence interval of the mean (lower, upper).
+    pub mean_ci: (f64, f64),
+}
+
+/// [`SampleStats`] of `values`; None for an empty sample.
+pub fn sample_stats(values: &[f64], bootstrap: &mut Bootstrap) -> Option<SampleStats> {
+    let summary = summarize(values)?;
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let mean_ci = bootstrap.mean_ci(values)?;
+    Some(SampleStats { summary, median: quantile_sorted(&sorted, 0.5), mean_ci })
+}

@@ -5,5 +5,7 @@ pub mod boxplot;
 pub mod csv;
 pub mod human_plot;
 pub mod plot;
+pub mod sweep;
+pub mod sweep_plot;
 pub mod table;
 pub mod timeseries;

@@ -1,0 +1,592 @@
+//! Sweeps: an experiment file with a `[sweep]` table expands into a grid of ordinary plans
+//! (points). Each axis names one key — of the experiment itself (`supervisor.*`, `task.*`,
+//! `plant.*`, `controller.*`), of an approach's parameters (`approach.<name>.<param>`) or of
+//! the referenced human or robot file (`human.*`, `robot.*`) — and a list of values; a point
+//! is the base experiment with one value per axis put in place, validated exactly as a file
+//! written by hand with those values would be. Every point keeps the experiment's seed and
+//! simulations, so all points run the same random tasks (paired across points as well as
+//! across approaches). Expansion is pure: parse, check every axis value alone, then every point.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::plan::{referenced_files, Plan, PointRecord, Provenance};
+use super::spec::{AxisSpec, ExperimentFile, SweepSpec};
+use crate::error::{read_toml, Error, Result};
+use crate::human::model::spec::HumanFile;
+use crate::robot::model::spec::RobotFile;
+use crate::safety::strategies::find_strategy;
+
+/// Most points a sweep may have.
+pub const MAX_POINTS: usize = 10_000;
+
+/// Sections of the experiment file a sweep key may point into.
+const EXPERIMENT_SECTIONS: [&str; 4] = ["supervisor", "task", "plant", "controller"];
+
+/// What a loaded experiment file is: one plan, or a sweep of plans.
+pub enum Experiment {
+    /// A file without `[sweep]`.
+    Single(Box<Plan>),
+    /// A file with `[sweep]`.
+    Sweep(Sweep),
+}
+
+impl Experiment {
+    /// Loads an experiment file with or without a `[sweep]`.
+    pub fn load(file: &Path) -> Result<Experiment> {
+        let spec: ExperimentFile = read_toml(file)?;
+        match spec.sweep.clone() {
+            None => Ok(Experiment::Single(Box::new(Plan::from_spec(file, spec, None, None)?))),
+            Some(sweep) => Ok(Experiment::Sweep(Sweep::expand(file, spec, &sweep)?)),
+        }
+    }
+
+    /// The experiment's name.
+    pub fn name(&self) -> &str {
+        match self {
+            Experiment::Single(p) => &p.spec.experiment.name,
+            Experiment::Sweep(s) => &s.base.experiment.name,
+        }
+    }
+}
+
+/// One path step of a key: a table key or an array index (`link[2]`).
+#[derive(Debug, Clone, PartialEq)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// Which document an axis edits, and where in it.
+#[derive(Debug, Clone)]
+enum Target {
+    /// The experiment file (approach parameters included, as `approach[i].params.…`).
+    Experiment(Vec<Step>),
+    /// The human file.
+    Human(Vec<Step>),
+    /// The robot file.
+    Robot(Vec<Step>),
+}
+
+/// One axis of a sweep.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    /// The key as written.
+    pub key: String,
+    /// Its values, in order (ranges expanded).
+    pub values: Vec<toml::Value>,
+    target: Target,
+}
+
+/// One grid point: an ordinary plan and the values that made it.
+pub struct Point {
+    /// Index in the grid (its folder is `points/<index>`).
+    pub index: usize,
+    /// One value per axis.
+    pub values: Vec<toml::Value>,
+    /// The validated experiment of this point.
+    pub plan: Plan,
+}
+
+/// An expanded sweep.
+pub struct Sweep {
+    /// The sweep file.
+    pub file: PathBuf,
+    /// The parsed file, `[sweep]` included.
+    pub base: ExperimentFile,
+    /// The axes, in file order.
+    pub axes: Vec<Axis>,
+    /// Axes paired element-wise (else their cartesian product).
+    pub zip: bool,
+    /// The points: the first axis varies slowest.
+    pub points: Vec<Point>,
+}
+
+/// The grid as recorded in a sweep's manifest (what `report` and `merge` read back).
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    /// The axes, in order.
+    pub axis: Vec<GridAxis>,
+    /// Whether the axes were zipped.
+    pub zip: bool,
+    /// Every point's values, one per key.
+    pub point: Vec<GridPoint>,
+}
+
+/// One axis of a [`Grid`].
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GridAxis {
+    /// The key.
+    pub key: String,
+    /// Its values (ranges expanded).
+    pub values: Vec<toml::Value>,
+}
+
+/// One point of a [`Grid`].
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GridPoint {
+    /// Index (folder `points/<index>`).
+    pub index: usize,
+    /// Its values, one per key.
+    pub values: Vec<toml::Value>,
+}
+
+/// A sweep's manifest: provenance, the file as run (paths resolved) and the grid.
+#[derive(Debug, Serialize)]
+struct SweepManifest<'a> {
+    provenance: Provenance,
+    experiment: &'a ExperimentFile,
+    grid: Grid,
+}
+
+/// Renders a value for messages and file names (`0.005`, `"rapier"`, `[1, 2]`).
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("{s:?}"),
+        other => other.to_string(),
+    }
+}
+
+impl Sweep {
+    fn expand(file: &Path, mut base: ExperimentFile, sweep: &SweepSpec) -> Result<Sweep> {
+        let bad = |key: String, msg: String| Error::invalid(file, key, msg);
+        // The base must be a valid experiment on its own: its errors are reported as they are.
+        base.sweep = None;
+        let base_plan = Plan::from_spec(file, base.clone(), None, None)?;
+        base.sweep = Some(sweep.clone());
+        if sweep.axis.is_empty() {
+            return Err(bad("sweep.axis".into(), "is empty; allowed: at least one [[sweep.axis]] with a key".into()));
+        }
+        let docs = Documents::new(&base_plan)?;
+        let mut axes = Vec::with_capacity(sweep.axis.len());
+        for (i, a) in sweep.axis.iter().enumerate() {
+            let at = format!("sweep.axis[{i}]");
+            if sweep.axis[..i].iter().any(|b| b.key == a.key) {
+                return Err(bad(format!("{at}.key"), format!("`{}` has two axes; allowed: one axis per key", a.key)));
+            }
+            let target = resolve_key(&base_plan, &a.key).map_err(|m| bad(format!("{at}.key"), m))?;
+            docs.check_key(&target).map_err(|m| {
+                bad(
+                    format!("{at}.key"),
+                    format!("`{}` is not a key of its file: {m}; {}", a.key, where_keys_may_point()),
+                )
+            })?;
+            let values = axis_values(a).map_err(|(k, m)| bad(format!("{at}.{k}"), m))?;
+            let mut checked = Vec::with_capacity(values.len());
+            for (j, v) in values.into_iter().enumerate() {
+                let v = docs
+                    .check_value(&target, v)
+                    .map_err(|m| bad(format!("{at}.values[{j}]"), format!("for `{}`: {m}", a.key)))?;
+                checked.push(v);
+            }
+            axes.push(Axis { key: a.key.clone(), values: checked, target });
+        }
+        let combos = grid_indices(&axes, sweep.zip).map_err(|(k, m)| bad(k, m))?;
+        let mut points = Vec::with_capacity(combos.len());
+        for (index, combo) in combos.into_iter().enumerate() {
+            let values: Vec<toml::Value> = combo.iter().zip(&axes).map(|(&j, a)| a.values[j].clone()).collect();
+            let described = describe(&axes, &values);
+            let plan = docs.point_plan(file, &axes, &values).map_err(|e| {
+                Error::invalid(file, "sweep", format!("point {index} ({described}) is not a valid experiment: {e}"))
+            })?;
+            let mut plan = plan;
+            plan.point = Some(PointRecord {
+                index,
+                values: axes.iter().zip(&values).map(|(a, v)| (a.key.clone(), v.clone())).collect(),
+            });
+            points.push(Point { index, values, plan });
+        }
+        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, points })
+    }
+
+    /// The grid as recorded in the manifest.
+    pub fn grid(&self) -> Grid {
+        Grid {
+            axis: self.axes.iter().map(|a| GridAxis { key: a.key.clone(), values: a.values.clone() }).collect(),
+            zip: self.zip,
+            point: self.points.iter().map(|p| GridPoint { index: p.index, values: p.values.clone() }).collect(),
+        }
+    }
+
+    /// The manifest text (TOML) of the whole sweep.
+    pub fn manifest(&self) -> String {
+        let mut resolved = self.base.clone();
+        let (robot, human) = referenced_files(&self.file, &self.base);
+        resolved.experiment.robot = robot.display().to_string();
+        resolved.experiment.human = human.display().to_string();
+        let m = SweepManifest {
+            provenance: Provenance::of(&self.file, self.base.experiment.seed),
+            experiment: &resolved,
+            grid: self.grid(),
+        };
+        toml::to_string(&m).expect("the sweep manifest serialises")
+    }
+
+    /// Total runs over all points.
+    pub fn runs(&self) -> usize {
+        self.points.iter().map(|p| p.plan.spec.experiment.simulations * p.plan.approaches.len()).sum()
+    }
+}
+
+/// `key = value, …` of a point, for messages.
+pub fn describe(axes: &[Axis], values: &[toml::Value]) -> String {
+    axes.iter().zip(values).map(|(a, v)| format!("{} = {}", a.key, value_text(v))).collect::<Vec<_>>().join(", ")
+}
+
+/// Splits `link[2].mass_kg` into steps; None if malformed.
+fn parse_steps(path: &str) -> Option<Vec<Step>> {
+    let mut steps = Vec::new();
+    for part in path.split('.') {
+        let (name, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        if name.is_empty() {
+            return None;
+        }
+        steps.push(Step::Key(name.to_string()));
+        while let Some(r) = rest.strip_prefix('[') {
+            let close = r.find(']')?;
+            steps.push(Step::Index(r[..close].parse().ok()?));
+            rest = &r[close + 1..];
+        }
+        if !rest.is_empty() {
+            return None;
+        }
+    }
+    Some(steps)
+}
+
+fn where_keys_may_point() -> String {
+    format!(
+        "allowed: a key of the experiment ({}), an approach's parameter (approach.<name>.<param>), \
+         or a key of the human or robot file (human.…, robot.…), e.g. supervisor.reaction_time_s",
+        EXPERIMENT_SECTIONS.map(|s| format!("{s}.…")).join(", ")
+    )
+}
+
+/// Where a key points, checked against the base plan's documents.
+fn resolve_key(plan: &Plan, key: &str) -> std::result::Result<Target, String> {
+    let unknown = |why: String| format!("`{key}` {why}; {}", where_keys_may_point());
+    let (head, rest) = key.split_once('.').ok_or_else(|| unknown("names no section".into()))?;
+    if head == "approach" {
+        let found =
+            plan.approaches.iter().enumerate().find_map(|(i, a)| {
+                rest.strip_prefix(&a.name).and_then(|r| r.strip_prefix('.')).map(|param| (i, a, param))
+            });
+        let names: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+        let (i, approach, param) = found.ok_or_else(|| {
+            unknown(format!("names no approach of the experiment (approaches: {})", names.join(", ")))
+        })?;
+        let entry = find_strategy(&approach.strategy_name).expect("a plan's strategies are registered");
+        if !entry.parameters.iter().any(|(p, _)| *p == param) {
+            let known: Vec<&str> = entry.parameters.iter().map(|(p, _)| *p).collect();
+            return Err(format!(
+                "`{key}`: strategy {} of approach {} has no parameter `{param}`; its parameters: {}",
+                entry.name,
+                approach.name,
+                if known.is_empty() { "none".to_string() } else { known.join(", ") }
+            ));
+        }
+        let steps =
+            vec![Step::Key("approach".into()), Step::Index(i), Step::Key("params".into()), Step::Key(param.into())];
+        return Ok(Target::Experiment(steps));
+    }
+    let steps = parse_steps(rest).ok_or_else(|| unknown("is malformed".into()))?;
+    match head {
+        "human" => Ok(Target::Human(steps)),
+        "robot" => Ok(Target::Robot(steps)),
+        s if EXPERIMENT_SECTIONS.contains(&s) => {
+            let mut all = vec![Step::Key(s.into())];
+            all.extend(steps);
+            Ok(Target::Experiment(all))
+        }
+        _ => Err(unknown(format!("points into `{head}`, which a sweep cannot vary"))),
+    }
+}
+
+/// The values of an axis: its `values`, or its `range` expanded.
+fn axis_values(a: &AxisSpec) -> std::result::Result<Vec<toml::Value>, (&'static str, String)> {
+    match (&a.values, &a.range) {
+        (Some(_), Some(_)) => Err(("range", "is given together with values; allowed: one of values or range".into())),
+        (None, None) => Err(("values", "is missing; allowed: values = [...] or range = [start, stop, step]".into())),
+        (Some(v), None) if v.is_empty() => Err(("values", "is empty; allowed: at least one value".into())),
+        (Some(v), None) => Ok(v.clone()),
+        (None, Some(r)) => {
+            range_values(*r).map(|v| v.into_iter().map(toml::Value::Float).collect()).map_err(|m| ("range", m))
+        }
+    }
+}
+
+/// Digits after the decimal point in the shortest text of `x` (None in exponent form).
+fn decimals(x: f64) -> Option<usize> {
+    let t = format!("{x}");
+    if t.contains('e') {
+        return None;
+    }
+    Some(t.split_once('.').map_or(0, |(_, f)| f.len()))
+}
+
+/// start, start + step, … up to stop inclusive (within 1e-9 steps), each rounded to the
+/// decimals of start and step so that 0.1 steps read as 0.3, not 0.30000000000000004.
+pub fn range_values([start, stop, step]: [f64; 3]) -> std::result::Result<Vec<f64>, String> {
+    let shown = format!("[{start}, {stop}, {step}]");
+    if !(start.is_finite() && stop.is_finite() && step.is_finite()) || step == 0.0 {
+        return Err(format!("is {shown}, allowed: finite [start, stop, step] with step != 0"));
+    }
+    let span = (stop - start) / step;
+    if span < -1e-9 {
+        return Err(format!("is {shown}: step points away from stop; allowed: a step towards stop"));
+    }
+    let n = (span + 1e-9).floor() + 1.0;
+    if n > MAX_POINTS as f64 {
+        return Err(format!("is {shown}: {n} values; allowed: at most {MAX_POINTS}"));
+    }
+    let digits = decimals(start).zip(decimals(step)).map(|(a, b)| a.max(b));
+    Ok((0..n as usize)
+        .map(|i| {
+            let x = start + i as f64 * step;
+            digits.map_or(x, |d| format!("{x:.d$}").parse().expect("a formatted float parses"))
+        })
+        .collect())
+}
+
+/// The axis value indices of every point, first axis slowest (or element-wise with `zip`).
+fn grid_indices(axes: &[Axis], zip: bool) -> std::result::Result<Vec<Vec<usize>>, (String, String)> {
+    let lens: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
+    if zip {
+        if let Some(i) = lens.iter().position(|&l| l != lens[0]) {
+            return Err((
+                format!("sweep.axis[{i}]"),
+                format!(
+                    "has {} values and sweep.axis[0] has {}; allowed: zip = true needs axes of equal length",
+                    lens[i], lens[0]
+                ),
+            ));
+        }
+        return Ok((0..lens[0]).map(|j| vec![j; axes.len()]).collect());
+    }
+    let total = lens.iter().try_fold(1usize, |acc, &l| acc.checked_mul(l)).filter(|&t| t <= MAX_POINTS);
+    let Some(total) = total else {
+        let shown: Vec<String> = lens.iter().map(|l| l.to_string()).collect();
+        return Err((
+            "sweep".into(),
+            format!("is a grid of {} points; allowed: at most {MAX_POINTS}", shown.join(" × ")),
+        ));
+    };
+    Ok((0..total)
+        .map(|mut p| {
+            let mut idx = vec![0; lens.len()];
+            for (k, &l) in lens.iter().enumerate().rev() {
+                idx[k] = p % l;
+                p /= l;
+            }
+            idx
+        })
+        .collect())
+}
+
+/// The documents a sweep edits, as TOML values with every default written out.
+struct Documents {
+    experiment: toml::Value,
+    human: toml::Value,
+    robot: toml::Value,
+    human_spec: HumanFile,
+    robot_spec: RobotFile,
+    human_file: PathBuf,
+    robot_file: PathBuf,
+}
+
+/// A deserialisation error on one line.
+fn one_line(e: &toml::de::Error) -> String {
+    e.to_string().split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn to_value<T: Serialize>(x: &T) -> toml::Value {
+    toml::Value::try_from(x).expect("a parsed file serialises to TOML")
+}
+
+fn type_name(v: &toml::Value) -> &'static str {
+    v.type_str()
+}
+
+impl Documents {
+    fn new(plan: &Plan) -> Result<Self> {
+        Ok(Documents {
+            experiment: to_value(&plan.spec),
+            human: to_value(&plan.human.spec),
+            robot: to_value(&plan.robot.spec),
+            human_spec: plan.human.spec.clone(),
+            robot_spec: plan.robot.spec.clone(),
+            human_file: plan.human_file.clone(),
+            robot_file: plan.robot_file.clone(),
+        })
+    }
+
+    /// Whether the key of `target` exists in its document.
+    fn check_key(&self, target: &Target) -> std::result::Result<(), String> {
+        let (mut doc, steps) = self.document(target);
+        slot(&mut doc, steps).map(|_| ())
+    }
+
+    fn document<'a>(&self, target: &'a Target) -> (toml::Value, &'a [Step]) {
+        match target {
+            Target::Experiment(s) => (self.experiment.clone(), s),
+            Target::Human(s) => (self.human.clone(), s),
+            Target::Robot(s) => (self.robot.clone(), s),
+        }
+    }
+
+    /// Puts `value` at `steps` of a copy of the target document and checks that the result
+    /// still parses; returns the value as stored (integers widened where a float is expected).
+    fn check_value(&self, target: &Target, value: toml::Value) -> std::result::Result<toml::Value, String> {
+        let (mut doc, steps) = self.document(target);
+        let stored = put(&mut doc, steps, value)?;
+        let parsed = match target {
+            Target::Experiment(_) => doc.try_into::<ExperimentFile>().map(|_| ()),
+            Target::Human(_) => doc.try_into::<HumanFile>().map(|_| ()),
+            Target::Robot(_) => doc.try_into::<RobotFile>().map(|_| ()),
+        };
+        parsed.map_err(|e| format!("{} does not fit: {}", value_text(&stored), one_line(&e)))?;
+        Ok(stored)
+    }
+
+    /// The plan of one point: the documents with its values put in place, then validated.
+    fn point_plan(&self, file: &Path, axes: &[Axis], values: &[toml::Value]) -> Result<Plan> {
+        let mut exp = self.experiment.clone();
+        let (mut human, mut robot) = (None, None);
+        for (a, v) in axes.iter().zip(values) {
+            let put_in = |doc: &mut toml::Value, steps: &[Step]| {
+                put(doc, steps, v.clone()).expect("every axis value was put in place alone")
+            };
+            match &a.target {
+                Target::Experiment(s) => put_in(&mut exp, s),
+                Target::Human(s) => put_in(human.get_or_insert_with(|| self.human.clone()), s),
+                Target::Robot(s) => put_in(robot.get_or_insert_with(|| self.robot.clone()), s),
+            };
+        }
+        let (robot_file, human_file) = (&self.robot_file, &self.human_file);
+        let parse = |path: &Path, e: toml::de::Error| Error::Parse { file: path.into(), message: one_line(&e) };
+        let spec: ExperimentFile = exp.try_into().map_err(|e| parse(file, e))?;
+        let human = match human {
+            Some(h) => h.try_into::<HumanFile>().map_err(|e| parse(human_file, e))?,
+            None => self.human_spec.clone(),
+        };
+        let robot = match robot {
+            Some(r) => r.try_into::<RobotFile>().map_err(|e| parse(robot_file, e))?,
+            None => self.robot_spec.clone(),
+        };
+        Plan::from_spec(file, spec, Some(robot), Some(human))
+    }
+}
+
+/// Where a value goes: an existing key, or an approach parameter not yet in `[approach.params]`.
+enum Slot<'a> {
+    Existing(&'a mut toml::Value),
+    NewParam(&'a mut toml::Table, String),
+}
+
+/// The slot at `steps` in `doc`; the key must exist there (every default is written out),
+/// except an approach parameter, which may be absent from `[approach.params]`.
+fn slot<'a>(doc: &'a mut toml::Value, steps: &[Step]) -> std::result::Result<Slot<'a>, String> {
+    let (last, parents) = steps.split_last().expect("a key has at least one step");
+    let mut node = doc;
+    let mut at = String::new();
+    for s in parents {
+        node = child(node, s, &at)?;
+        at = joined(&at, s);
+    }
+    let is_params = parents.last() == Some(&Step::Key("params".into()));
+    let absent = matches!((last, &*node), (Step::Key(k), toml::Value::Table(t)) if !t.contains_key(k));
+    if is_params && absent {
+        if let (Step::Key(k), toml::Value::Table(t)) = (last, node) {
+            return Ok(Slot::NewParam(t, k.clone()));
+        }
+        unreachable!("`absent` matched a key of a table");
+    }
+    child(node, last, &at).map(Slot::Existing)
+}
+
+/// Puts `value` at `steps` in `doc`; returns the value as stored (see [`coerce`]).
+fn put(doc: &mut toml::Value, steps: &[Step], value: toml::Value) -> std::result::Result<toml::Value, String> {
+    match slot(doc, steps)? {
+        Slot::NewParam(t, k) => {
+            t.insert(k, value.clone());
+            Ok(value)
+        }
+        Slot::Existing(v) => {
+            let stored = coerce(v, value);
+            *v = stored.clone();
+            Ok(stored)
+        }
+    }
+}
+
+fn joined(at: &str, s: &Step) -> String {
+    match s {
+        Step::Key(k) if at.is_empty() => k.clone(),
+        Step::Key(k) => format!("{at}.{k}"),
+        Step::Index(i) => format!("{at}[{i}]"),
+    }
+}
+
+/// The child `s` of `node`, or a message naming what is there instead.
+fn child<'a>(node: &'a mut toml::Value, s: &Step, at: &str) -> std::result::Result<&'a mut toml::Value, String> {
+    let place = if at.is_empty() { "the file".to_string() } else { format!("`{at}`") };
+    match (s, node) {
+        (Step::Key(k), toml::Value::Table(t)) => {
+            let keys: Vec<String> = t.keys().cloned().collect();
+            t.get_mut(k).ok_or_else(|| format!("{place} has no key `{k}`; it has: {}", keys.join(", ")))
+        }
+        (Step::Index(i), toml::Value::Array(a)) => {
+            let n = a.len();
+            a.get_mut(*i).ok_or_else(|| {
+                format!("{place} has {n} entries, so no [{i}]; allowed: [0] to [{}]", n.saturating_sub(1))
+            })
+        }
+        (Step::Key(k), other) => Err(format!("{place} is a {}, not a table with a key `{k}`", type_name(other))),
+        (Step::Index(i), other) => Err(format!("{place} is a {}, not an array with an entry [{i}]", type_name(other))),
+    }
+}
+
+/// A whole-number value where a float stands is widened (`values = [1, 2]` for a speed), and
+/// an integral float where an integer stands narrowed (`range` for a count); else unchanged.
+fn coerce(old: &toml::Value, new: toml::Value) -> toml::Value {
+    match (old, &new) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+        (toml::Value::Integer(_), toml::Value::Float(f)) if f.fract() == 0.0 && f.abs() < 9.0e15 => {
+            toml::Value::Integer(*f as i64)
+        }
+        _ => new,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_include_stop_and_read_as_written() {
+        assert_eq!(range_values([0.0, 0.3, 0.1]).unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
+        assert_eq!(range_values([0.0, 9.5, 0.5]).unwrap().len(), 20);
+        assert_eq!(range_values([1.0, 0.0, -0.5]).unwrap(), vec![1.0, 0.5, 0.0]);
+        assert_eq!(range_values([2.0, 2.0, 1.0]).unwrap(), vec![2.0]);
+        assert!(range_values([0.0, 1.0, -0.1]).is_err());
+        assert!(range_values([0.0, 1.0, 0.0]).is_err());
+        assert!(range_values([0.0, 1.0e6, 1.0]).is_err());
+    }
+
+    #[test]
+    fn keys_split_into_steps() {
+        assert_eq!(
+            parse_steps("link[2].mass_kg").unwrap(),
+            vec![Step::Key("link".into()), Step::Index(2), Step::Key("mass_kg".into())]
+        );
+        assert_eq!(parse_steps("a[1][0]").unwrap(), vec![Step::Key("a".into()), Step::Index(1), Step::Index(0)]);
+        assert!(parse_steps("a..b").is_none() && parse_steps("a[x]").is_none() && parse_steps("a[1]b").is_none());
+    }
+}

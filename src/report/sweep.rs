@@ -1,0 +1,129 @@
+//! `sweep.csv`: one row per (sweep point, approach) with the swept values and, for every metric
+//! of `runs.csv`, n, mean, std, median, min, max and a bootstrap 95 % interval of the mean over
+//! the point's `ok` runs.
+
+use super::csv::{RunRow, METRIC_COLUMNS};
+use crate::metrics::stats::{sample_stats, Bootstrap, SampleStats};
+
+/// Resamples of the bootstrap interval.
+pub const BOOTSTRAP_RESAMPLES: usize = 10_000;
+/// Confidence level of the interval.
+pub const CONFIDENCE: f64 = 0.95;
+/// Seed of the bootstrap's resample indices.
+pub const BOOTSTRAP_SEED: u64 = 2022;
+
+/// The rows of one point of a sweep.
+#[derive(Debug, Clone, Copy)]
+pub struct PointRows<'a> {
+    /// Index of the point.
+    pub index: usize,
+    /// Its value on each axis.
+    pub values: &'a [toml::Value],
+    /// Its runs.
+    pub rows: &'a [RunRow],
+}
+
+/// Statistics of one (point, approach).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepCell {
+    /// Index of the point.
+    pub point: usize,
+    /// Its value on each axis.
+    pub values: Vec<toml::Value>,
+    /// Approach name.
+    pub approach: String,
+    /// Strategy name.
+    pub strategy: String,
+    /// Runs of the approach at this point, any status.
+    pub runs: usize,
+    /// Runs with status `ok` (the sample every metric is taken over).
+    pub ok: usize,
+    /// Per metric of [`METRIC_COLUMNS`]: the sample size and statistics (None: no value).
+    pub metrics: Vec<(usize, Option<SampleStats>)>,
+}
+
+impl SweepCell {
+    /// Statistics of a metric column by name.
+    pub fn metric(&self, column: &str) -> Option<&SampleStats> {
+        METRIC_COLUMNS.iter().position(|c| *c == column).and_then(|i| self.metrics[i].1.as_ref())
+    }
+}
+
+/// The cells of every point × approach (approaches in `order`).
+pub fn sweep_cells(points: &[PointRows], order: &[String]) -> Vec<SweepCell> {
+    let mut bootstrap = Bootstrap::new(BOOTSTRAP_RESAMPLES, CONFIDENCE, BOOTSTRAP_SEED);
+    let mut cells = Vec::new();
+    for p in points {
+        for approach in order {
+            let all: Vec<&RunRow> = p.rows.iter().filter(|r| &r.approach == approach).collect();
+            let ok: Vec<&RunRow> = all.iter().copied().filter(|r| r.status == "ok").collect();
+            let metrics = (0..METRIC_COLUMNS.len())
+                .map(|i| {
+                    let values: Vec<f64> = ok.iter().filter_map(|r| r.values[i]).collect();
+                    (values.len(), sample_stats(&values, &mut bootstrap))
+                })
+                .collect();
+            cells.push(SweepCell {
+                point: p.index,
+                values: p.values.to_vec(),
+                approach: approach.clone(),
+                strategy: all.first().map_or(String::new(), |r| r.strategy.clone()),
+                runs: all.len(),
+                ok: ok.len(),
+                metrics,
+            });
+        }
+    }
+    cells
+}
+
+/// A CSV cell: numbers as their shortest exact text, strings bare, arrays and tables as TOML;
+/// quoted when they hold a comma, a quote or a line break.
+pub fn csv_cell(v: &toml::Value) -> String {
+    let text = match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(f) => format!("{f}"),
+        other => other.to_string(),
+    };
+    if text.contains([',', '"', '\n']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
+}
+
+/// `sweep.csv` text: a comment line stating the interval, the header, one row per cell.
+pub fn sweep_csv(keys: &[String], cells: &[SweepCell]) -> String {
+    let mut text = format!(
+        "# one row per sweep point and approach; statistics over the point's ok runs; ci_lo/ci_hi: {:.0} % \
+         percentile-bootstrap interval of the mean, {BOOTSTRAP_RESAMPLES} resamples, SplitMix64 seed \
+         {BOOTSTRAP_SEED}\n",
+        CONFIDENCE * 100.0
+    );
+    let mut header: Vec<String> = vec!["point".into()];
+    header.extend(keys.iter().map(|k| csv_cell(&toml::Value::String(k.clone()))));
+    header.extend(["approach", "strategy", "runs", "ok"].map(String::from));
+    for m in METRIC_COLUMNS {
+        header.extend(["n", "mean", "std", "median", "min", "max", "ci_lo", "ci_hi"].map(|s| format!("{m}_{s}")));
+    }
+    text.push_str(&header.join(","));
+    text.push('\n');
+    for c in cells {
+        let mut row: Vec<String> = vec![c.point.to_string()];
+        row.extend(c.values.iter().map(csv_cell));
+        row.extend([c.approach.clone(), c.strategy.clone(), c.runs.to_string(), c.ok.to_string()]);
+        for (n, stats) in &c.metrics {
+            row.push(n.to_string());
+            match stats {
+                Some(s) => row.extend(
+                    [s.summary.mean, s.summary.std, s.median, s.summary.min, s.summary.max, s.mean_ci.0, s.mean_ci.1]
+                        .map(|x| format!("{x}")),
+                ),
+                None => row.extend(std::iter::repeat_n(String::new(), 7)),
+            }
+        }
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    text
+}

@@ -1,0 +1,276 @@
+//! Sweep figures: for one axis, the fluency metrics and t_s against the swept value, one line
+//! per approach with its confidence band; for two axes, heatmaps of T-TIME and R-STOPS per
+//! approach. Statistics come from [`super::sweep`]; this module only draws.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::boxplot::{COLOUR_NAMES, PALETTE};
+use super::plot::{err, write_png, FONT};
+use super::sweep::SweepCell;
+use crate::error::Result;
+
+/// Panels of the one-axis figure: (metric column, title, y label).
+pub const LINE_PANELS: [(&str, &str, &str); 6] = [
+    ("ts_rms_s", "(a) stop time, RMS per run", "t_s [s]"),
+    ("t_time_s", "(b) T-TIME", "T-TIME [s]"),
+    ("r_idle_pct", "(c) R-IDLE", "R-IDLE [%]"),
+    ("c_act_ws_pct", "(d) C-ACT-WS", "C-ACT-WS [%]"),
+    ("r_stops", "(e) R-STOPS", "R-STOPS [no.]"),
+    ("min_sep_moving_m", "(f) minimum clearance while moving", "clearance [m]"),
+];
+
+/// Where the swept values go on the x axis: numbers at their value, anything else at its slot.
+#[derive(Debug, Clone)]
+pub enum XAxis {
+    /// Numeric values, one per point.
+    Numbers(Vec<f64>),
+    /// Labels, one per point, at x = 0, 1, 2, …
+    Labels(Vec<String>),
+}
+
+impl XAxis {
+    fn x(&self, i: usize) -> f64 {
+        match self {
+            XAxis::Numbers(v) => v[i],
+            XAxis::Labels(_) => i as f64,
+        }
+    }
+
+    fn range(&self) -> (f64, f64) {
+        let (lo, hi) = match self {
+            XAxis::Numbers(v) => v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x))),
+            XAxis::Labels(l) => (0.0, l.len().saturating_sub(1) as f64),
+        };
+        let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
+        (lo - pad, hi + pad)
+    }
+}
+
+/// A tick value without float noise: six decimals at most, trailing zeros dropped.
+fn tick_text(v: f64) -> String {
+    let t = format!("{v:.6}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" {
+        "0".into()
+    } else {
+        t.into()
+    }
+}
+
+fn legend(approaches: &[String]) -> String {
+    approaches
+        .iter()
+        .enumerate()
+        .map(|(i, a)| format!("({a}) {}", COLOUR_NAMES[i % COLOUR_NAMES.len()]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The one-axis figure. `cells` holds every (point, approach), point by point in x order and
+/// approaches in the order of `approaches` within a point (as [`super::sweep::sweep_cells`]
+/// makes them); `x` has one entry per point.
+pub fn draw_sweep_lines(
+    path: &Path,
+    x_label: &str,
+    x: &XAxis,
+    approaches: &[String],
+    cells: &[SweepCell],
+) -> Result<()> {
+    let n_points = cells.len() / approaches.len().max(1);
+    write_png(path, (1500, 1000), |root| {
+        let (top, body) = root.split_vertically(36);
+        top.draw(&Text::new(
+            format!("Sweep over {x_label}: mean per point with its 95 % bootstrap band; {}", legend(approaches)),
+            (12, 8),
+            (FONT, 19),
+        ))
+        .map_err(err)?;
+        for (area, (metric, title, y_label)) in body.split_evenly((2, 3)).iter().zip(LINE_PANELS) {
+            let series: Vec<Vec<Option<(f64, f64, f64, f64)>>> = approaches
+                .iter()
+                .enumerate()
+                .map(|(i, a)| {
+                    (0..n_points)
+                        .map(|p| {
+                            let cell = &cells[p * approaches.len() + i];
+                            debug_assert_eq!(&cell.approach, a);
+                            let s = cell.metric(metric)?;
+                            Some((x.x(p), s.summary.mean, s.mean_ci.0, s.mean_ci.1))
+                        })
+                        .collect()
+                })
+                .collect();
+            draw_line_panel(area, title, y_label, x_label, x, &series)?;
+        }
+        Ok(())
+    })
+}
+
+fn draw_line_panel(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    title: &str,
+    y_label: &str,
+    x_label: &str,
+    x: &XAxis,
+    series: &[Vec<Option<(f64, f64, f64, f64)>>],
+) -> std::result::Result<(), String> {
+    let ys = series.iter().flatten().flatten().flat_map(|(_, m, lo, hi)| [*m, *lo, *hi]);
+    let (mut lo, mut hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = if hi > lo { 0.08 * (hi - lo) } else { 0.5_f64.max(0.1 * hi.abs()) };
+    let (x0, x1) = x.range();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 19))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))
+        .map_err(err)?;
+    let mut mesh = chart.configure_mesh();
+    let labels = match x {
+        XAxis::Labels(l) => Some(l.clone()),
+        XAxis::Numbers(_) => None,
+    };
+    let formatter = move |v: &f64| match &labels {
+        Some(l) => {
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < l.len() {
+                l[i as usize].clone()
+            } else {
+                String::new()
+            }
+        }
+        None => tick_text(*v),
+    };
+    if let XAxis::Labels(l) = x {
+        mesh.x_labels(l.len().max(1) * 2 + 1);
+    }
+    mesh.x_label_formatter(&formatter)
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()
+        .map_err(err)?;
+    for (i, s) in series.iter().enumerate() {
+        let c = PALETTE[i % PALETTE.len()];
+        // Runs of consecutive points with a value: a gap where a point has none.
+        for run in s.split(|p| p.is_none()).filter(|r| !r.is_empty()) {
+            let pts: Vec<(f64, f64, f64, f64)> = run.iter().flatten().copied().collect();
+            let band: Vec<(f64, f64)> =
+                pts.iter().map(|p| (p.0, p.3)).chain(pts.iter().rev().map(|p| (p.0, p.2))).collect();
+            chart.draw_series(std::iter::once(Polygon::new(band, c.mix(0.2).filled()))).map_err(err)?;
+            chart.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), c.stroke_width(2))).map_err(err)?;
+            chart.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 4, c.filled()))).map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// A heatmap's grid: `values[i][j]` at row label `rows[i]` (first axis) and column `cols[j]`.
+pub struct Heatmap<'a> {
+    /// Panel title.
+    pub title: &'a str,
+    /// Values, rows × columns (None: no value).
+    pub values: Vec<Vec<Option<f64>>>,
+    /// Decimals of the printed values.
+    pub decimals: usize,
+}
+
+/// The two-axis figure of one approach: one heatmap panel per entry of `maps`.
+pub fn draw_sweep_heatmaps(
+    path: &Path,
+    title: &str,
+    (row_key, rows): (&str, &[String]),
+    (col_key, cols): (&str, &[String]),
+    maps: &[Heatmap],
+) -> Result<()> {
+    write_png(path, (750 * maps.len().max(1) as u32, 700), |root| {
+        let (top, body) = root.split_vertically(36);
+        top.draw(&Text::new(title.to_string(), (12, 8), (FONT, 19))).map_err(err)?;
+        for (area, map) in body.split_evenly((1, maps.len().max(1))).iter().zip(maps) {
+            draw_heatmap(area, map, (row_key, rows), (col_key, cols))?;
+        }
+        Ok(())
+    })
+}
+
+fn draw_heatmap(
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    map: &Heatmap,
+    (row_key, rows): (&str, &[String]),
+    (col_key, cols): (&str, &[String]),
+) -> std::result::Result<(), String> {
+    let all: Vec<f64> = map.values.iter().flatten().flatten().copied().collect();
+    let (lo, hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    let mut chart = ChartBuilder::on(area)
+        .caption(map.title, (FONT, 19))
+        .margin(10)
+        .x_label_area_size(45)
+        .y_label_area_size(90)
+        .build_cartesian_2d(-0.5f64..(cols.len() as f64 - 0.5), -0.5f64..(rows.len() as f64 - 0.5))
+        .map_err(err)?;
+    let (cl, rl) = (cols.to_vec(), rows.to_vec());
+    let label = |names: Vec<String>| {
+        move |v: &f64| {
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+                names[i as usize].clone()
+            } else {
+                String::new()
+            }
+        }
+    };
+    let (fx, fy) = (label(cl), label(rl));
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(cols.len() * 2 + 1)
+        .y_labels(rows.len() * 2 + 1)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .x_desc(col_key)
+        .y_desc(row_key)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .draw()
+        .map_err(err)?;
+    // Viridis-like ramp from dark blue (low) to yellow (high).
+    let ramp = |t: f64| {
+        let stops =
+            [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+        let s = t.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+        let (i, f) = ((s.floor() as usize).min(stops.len() - 2), s - s.floor().min((stops.len() - 2) as f64));
+        let mix = |a: f64, b: f64| (a + f * (b - a)).round() as u8;
+        RGBColor(mix(stops[i].0, stops[i + 1].0), mix(stops[i].1, stops[i + 1].1), mix(stops[i].2, stops[i + 1].2))
+    };
+    for (i, row) in map.values.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            let (x, y) = (j as f64, i as f64);
+            let (fill, text) = match v {
+                Some(v) => {
+                    let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                    (ramp(t), format!("{v:.*}", map.decimals))
+                }
+                None => (RGBColor(220, 220, 220), "-".to_string()),
+            };
+            chart
+                .draw_series(std::iter::once(Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], fill.filled())))
+                .map_err(err)?;
+            let luminance = 0.299 * fill.0 as f64 + 0.587 * fill.1 as f64 + 0.114 * fill.2 as f64;
+            let ink = if luminance > 140.0 { BLACK } else { WHITE };
+            let style =
+                TextStyle::from((FONT, 16).into_font()).color(&ink).pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Center,
+                    plotters::style::text_anchor::VPos::Center,
+                ));
+            chart.draw_series(std::iter::once(Text::new(text, (x, y), style))).map_err(err)?;
+        }
+    }
+    Ok(())
+}

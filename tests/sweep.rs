@@ -1,0 +1,294 @@
+//! Sweeps end to end through the binary: each point equals the experiment written out by hand,
+//! outputs are byte-identical across threads, shards and a kill + resume, bad sweeps are
+//! refused with one message, and a results folder is locked while a run writes it.
+mod common;
+use common::{bin, smoke_text, temp_dir, ROOT};
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn run_ok(args: &[&str], out: &Path) -> std::process::Output {
+    let o = bin().arg("run").args(args).arg("--out").arg(out).output().unwrap();
+    assert!(o.status.success(), "run {args:?} failed: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// The smoke experiment cut to two short tasks (two waypoints each), so a sweep runs in seconds.
+fn short_base() -> String {
+    let text = smoke_text().replace("simulations = 4", "simulations = 2").replace("waypoints = 5 ", "waypoints = 2 ");
+    assert!(text.contains("simulations = 2") && text.contains("waypoints = 2 "), "smoke.toml changed shape");
+    text
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+const AXES_2X2: &str = r#"
+[[sweep.axis]]
+key = "supervisor.reaction_time_s"
+values = [0.005, 0.01]
+[[sweep.axis]]
+key = "human.motion.speed_mps"
+values = [1.6, 1.8]
+"#;
+
+#[test]
+fn every_point_of_a_2x2_sweep_equals_its_experiment_written_by_hand() {
+    let dir = temp_dir("sweep-by-hand");
+    let sweep = write(&dir, "sweep.toml", &(short_base() + AXES_2X2));
+    let out = dir.join("sweep-out");
+    run_ok(&[sweep.to_str().unwrap()], &out);
+    let human = read(&Path::new(ROOT).join("humans/operator-p95.toml"));
+    let points = [(0.005, "1.6"), (0.005, "1.8"), (0.01, "1.6"), (0.01, "1.8")];
+    for (k, (t_r, speed)) in points.iter().enumerate() {
+        let human_k = human.replace("speed_mps = 1.6", &format!("speed_mps = {speed}"));
+        assert_ne!(human_k.contains("speed_mps = 1.6"), *speed != "1.6", "the human file changed shape");
+        let human_file = write(&dir, &format!("human-{k}.toml"), &human_k);
+        let by_hand = short_base()
+            .replace("reaction_time_s = 0.005", &format!("reaction_time_s = {t_r}"))
+            .replace(&format!("\"{ROOT}/humans/operator-p95.toml\""), &format!("{:?}", human_file.to_str().unwrap()));
+        assert!(by_hand.contains(&format!("human-{k}.toml")));
+        let file = write(&dir, &format!("point-{k}.toml"), &by_hand);
+        let single = dir.join(format!("single-{k}"));
+        run_ok(&[file.to_str().unwrap()], &single);
+        let point = out.join("points").join(k.to_string());
+        assert_eq!(read(&point.join("runs.csv")), read(&single.join("runs.csv")), "point {k}");
+        assert_eq!(read(&point.join("summary.csv")), read(&single.join("summary.csv")), "point {k}");
+        let manifest = read(&point.join("manifest.toml"));
+        assert!(manifest.contains(&format!("\"supervisor.reaction_time_s\" = {t_r}")), "{manifest}");
+    }
+    // The points differ (the sweep does change something) and sweep.csv has a row per point × approach.
+    assert_ne!(read(&out.join("points/0/runs.csv")), read(&out.join("points/3/runs.csv")));
+    let csv = read(&out.join("sweep.csv"));
+    assert!(csv.starts_with("# ") && csv.contains("bootstrap"));
+    let header: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(&header[..4], &["point", "supervisor.reaction_time_s", "human.motion.speed_mps", "approach"]);
+    assert!(header.contains(&"t_time_s_ci_lo") && header.contains(&"r_stops_median"));
+    assert_eq!(csv.lines().count(), 2 + 4 * 3);
+    for a in ["1", "2", "3"] {
+        assert!(std::fs::metadata(out.join(format!("sweep-heatmap-{a}.png"))).unwrap().len() > 10_000);
+    }
+}
+
+/// Every file below `dir` (relative path → bytes), timing.csv (wall clock) left out.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(base: &Path, dir: &Path, files: &mut BTreeMap<String, Vec<u8>>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(base, &path, files);
+            } else if path.file_name().unwrap() != "timing.csv" {
+                let rel = path.strip_prefix(base).unwrap().display().to_string();
+                files.insert(rel, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    let mut files = BTreeMap::new();
+    walk(dir, dir, &mut files);
+    files
+}
+
+fn assert_same_tree(a: &Path, b: &Path) {
+    let (ta, tb) = (tree(a), tree(b));
+    assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>(), "{} vs {}", a.display(), b.display());
+    for (name, bytes) in &ta {
+        assert!(bytes == &tb[name], "{name} differs between {} and {}", a.display(), b.display());
+    }
+}
+
+const AXIS_CANDIDATES: &str = r#"
+[[sweep.axis]]
+key = "approach.2.candidates"
+values = [4, 10, 20]
+"#;
+
+#[test]
+fn sweep_outputs_are_identical_across_threads_shards_and_a_kill_with_resume() {
+    let dir = temp_dir("sweep-determinism");
+    let sweep = write(&dir, "sweep.toml", &(short_base() + AXIS_CANDIDATES));
+    let file = sweep.to_str().unwrap();
+    let (one, two) = (dir.join("t1"), dir.join("t2"));
+    run_ok(&[file, "--threads", "1"], &one);
+    run_ok(&[file, "--threads", "2"], &two);
+    assert_same_tree(&one, &two);
+    let figure = one.join("sweep-approach.2.candidates.png");
+    assert!(std::fs::metadata(&figure).unwrap().len() > 20_000, "the one-axis figure");
+    assert_eq!(read(&one.join("sweep.csv")).lines().count(), 2 + 3 * 3);
+
+    // Two shards, merged, equal one batch; shards split the (point, sim, approach) triples.
+    let (s1, s2, merged) = (dir.join("s1"), dir.join("s2"), dir.join("merged"));
+    run_ok(&[file, "--shard", "1/2"], &s1);
+    run_ok(&[file, "--shard", "2/2"], &s2);
+    let rows =
+        |d: &Path| (0..3).map(|k| read(&d.join(format!("points/{k}/runs.csv"))).lines().count() - 1).sum::<usize>();
+    assert_eq!((rows(&s1), rows(&s2)), (9, 9), "18 triples split evenly");
+    let o = bin().arg("merge").arg(&s1).arg(&s2).arg("--out").arg(&merged).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_tree(&one, &merged);
+
+    // `report` regenerates sweep.csv and the figure from the points' runs.csv.
+    std::fs::remove_file(one.join("sweep.csv")).unwrap();
+    std::fs::remove_file(&figure).unwrap();
+    std::fs::remove_file(one.join("points/1/summary.csv")).unwrap();
+    let o = bin().arg("report").arg(&one).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_tree(&one, &two);
+
+    // SIGKILL part-way, then --resume: the same bytes.
+    let killed = dir.join("killed");
+    let mut child = bin()
+        .args(["run", file, "--threads", "1", "--out"])
+        .arg(&killed)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let done = |k: usize| {
+        let p = killed.join(format!("points/{k}/runs.partial.csv"));
+        std::fs::read_to_string(p).map_or(0, |t| t.lines().count().saturating_sub(1))
+    };
+    while done(1) < 1 {
+        assert!(start.elapsed() < Duration::from_secs(120), "no rows of point 1 appeared");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!killed.join("sweep.csv").exists() && !killed.join("points/2/runs.csv").exists(), "killed part-way");
+    run_ok(&[file, "--resume"], &killed);
+    assert_same_tree(&one, &killed);
+    // A finished sweep folder is refused without --force or --resume, and loses nothing.
+    let o = bin().args(["run", file, "--out"]).arg(&killed).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_same_tree(&one, &killed);
+}
+
+/// `validate` on a sweep file made from the short base plus `tail`: (exit code, stderr).
+fn validate(dir: &Path, name: &str, tail: &str) -> (Option<i32>, String) {
+    let file = write(dir, name, &(short_base() + tail));
+    let o = bin().arg("validate").arg(&file).output().unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+#[test]
+fn bad_sweeps_exit_2_with_one_message_naming_file_and_key() {
+    let dir = temp_dir("sweep-bad");
+    let axis = |key: &str, values: &str| format!("\n[[sweep.axis]]\nkey = \"{key}\"\nvalues = {values}\n");
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "unknown-key",
+            axis("supervisor.reaction_time", "[0.005]"),
+            vec!["key `sweep.axis[0].key`", "has no key `reaction_time`", "reaction_time_s", "approach.<name>.<param>"],
+        ),
+        ("unknown-section", axis("experiment.seed", "[1]"), vec!["sweep.axis[0].key", "cannot vary", "human.…"]),
+        ("unknown-approach", axis("approach.9.w1", "[1.0]"), vec!["sweep.axis[0].key", "approaches: 1, 2, 3"]),
+        ("unknown-param", axis("approach.1.w9", "[1.0]"), vec!["no parameter `w9`", "w0, w1"]),
+        ("unknown-human-key", axis("human.motion.sped_mps", "[1.6]"), vec!["sweep.axis[0].key", "sped_mps"]),
+        (
+            "wrong-type",
+            axis("supervisor.reaction_time_s", "[0.005, \"fast\"]"),
+            vec!["key `sweep.axis[0].values[1]`", "supervisor.reaction_time_s", "\"fast\""],
+        ),
+        ("wrong-variant", axis("plant.kind", "[\"bullet\"]"), vec!["sweep.axis[0].values[0]", "bullet", "rapier"]),
+        ("empty-axis", axis("supervisor.reaction_time_s", "[]"), vec!["sweep.axis[0].values", "is empty"]),
+        ("no-axis", "\n[sweep]\nzip = true\n".into(), vec!["key `sweep.axis`", "is empty"]),
+        (
+            "zip-unequal",
+            format!(
+                "\n[sweep]\nzip = true\n{}{}",
+                axis("supervisor.reaction_time_s", "[0.005, 0.01]"),
+                axis("supervisor.xi_m", "[0.0, 0.01, 0.02]")
+            ),
+            vec!["sweep.axis[1]", "3 values", "equal length"],
+        ),
+        (
+            "too-many-points",
+            format!(
+                "\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nrange = [0.0, 0.2, 0.001]\n\
+                 [[sweep.axis]]\nkey = \"supervisor.human_speed_mps\"\nrange = [1.0, 2.0, 0.01]\n"
+            ),
+            vec!["key `sweep`", "201 × 101", "at most 10000"],
+        ),
+        (
+            "invalid-human",
+            axis("human.body.torso.radius_m", "[0.1425, -0.1]"),
+            vec!["point 1 (human.body.torso.radius_m = -0.1)", "operator-p95.toml", "body.torso.radius_m", "> 0"],
+        ),
+        (
+            "invalid-experiment",
+            axis("supervisor.reaction_time_s", "[0.0055]"),
+            vec!["point 0 (supervisor.reaction_time_s = 0.0055)", "not a whole multiple"],
+        ),
+        (
+            "bad-range",
+            "\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nrange = [0.0, 1.0, -0.1]\n".into(),
+            vec!["sweep.axis[0].range", "towards stop"],
+        ),
+        (
+            "duplicate-axis",
+            axis("supervisor.xi_m", "[0.0]") + &axis("supervisor.xi_m", "[0.1]"),
+            vec!["sweep.axis[1].key", "two axes"],
+        ),
+    ];
+    for (name, tail, needles) in cases {
+        let (code, err) = validate(&dir, &format!("{name}.toml"), &tail);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: one message: {err}");
+        assert!(err.contains(&format!("{name}.toml")), "{name} names the file: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
+        }
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    // Good ones: a range, an integer for a float key, a robot key with an index, zipped axes.
+    let good = "\n[sweep]\nzip = true\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nrange = [0, 0.02, 0.01]\n\
+                [[sweep.axis]]\nkey = \"robot.link[2].mass_kg\"\nvalues = [3, 3.5, 4]\n";
+    let file = write(&dir, "good.toml", &(short_base() + good));
+    let o = bin().arg("validate").arg(&file).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("3 points") && text.contains("18 runs"), "{text}");
+    assert!(text.contains("\n2,0.02,4\n"), "{text}");
+}
+
+#[test]
+fn a_second_run_into_a_locked_folder_exits_2_at_once_and_the_first_finishes_intact() {
+    let dir = temp_dir("sweep-lock");
+    let smoke = "experiments/smoke.toml";
+    let (reference, out) = (dir.join("reference"), dir.join("out"));
+    run_ok(&[smoke, "--simulations", "2", "--threads", "1"], &reference);
+    let mut first = bin()
+        .args(["run", smoke, "--simulations", "2", "--threads", "1", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !out.join("runs.partial.csv").exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the first run did not start");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    for extra in [&[][..], &["--resume"][..], &["--force"][..]] {
+        let clock = Instant::now();
+        let o = bin().args(["run", smoke, "--simulations", "2", "--out"]).arg(&out).args(extra).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(".safezones.lock") && err.contains("pid"), "{extra:?}: {err}");
+        assert!(clock.elapsed() < Duration::from_secs(5), "refused at once");
+    }
+    assert!(first.wait().unwrap().success(), "the first run finishes");
+    assert_eq!(read(&out.join("runs.csv")), read(&reference.join("runs.csv")));
+    assert!(!out.join(".safezones.lock").exists(), "the lock file goes with its holder");
+    // Free again: a --force run now takes the folder.
+    run_ok(&[smoke, "--simulations", "1", "--force"], &out);
+}
