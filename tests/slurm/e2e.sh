@@ -3,7 +3,8 @@
 # packages if missing, starts munged, slurmctld and slurmd with a minimal configuration (its
 # own ports and state folder, /etc/slurm untouched), submits `safezones sbatch
 # experiments/smoke.toml --shards 3 --submit`, waits for the merge job and compares the merged
-# runs.csv byte for byte with a single-machine run. Stops the daemons by their pid files.
+# runs.csv byte for byte with a single-machine run; then the same for a two-point sweep as 2
+# array tasks (sweep.csv and every point's runs.csv). Stops the daemons by their pid files.
 # Needs root (as CI runs) and target/release/safezones (built by `cargo test --release`).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -78,22 +79,48 @@ started+=("$work/slurmd.pid")
 for _ in $(seq 100); do sinfo -h -o %T 2>/dev/null | grep -q idle && break; sleep 0.2; done
 sinfo -h -o %T | grep -q idle || { echo "slurm e2e: node not idle"; cat "$work/log/"*; exit 1; }
 
+# Submits EXPERIMENT as SHARDS array tasks into OUT and waits for the array and the merge job.
+submit_and_wait() {
+  local answer array merge
+  answer=$("$bin" sbatch "$1" --shards "$2" --cpus-per-task 1 --time 00:15:00 --out "$3" --submit)
+  echo "slurm e2e: $answer"
+  array=$(echo "$answer" | sed -n 's/.*array job \([0-9]*\).*/\1/p')
+  merge=$(echo "$answer" | sed -n 's/.*merge job \([0-9]*\).*/\1/p')
+  for _ in $(seq 900); do
+    [ -z "$(squeue -h -j "$array,$merge" 2>/dev/null)" ] && break
+    sleep 1
+  done
+}
+
 start=$(date +%s)
 cd "$root"
-answer=$("$bin" sbatch experiments/smoke.toml --shards 3 --cpus-per-task 1 --time 00:15:00 --out "$work/cluster" --submit)
-echo "slurm e2e: $answer"
-array=$(echo "$answer" | sed -n 's/.*array job \([0-9]*\).*/\1/p')
-merge=$(echo "$answer" | sed -n 's/.*merge job \([0-9]*\).*/\1/p')
-for _ in $(seq 900); do
-  [ -z "$(squeue -h -j "$array,$merge" 2>/dev/null)" ] && break
-  sleep 1
-done
+submit_and_wait experiments/smoke.toml 3 "$work/cluster"
 [ -s "$work/cluster/runs.csv" ] || { echo "slurm e2e: no merged runs.csv"; tail -n 20 "$work/cluster/slurm/"*.log "$work/log/"*; exit 1; }
 "$bin" run experiments/smoke.toml --out "$work/single" >/dev/null 2>&1
+passed=0
+failed=0
 if cmp "$work/cluster/runs.csv" "$work/single/runs.csv"; then
   echo "slurm e2e: merged runs.csv of 3 array tasks is byte-identical to a single-machine run ($(( $(date +%s) - start )) s)"
-  echo "slurm-e2e: 1 passed, 0 failed"
+  passed=$((passed + 1))
 else
-  echo "slurm-e2e: 0 passed, 1 failed"
-  exit 1
+  failed=$((failed + 1))
 fi
+
+# A sweep (two points, two simulations) as 2 array tasks: the merged sweep.csv and every
+# point's runs.csv equal a single-machine run of the sweep.
+start=$(date +%s)
+sed -e "s#\"\.\./#\"$root/#" -e 's/^simulations = 4/simulations = 2/' experiments/smoke.toml > "$work/sweep.toml"
+printf '\n[[sweep.axis]]\nkey = "approach.2.candidates"\nvalues = [5, 10]\n' >> "$work/sweep.toml"
+submit_and_wait "$work/sweep.toml" 2 "$work/sweep-cluster"
+[ -s "$work/sweep-cluster/sweep.csv" ] || { echo "slurm e2e: no merged sweep.csv"; tail -n 20 "$work/sweep-cluster/slurm/"*.log "$work/log/"*; exit 1; }
+"$bin" run "$work/sweep.toml" --out "$work/sweep-single" >/dev/null 2>&1
+if cmp "$work/sweep-cluster/sweep.csv" "$work/sweep-single/sweep.csv" \
+  && cmp "$work/sweep-cluster/points/0/runs.csv" "$work/sweep-single/points/0/runs.csv" \
+  && cmp "$work/sweep-cluster/points/1/runs.csv" "$work/sweep-single/points/1/runs.csv"; then
+  echo "slurm e2e: merged sweep of 2 array tasks is byte-identical to a single-machine run ($(( $(date +%s) - start )) s)"
+  passed=$((passed + 1))
+else
+  failed=$((failed + 1))
+fi
+echo "slurm-e2e: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
