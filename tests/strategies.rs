@@ -1,9 +1,12 @@
-//! Stopping strategies against brute force: `optimal` vs a dense scan, `tentative` vs its
-//! candidates, fallbacks, and the ordering of the zones of approaches 1–3 at identical states.
+//! Stopping strategies against brute force: `optimal` vs a dense scan (along random tasks, and
+//! held out near the joint limits with feasible intervals narrower than its grid), the exact
+//! joint-limit set vs sampling, `tentative` vs its candidates, fallbacks, and the ordering of
+//! the zones of approaches 1–3 at identical states.
+mod common;
 
 use safezones::human::HumanModel;
 use safezones::robot::{RneaData, RobotModel};
-use safezones::safety::stop::{stop_is_feasible, stop_trajectory};
+use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, stop_trajectory};
 use safezones::safety::strategies::iso_static::IsoStatic;
 use safezones::safety::strategies::optimal::Optimal;
 use safezones::safety::strategies::tentative::Tentative;
@@ -182,4 +185,121 @@ fn zones_of_approach_1_are_never_larger_than_approach_2_and_both_below_approach_
         }
     }
     assert!(checked > 250, "{checked} states compared");
+}
+
+/// Whether every sampled position of the stop of `t_s` lies within the joint limits.
+fn joints_within_limits(robot: &RobotModel, start: &JointState, t_s: f64, samples: usize) -> bool {
+    let stop = stop_trajectory(start, t_s);
+    (0..samples).all(|k| {
+        let q = stop.eval(t_s * k as f64 / (samples - 1) as f64).q;
+        (0..7).all(|i| q[i] >= robot.limits.q_min[i] && q[i] <= robot.limits.q_max[i])
+    })
+}
+
+/// Random states anywhere within the joint limits, a third of them next to a limit and moving
+/// towards it, with velocities and accelerations up to their limits.
+fn states_near_limits(n: usize, seed: u64) -> Vec<JointState> {
+    let robot = RobotModel::panda();
+    let (lo, hi) = (robot.limits.q_min, robot.limits.q_max);
+    let mut rng = common::Rng(seed);
+    (0..n)
+        .map(|k| {
+            let mut q = rng.joint_vec(&lo, &hi);
+            let dq = rng.symmetric(&robot.limits.dq_max);
+            let ddq = rng.symmetric(&robot.limits.ddq_max) * 0.5;
+            if k % 3 == 0 {
+                let i = (rng.next_u64() % 7) as usize;
+                let gap = rng.uniform(0.0, 0.08);
+                q[i] = if dq[i] > 0.0 { hi[i] - gap } else { lo[i] + gap };
+            }
+            JointState { q, dq, ddq }
+        })
+        .collect()
+}
+
+#[test]
+fn the_joint_limit_set_is_exactly_what_sampling_the_stop_finds() {
+    let robot = RobotModel::panda();
+    let params = SupervisorParams::default();
+    let (t_lo, t_hi, n) = (params.stop_time_min_s, params.stop_time_worst_case_s, params.feasibility_samples);
+    let mut capped = 0;
+    for start in states_near_limits(600, 11) {
+        let set = joint_limit_intervals(&robot, &start, t_lo, t_hi, n);
+        assert!(set.windows(2).all(|w| w[0].1 < w[1].0), "ascending and disjoint: {set:?}");
+        capped += set.last().is_some_and(|l| l.1 < t_hi) as usize;
+        for j in 0..=3900 {
+            let t = t_lo + (t_hi - t_lo) * j as f64 / 3900.0;
+            let near_end = set.iter().any(|&(a, b)| (t - a).abs() < 1e-9 || (t - b).abs() < 1e-9);
+            if near_end {
+                continue;
+            }
+            let inside = set.iter().any(|&(a, b)| a <= t && t <= b);
+            assert_eq!(inside, joints_within_limits(&robot, &start, t, n), "t = {t} in {set:?} at {start:?}");
+        }
+    }
+    assert!(capped > 50, "the set is often capped from above ({capped} states)");
+}
+
+/// The smallest t_s at which `feasible` holds, on a 1 ms grid refined to 0.05 ms below it.
+fn dense_scan_with(mut feasible: impl FnMut(f64) -> bool, lo: f64, hi: f64) -> Option<f64> {
+    let steps = ((hi - lo) / 1e-3).round() as usize;
+    let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t))?;
+    let fine = (0..=20).map(|i| (first - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t));
+    fine.or(Some(first))
+}
+
+#[test]
+fn optimal_finds_every_feasible_interval_near_the_joint_limits() {
+    let params = SupervisorParams::default();
+    let optimal = Optimal::default();
+    let robot = RobotModel::panda();
+    let mut unlimited = robot.clone();
+    unlimited.limits.q_min = JointVec::repeat(-100.0);
+    unlimited.limits.q_max = JointVec::repeat(100.0);
+    let (lo, hi, n, margin) =
+        (params.stop_time_min_s, params.stop_time_worst_case_s, params.feasibility_samples, params.torque_margin);
+    let mut rnea = RneaData::default();
+    // Held-out states: random ones near the limits, and constructed ones along random tasks
+    // whose fastest joint is moved towards its limit until the stops that respect it end 2-50 ms
+    // after the shortest torque-feasible stop (narrower than the 56 ms bracketing grid).
+    let mut states = states_near_limits(1200, 29);
+    let mut rng = common::Rng(5);
+    for r in sample_states(40, 25) {
+        let start = r[2];
+        let Some(t_tau) = dense_scan_with(|t| stop_is_feasible(&unlimited, &mut rnea, &start, t, n, margin), lo, hi)
+        else {
+            continue;
+        };
+        let i = (0..7).max_by(|&a, &b| start.dq[a].abs().total_cmp(&start.dq[b].abs())).unwrap();
+        let width = rng.uniform(0.002, 0.05);
+        // The stop's largest excursion is ≈ 0.196·|dq_i|·T (the peak of s − 6s³ + 8s⁴ − 3s⁵).
+        let reach = 0.196 * start.dq[i].abs() * (t_tau + width);
+        let mut q = start.q;
+        q[i] = if start.dq[i] > 0.0 { robot.limits.q_max[i] - reach } else { robot.limits.q_min[i] + reach };
+        if q[i] > robot.limits.q_min[i] && q[i] < robot.limits.q_max[i] {
+            states.push(JointState { q, ..start });
+        }
+    }
+    assert!(states.len() >= 2000, "{} states", states.len());
+    let (mut found, mut narrow) = (0, 0);
+    for start in &states {
+        let reaction = [*start; 3];
+        let got = with_ctx(&reaction, 0.0, &params, |ctx| optimal.minimise(ctx, hi));
+        let truth = dense_scan_with(|t| stop_is_feasible(&robot, &mut rnea, start, t, n, margin), lo, hi);
+        let set = joint_limit_intervals(&robot, start, lo, hi, n);
+        narrow += set.iter().any(|&(a, b)| b - a < (hi - lo) / 7.0 && b - a > 1e-3) as usize;
+        match (got, truth) {
+            (_, None) => {}
+            (None, Some(b)) => panic!("optimal found nothing, the scan {b} at {start:?} (joint-limit set {set:?})"),
+            (Some(a), Some(b)) => {
+                assert!(a <= b + 1.5e-4, "optimal {a} vs dense scan {b} at {start:?}");
+                assert!(stop_is_feasible(&robot, &mut rnea, start, a, n, margin), "optimal's {a} is not feasible");
+                found += 1;
+            }
+        }
+        if let Some(a) = got {
+            assert!(stop_is_feasible(&robot, &mut rnea, start, a, n, margin), "optimal's {a} is not feasible");
+        }
+    }
+    assert!(found > 400 && narrow > 300, "{found} states with a feasible stop, {narrow} with a narrow interval");
 }

@@ -90,3 +90,85 @@ pub fn sample_order(samples: usize) -> impl Iterator<Item = usize> {
 fn within(q: &JointVec, lo: &JointVec, hi: &JointVec) -> bool {
     (0..N_JOINTS).all(|i| q[i] >= lo[i] && q[i] <= hi[i])
 }
+
+/// Closed intervals of stop times, ascending and disjoint.
+pub type Intervals = Vec<(f64, f64)>;
+
+/// The stop times T ∈ [t_lo, t_hi] with g(T) = b·T² + a·T + c ≤ 0, as at most two intervals.
+fn quadratic_at_most_zero(b: f64, a: f64, c: f64, t_lo: f64, t_hi: f64) -> Intervals {
+    let clip = |lo: f64, hi: f64| -> Option<(f64, f64)> {
+        let (lo, hi) = (lo.max(t_lo), hi.min(t_hi));
+        (lo <= hi).then_some((lo, hi))
+    };
+    if b == 0.0 {
+        return match a {
+            a if a > 0.0 => clip(f64::NEG_INFINITY, -c / a).into_iter().collect(),
+            a if a < 0.0 => clip(-c / a, f64::INFINITY).into_iter().collect(),
+            _ if c <= 0.0 => vec![(t_lo, t_hi)],
+            _ => Vec::new(),
+        };
+    }
+    let disc = a * a - 4.0 * b * c;
+    if disc < 0.0 {
+        // No real root: g has the sign of b everywhere.
+        return if b < 0.0 { vec![(t_lo, t_hi)] } else { Vec::new() };
+    }
+    // Roots without cancellation (Numerical Recipes §5.6).
+    let sign = if a >= 0.0 { 1.0 } else { -1.0 };
+    let q = -0.5 * (a + sign * disc.sqrt());
+    let (mut r1, mut r2) = (q / b, if q != 0.0 { c / q } else { 0.0 });
+    if r1 > r2 {
+        std::mem::swap(&mut r1, &mut r2);
+    }
+    if b > 0.0 {
+        clip(r1, r2).into_iter().collect()
+    } else {
+        [clip(f64::NEG_INFINITY, r1), clip(r2, f64::INFINITY)].into_iter().flatten().collect()
+    }
+}
+
+fn intersect(a: &[(f64, f64)], b: &[(f64, f64)]) -> Intervals {
+    let mut out = Vec::new();
+    for &(a0, a1) in a {
+        for &(b0, b1) in b {
+            let (lo, hi) = (a0.max(b0), a1.min(b1));
+            if lo <= hi {
+                out.push((lo, hi));
+            }
+        }
+    }
+    out.sort_by(|x, y| x.0.total_cmp(&y.0));
+    out
+}
+
+/// The stop times in [t_lo, t_hi] whose stop from `start` keeps every joint within its limits
+/// at the `samples` instants the feasibility check uses (s = k/(samples − 1)), computed exactly
+/// without dynamics: along the stop to rest at q_i, joint i is at
+/// q_i + dq_i·T·p₁(s) + ddq_i·T²·p₂(s) with p₁ = s − 6s³ + 8s⁴ − 3s⁵ and
+/// p₂ = s²(1 − s)³/2, a quadratic in T at every sample, so each limit admits at most two
+/// intervals of T and their intersection is the set. Joint limits bound the feasible stop
+/// times from above as well as from below (a long stop swings the arm far), and can leave
+/// islands narrower than any search grid; a search inside these intervals misses none.
+pub fn joint_limit_intervals(model: &RobotModel, start: &JointState, t_lo: f64, t_hi: f64, samples: usize) -> Intervals {
+    let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
+    if !within(&start.q, lo, hi) {
+        return Vec::new();
+    }
+    let mut set = vec![(t_lo, t_hi)];
+    for k in 1..samples {
+        let s = k as f64 / (samples - 1) as f64;
+        let p1 = s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s)));
+        let p2 = 0.5 * s * s * (1.0 - s).powi(3);
+        for i in 0..N_JOINTS {
+            let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
+            // q_i + a T + b T² ≤ q_max  and  q_i + a T + b T² ≥ q_min.
+            let upper = quadratic_at_most_zero(b, a, start.q[i] - hi[i], t_lo, t_hi);
+            let lower = quadratic_at_most_zero(-b, -a, lo[i] - start.q[i], t_lo, t_hi);
+            set = intersect(&intersect(&set, &upper), &lower);
+            if set.is_empty() {
+                return set;
+            }
+        }
+    }
+    set
+}

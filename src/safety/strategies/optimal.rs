@@ -3,11 +3,13 @@
 //! [t_s,min, t_s,wc]; directed zones (eq. 9). Falls back to t_s,wc when nothing is feasible.
 //!
 //! The paper solves this 1-D problem with a 10-iteration SQP. Here it is solved exactly up to
-//! `tolerance_s`: feasibility is evaluated on a bracketing grid of `bracket_points` over
-//! [t_s,min, t_s,wc]; every change between infeasible and feasible is refined by bisection;
-//! the convex, piecewise-linear objective is then minimised over the resulting intervals.
-//! Assumption, checked against a dense scan in `tests/strategies.rs`: no feasible island is
-//! narrower than the grid spacing.
+//! `tolerance_s`: the stop times whose stop keeps the joints within their limits are computed
+//! exactly first (a union of intervals, no dynamics needed); inside each, torque feasibility
+//! is evaluated on a bracketing grid of `bracket_points`; every change between infeasible and
+//! feasible is refined by bisection; the convex, piecewise-linear objective is then minimised
+//! over the resulting intervals. Assumption, checked against a dense scan in
+//! `tests/strategies.rs`: no island of *torque* feasibility is narrower than the grid spacing
+//! (the joint limits, which do make narrow islands, are handled exactly).
 //!
 //! Weights: with w1 ≤ w0 the objective increases with t_s everywhere, so the optimum is the
 //! smallest feasible t_s whatever t_s,prev is — the penalty cannot change it. Only w1 > w0 makes
@@ -16,6 +18,7 @@
 use serde::Deserialize;
 
 use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
+use crate::safety::stop::joint_limit_intervals;
 
 /// Registry entry.
 pub const ENTRY: StrategyEntry = StrategyEntry {
@@ -139,50 +142,93 @@ impl Optimal {
         (lo, hi)
     }
 
-    /// The minimiser of eq. (6) over the feasible set, or None when nothing is feasible.
+    /// The minimiser of eq. (6) over the feasible set, or None when nothing is feasible. The
+    /// stop times that keep the joints within their limits are found exactly first
+    /// ([`joint_limit_intervals`], no dynamics); torque feasibility is searched inside each of
+    /// those intervals on a grid of its own.
     pub fn minimise(&self, ctx: &mut DecisionContext<'_>, t_prev: f64) -> Option<f64> {
-        let (t_min, t_wc) = (ctx.params.stop_time_min_s, ctx.params.stop_time_worst_case_s);
-        let m = self.bracket_points;
-        let grid = |i: usize| t_min + (t_wc - t_min) * i as f64 / (m - 1) as f64;
+        let p = ctx.params;
+        let intervals = joint_limit_intervals(
+            ctx.model,
+            ctx.stop_start(),
+            p.stop_time_min_s,
+            p.stop_time_worst_case_s,
+            p.feasibility_samples,
+        );
         if self.w1 <= self.w0 {
-            // Increasing objective: the smallest feasible t_s. Scan the grid upwards; in the cell
-            // that holds t_s,prev, probe t_s,prev first (it moves little from tick to tick).
-            let mut below: Option<f64> = None;
-            for i in 0..m {
-                let t = grid(i);
-                let Some(lo) = below else {
-                    if ctx.feasible(t) {
-                        return Some(t);
-                    }
-                    below = Some(t);
-                    continue;
-                };
-                if lo < t_prev && t_prev < t {
-                    let (lo, hi) = if ctx.feasible(t_prev) {
-                        self.gallop(ctx, lo, t_prev, -1.0)
-                    } else {
-                        match self.gallop(ctx, t_prev, t, 1.0) {
-                            (lo, hi) if hi < t => (lo, hi),
-                            (lo, _) if ctx.feasible(t) => (lo, t),
-                            (_, _) => {
-                                below = Some(t);
-                                continue;
-                            }
-                        }
-                    };
-                    return Some(self.bisect(ctx, lo, hi, true));
+            // Increasing objective: the smallest feasible t_s, in the first interval that has one.
+            return intervals.iter().find_map(|&(lo, hi)| self.smallest_in(ctx, lo, hi, t_prev));
+        }
+        let mut best: Option<(f64, f64)> = None;
+        for &(lo, hi) in &intervals {
+            if let Some(t) = self.closest_in(ctx, lo, hi, t_prev) {
+                let f = self.objective(t, t_prev);
+                if best.is_none_or(|(_, fb)| f < fb) {
+                    best = Some((t, f));
                 }
+            }
+        }
+        best.map(|(t, _)| t)
+    }
+
+    /// The bracketing grid of `bracket_points` over [lo, hi] (its two ends if it is shorter
+    /// than the tolerance). An end that a joint limit sets is moved 1 ns inwards, where the
+    /// sampled positions are inside the limit by ~1e-10 rad rather than on it to within rounding.
+    fn grid(&self, ctx: &DecisionContext<'_>, lo: f64, hi: f64) -> Vec<f64> {
+        const INSET_S: f64 = 1e-9;
+        let (t_min, t_wc) = (ctx.params.stop_time_min_s, ctx.params.stop_time_worst_case_s);
+        let (lo, hi) = if hi - lo > 2.0 * INSET_S {
+            (if lo > t_min { lo + INSET_S } else { lo }, if hi < t_wc { hi - INSET_S } else { hi })
+        } else {
+            (lo, hi)
+        };
+        let m = self.bracket_points;
+        if hi - lo <= self.tolerance_s {
+            return vec![lo, hi];
+        }
+        (0..m).map(|i| lo + (hi - lo) * i as f64 / (m - 1) as f64).collect()
+    }
+
+    /// The smallest feasible t_s in [lo, hi]. Scans the grid upwards; in the cell that holds
+    /// t_s,prev, probes t_s,prev first (it moves little from tick to tick).
+    fn smallest_in(&self, ctx: &mut DecisionContext<'_>, lo: f64, hi: f64, t_prev: f64) -> Option<f64> {
+        let mut below: Option<f64> = None;
+        for t in self.grid(ctx, lo, hi) {
+            let Some(lo) = below else {
                 if ctx.feasible(t) {
-                    return Some(self.bisect(ctx, lo, t, true));
+                    return Some(t);
                 }
                 below = Some(t);
+                continue;
+            };
+            if lo < t_prev && t_prev < t {
+                let (lo, hi) = if ctx.feasible(t_prev) {
+                    self.gallop(ctx, lo, t_prev, -1.0)
+                } else {
+                    match self.gallop(ctx, t_prev, t, 1.0) {
+                        (lo, hi) if hi < t => (lo, hi),
+                        (lo, _) if ctx.feasible(t) => (lo, t),
+                        (_, _) => {
+                            below = Some(t);
+                            continue;
+                        }
+                    }
+                };
+                return Some(self.bisect(ctx, lo, hi, true));
             }
-            return None;
+            if ctx.feasible(t) {
+                return Some(self.bisect(ctx, lo, t, true));
+            }
+            below = Some(t);
         }
-        // Decreasing below t_prev, increasing above: map the feasible intervals, then take the
-        // point of each closest to t_prev.
-        let mut points: Vec<f64> = (0..m).map(grid).collect();
-        let prev = t_prev.clamp(t_min, t_wc);
+        None
+    }
+
+    /// The feasible t_s in [lo, hi] closest to t_s,prev (the objective decreases below t_s,prev
+    /// and increases above it): map the feasible sub-intervals, take the best point of each.
+    fn closest_in(&self, ctx: &mut DecisionContext<'_>, lo: f64, hi: f64, t_prev: f64) -> Option<f64> {
+        let mut points = self.grid(ctx, lo, hi);
+        let prev = t_prev.clamp(lo, hi);
         if let Err(at) = points.binary_search_by(|p| p.total_cmp(&prev)) {
             points.insert(at, prev);
         }
