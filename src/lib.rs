@@ -11,9 +11,9 @@
 //! |---|---|
 //! | [`cli`] | the `safezones` command line (clap): `run`, `report`, `merge`, `trace`, `validate`, `strategies`, `human`, `dynamics` |
 //! | [`check`] | regression check of a results folder against a baseline |
-//! | [`experiment`] | experiment TOML (`spec`) → validated [`experiment::Plan`] → parallel runner, merge, reports |
+//! | [`experiment`] | experiment TOML (`spec`) → validated [`experiment::Plan`] (or a sweep: a grid of plans) → parallel runner, merge, reports |
 //! | [`report`] | `runs.csv`, `summary.csv`, `table2.md`, box plots, time-series and human plots (plotters, embedded font) |
-//! | [`metrics`] | per-run fluency metrics from a trace; pure statistics |
+//! | [`metrics`] | per-run fluency metrics from a trace; pure statistics (summaries, quartiles, bootstrap intervals) |
 //! | [`sim`] | plants (rapier multibody, native forward dynamics), computed-torque controller, the episode loop |
 //! | [`safety`] | stop trajectories, safety zones (eq. 1–5, 9), stopping strategies, the supervisor |
 //! | [`human`] | [`human::HumanModel`] from TOML: capsules, closed-path motion, workspace and speed queries |
