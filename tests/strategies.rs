@@ -303,3 +303,36 @@ fn optimal_finds_every_feasible_interval_near_the_joint_limits() {
     }
     assert!(found > 400 && narrow > 300, "{found} states with a feasible stop, {narrow} with a narrow interval");
 }
+
+#[test]
+fn the_stop_distance_never_falls_below_a_fine_reference_and_stays_within_its_bound() {
+    // The conservative integral of eq. (3) over the default 10 samples against the same integral
+    // over 1,000 samples (converged to ~1e-6), directed and undirected, on 1,200 stops along
+    // random tasks with the human at varying places. The bound stated in the README: undirected,
+    // at most 10 % above the reference; directed, at most the undirected value.
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95();
+    let params = SupervisorParams::default();
+    let (mut stops, mut worst) = (0, 0.0f64);
+    for (i, reaction) in sample_states(60, 10).iter().enumerate() {
+        let h = human.state_at(0.17 * i as f64);
+        for t_s in [0.05, 0.2] {
+            let stop = stop_trajectory(&reaction[2], t_s);
+            let undirected = stop_distances(&robot, &stop, params.zone_samples, None);
+            let undirected_ref = stop_distances(&robot, &stop, 1000, None);
+            let directed = stop_distances(&robot, &stop, params.zone_samples, Some((&h, &params)));
+            let directed_ref = stop_distances(&robot, &stop, 1000, Some((&h, &params)));
+            for k in 0..4 {
+                let (u, u_ref, d, d_ref) = (undirected[k], undirected_ref[k], directed[k], directed_ref[k]);
+                assert!(u >= u_ref - 1e-12, "undirected, capsule {k}, t_s {t_s}: {u} < {u_ref}");
+                assert!(u <= 1.10 * u_ref + 1e-12, "undirected, capsule {k}, t_s {t_s}: {u} vs {u_ref}");
+                assert!(d >= d_ref - 1e-12, "directed, capsule {k}, t_s {t_s}: {d} < {d_ref}");
+                assert!(d <= u + 1e-12, "directed, capsule {k}, t_s {t_s}: {d} > undirected {u}");
+                worst = worst.max(u / u_ref.max(1e-9) - 1.0);
+            }
+            stops += 1;
+        }
+    }
+    assert!(stops >= 1000, "{stops} stops");
+    assert!(worst > 0.02, "the undirected bound is not vacuous: worst excess {worst}");
+}

@@ -47,46 +47,103 @@ fn max_speed(v: &(Vec3, Vec3)) -> f64 {
     v.0.norm().max(v.1.norm())
 }
 
-/// Trapezoidal integral of per-capsule values sampled every `dt`, accumulated one sample at a
-/// time (no buffer): dt·(v_1 + … + v_{n−2} + (v_0 + v_{n−1})/2).
-struct Trapezoid {
-    first: Option<CapsuleValues>,
-    pending: Option<CapsuleValues>,
-    inner: CapsuleValues,
-}
-
-impl Trapezoid {
-    fn new() -> Self {
-        Trapezoid { first: None, pending: None, inner: [0.0; N_ROBOT_CAPSULES] }
-    }
-
-    fn push(&mut self, v: CapsuleValues) {
-        if self.first.is_none() {
-            self.first = Some(v);
-            return;
+/// Upper bound of ∫ f over one sample interval [0, h] from f(0) = `a`, f(h) = `b` and, where
+/// they exist, the neighbouring samples `left` = f(−h) and `right` = f(2h): the integral of
+/// max(chord, min(left secant, right secant)), each secant extended over the interval. Where f
+/// is convex on the interval the chord lies above it; where f is concave on the four-sample
+/// window each extended secant does; so the bound holds wherever f does not change curvature
+/// within the window (a speed's kinks, where an arm part reverses, are convex).
+fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
+    // Lines as (value at 0, slope).
+    let chord = (a, (b - a) / h);
+    let secants: Vec<(f64, f64)> = [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))]
+        .into_iter()
+        .flatten()
+        .collect();
+    let at = |line: (f64, f64), x: f64| line.0 + line.1 * x;
+    // Where the second differences on the two sides have opposite signs, f has an inflection in
+    // the window and neither bound is guaranteed: there the larger secant is taken.
+    let inflection = matches!((left, right), (Some(l), Some(r)) if (b - 2.0 * a + l) * (r - 2.0 * b + a) < 0.0);
+    let envelope = |x: f64| {
+        let cap = if inflection {
+            secants.iter().map(|&l| at(l, x)).fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            secants.iter().map(|&l| at(l, x)).fold(f64::INFINITY, f64::min)
+        };
+        if cap.is_finite() {
+            at(chord, x).max(cap)
+        } else {
+            at(chord, x)
         }
-        if let Some(p) = self.pending.replace(v) {
-            for k in 0..N_ROBOT_CAPSULES {
-                self.inner[k] += p[k];
+    };
+    // The envelope is linear between the pairwise crossings of the three lines.
+    let lines: Vec<(f64, f64)> = std::iter::once(chord).chain(secants.iter().copied()).collect();
+    let mut xs = vec![0.0, h];
+    for i in 0..lines.len() {
+        for j in i + 1..lines.len() {
+            let ds = lines[i].1 - lines[j].1;
+            if ds != 0.0 {
+                let x = (lines[j].0 - lines[i].0) / ds;
+                if x > 0.0 && x < h {
+                    xs.push(x);
+                }
             }
         }
     }
+    xs.sort_by(f64::total_cmp);
+    xs.windows(2).map(|w| 0.5 * (w[1] - w[0]) * (envelope(w[0]) + envelope(w[1]))).sum()
+}
 
-    fn integral(&self, dt: f64) -> CapsuleValues {
-        let first = self.first.unwrap_or([0.0; N_ROBOT_CAPSULES]);
-        let last = self.pending.unwrap_or(first);
-        std::array::from_fn(|k| dt * (self.inner[k] + 0.5 * (first[k] + last[k])))
+/// A conservative integral of per-capsule values sampled every `h`, accumulated one sample at
+/// a time: the sum of [`interval_upper_bound`] over the intervals (each computed once its right
+/// neighbour is known, the last at [`UpperIntegral::finish`]). With two samples it is the
+/// trapezoid.
+struct UpperIntegral {
+    h: f64,
+    window: [CapsuleValues; 4],
+    count: usize,
+    sum: CapsuleValues,
+}
+
+impl UpperIntegral {
+    fn new(h: f64) -> Self {
+        UpperIntegral { h, window: [[0.0; N_ROBOT_CAPSULES]; 4], count: 0, sum: [0.0; N_ROBOT_CAPSULES] }
+    }
+
+    fn add(&mut self, left: Option<usize>, a: usize, b: usize, right: Option<usize>) {
+        let w = &self.window;
+        for k in 0..N_ROBOT_CAPSULES {
+            self.sum[k] += interval_upper_bound(self.h, left.map(|i| w[i][k]), w[a][k], w[b][k], right.map(|i| w[i][k]));
+        }
+    }
+
+    fn push(&mut self, v: CapsuleValues) {
+        self.window.rotate_left(1);
+        self.window[3] = v;
+        self.count += 1;
+        // With samples …, j − 1, j, j + 1, j + 2 in the window, interval j is complete.
+        if self.count >= 3 {
+            self.add((self.count >= 4).then_some(0), 1, 2, Some(3));
+        }
+    }
+
+    fn finish(mut self) -> CapsuleValues {
+        if self.count >= 2 {
+            self.add((self.count >= 3).then_some(1), 2, 3, None);
+        }
+        self.sum
     }
 }
 
 /// S_r,k (eq. 2): distance travelled by each capsule's end caps during the reaction time,
-/// the trapezoidal integral of their speed over the states at t0, t0 + t_r/2, t0 + t_r.
+/// the conservative integral ([`UpperIntegral`]) of their speed over the states at t0,
+/// t0 + t_r/2, t0 + t_r.
 pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f64) -> CapsuleValues {
-    let mut integral = Trapezoid::new();
+    let mut integral = UpperIntegral::new(t_r / 2.0);
     for s in reaction {
         integral.push(end_caps(model, &s.q, &s.dq).velocities.map(|v| max_speed(&v)));
     }
-    integral.integral(t_r / 2.0)
+    integral.finish()
 }
 
 /// Unit vector from the human's closest point to the robot capsule's closest point, over the
@@ -107,11 +164,17 @@ fn direction(robot: &Segment, human: &[Segment; N_HUMAN_CAPSULES], shift: &Vec3)
     (n > 1e-9).then(|| best.1 / n)
 }
 
-/// S_s,k (eq. 3): distance covered by each capsule during the stop, the trapezoidal integral
-/// over `samples` points of v_δ,k (eq. 9) when `human` is given, or of the full end-cap speed
-/// (undirected) when it is not. Directed: δ is re-evaluated per capsule at every sample while
-/// that capsule's copy of the human moves towards it at v_h (from t0, so the reaction time is
-/// included), or fixed at the start with [`DeltaMode::Constant`].
+/// S_s,k (eq. 3): distance covered by each capsule during the stop, the conservative integral
+/// ([`UpperIntegral`]) over `samples` points of v_δ,k (eq. 9) when `human` is given, or of the
+/// full end-cap speed (undirected) when it is not. Directed: each capsule has its own copy of
+/// the human, which walks straight towards that capsule at v_h from t0 (reaction time
+/// included) along the direction δ had at t0; δ is re-evaluated at every sample from the copy's
+/// position then ([`DeltaMode::PerCapsule`]) or kept from the start ([`DeltaMode::Constant`]).
+/// Because δ can jump between samples (another human capsule becomes the closest, or the copy
+/// touches the capsule and the full speed applies), each sample's speed is the largest along
+/// its own δ, its neighbours' and their bisectors; and the directed value is capped by the
+/// undirected one, which bounds it. Measured against 1,000 samples (`tests/strategies.rs`):
+/// never below; undirected at most 10 % above (median ≈ 8 % with 10 samples, ≈ 2 % with 20).
 pub fn stop_distances(
     model: &RobotModel,
     stop: &Quintic,
@@ -119,50 +182,83 @@ pub fn stop_distances(
     directed: Option<(&HumanState, &SupervisorParams)>,
 ) -> CapsuleValues {
     let dt = stop.duration() / (samples - 1) as f64;
-    let mut integral = Trapezoid::new();
-    let human_segments = directed.map(|(h, _)| h.segments());
-    let mut shift = [Vec3::zeros(); N_ROBOT_CAPSULES];
-    let mut fixed: [Option<Vec3>; N_ROBOT_CAPSULES] = [None; N_ROBOT_CAPSULES];
-    for j in 0..samples {
-        let s = stop.eval(dt * j as f64);
-        let caps = end_caps(model, &s.q, &s.dq);
-        let mut speed = [0.0; N_ROBOT_CAPSULES];
-        for k in 0..N_ROBOT_CAPSULES {
-            let v = &caps.velocities[k];
-            speed[k] = match (directed, &human_segments) {
-                (Some((_, params)), Some(human)) => {
-                    let delta = match params.delta {
-                        DeltaMode::Constant if j > 0 => fixed[k],
-                        _ => {
-                            if j == 0 {
-                                // The human moves towards the robot during the reaction time too.
-                                if let Some(d0) = direction(&caps.segments[k], human, &shift[k]) {
-                                    shift[k] += d0 * (params.human_speed_mps * params.reaction_time_s);
-                                }
-                            }
-                            let d = direction(&caps.segments[k], human, &shift[k]);
-                            fixed[k] = d;
-                            d
-                        }
-                    };
-                    match delta {
-                        Some(d) => {
-                            if params.delta == DeltaMode::PerCapsule {
-                                shift[k] += d * (params.human_speed_mps * dt);
-                            }
-                            v.0.dot(&d).abs().max(v.1.dot(&d).abs())
-                        }
+    let mut integral = UpperIntegral::new(dt);
+    let Some((human, params)) = directed else {
+        for j in 0..samples {
+            let s = stop.eval(dt * j as f64);
+            integral.push(end_caps(model, &s.q, &s.dq).velocities.map(|v| max_speed(&v)));
+        }
+        return integral.finish();
+    };
+    let human = human.segments();
+    let v_h = params.human_speed_mps;
+    // Per capsule, the direction of the human's approach, fixed at t0: its copy walks straight
+    // towards the capsule at v_h, so where it is depends on the time alone, not on the sampling.
+    let mut approach: [Option<Vec3>; N_ROBOT_CAPSULES] = [None; N_ROBOT_CAPSULES];
+    let mut first: [Option<Vec3>; N_ROBOT_CAPSULES] = [None; N_ROBOT_CAPSULES];
+    // δ can jump between samples (the closest human capsule changes, or the copy touches the
+    // capsule and δ is undefined), so each sample's speed is the largest with its own δ and
+    // its neighbours': a sample is pushed once the next one is known.
+    let mut previous: Option<Directions> = None;
+    let mut current: Option<(EndCaps, Directions)> = None;
+    // The directed distance never exceeds the undirected one, so that bound caps it too.
+    let mut undirected = UpperIntegral::new(dt);
+    for j in 0..=samples {
+        let next = (j < samples).then(|| {
+            let s = stop.eval(dt * j as f64);
+            let caps = end_caps(model, &s.q, &s.dq);
+            let deltas: Directions = std::array::from_fn(|k| {
+                if j == 0 {
+                    approach[k] = direction(&caps.segments[k], &human, &Vec3::zeros());
+                }
+                let shift = approach[k].map_or(Vec3::zeros(), |d| d * (v_h * (params.reaction_time_s + dt * j as f64)));
+                let d = match params.delta {
+                    DeltaMode::Constant if j > 0 => first[k],
+                    _ => direction(&caps.segments[k], &human, &shift),
+                };
+                if j == 0 {
+                    first[k] = d;
+                }
+                d
+            });
+            (caps, deltas)
+        });
+        if let Some((caps, deltas)) = current.take() {
+            let after = next.as_ref().map(|n| n.1);
+            let speed = std::array::from_fn(|k| {
+                let v = &caps.velocities[k];
+                let along = |d: &Vec3| v.0.dot(d).abs().max(v.1.dot(d).abs());
+                let own = deltas[k];
+                let mut best: f64 = 0.0;
+                for other in [previous.map(|p| p[k]), Some(own), after.map(|a| a[k])].into_iter().flatten() {
+                    match (own, other) {
                         // Touching: no direction is defined, so take the full speed.
-                        None => max_speed(v),
+                        (None, _) | (_, None) => best = best.max(max_speed(v)),
+                        (Some(a), Some(b)) => {
+                            // δ turns from one to the other in between: its bisector too.
+                            let mid = a + b;
+                            let m = mid.norm();
+                            best = best.max(along(&b));
+                            if m > 1e-9 {
+                                best = best.max(along(&(mid / m)));
+                            }
+                        }
                     }
                 }
-                _ => max_speed(v),
-            };
+                best
+            });
+            integral.push(speed);
+            undirected.push(caps.velocities.map(|v| max_speed(&v)));
+            previous = Some(deltas);
         }
-        integral.push(speed);
+        current = next;
     }
-    integral.integral(dt)
+    let (directed, cap) = (integral.finish(), undirected.finish());
+    std::array::from_fn(|k| directed[k].min(cap[k]))
 }
+
+/// Per-capsule directions δ (None where the capsule touches its copy of the human).
+type Directions = [Option<Vec3>; N_ROBOT_CAPSULES];
 
 /// Radii r_SZ,k = r_v,k + S_h + S_r,k + S_s,k + ξ (eq. 1, 4, 5).
 pub fn radii(
