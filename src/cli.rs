@@ -555,7 +555,7 @@ fn trace_command(
     }
     let task = crate::experiment::runner::task_for(&plan, sim)?;
     let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
-    let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human);
+    let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
     let out = out.unwrap_or_else(|| {
         let base = Path::new("results").join(&plan.spec.experiment.name);
         let base = match &plan.point {

@@ -1,15 +1,20 @@
-//! Complete simulations: scenarios with a stationary human, the paper's Table 1 task, and
-//! random tasks under every strategy (safety guarantee, no divergence, stops on the trace).
+//! Complete simulations: scenarios with a stationary human (far, overlapping the start pose,
+//! just outside the rest zones under either restart rule), a human walking past, the paper's
+//! Table 1 task, and random tasks under every strategy and restart rule (safety guarantee, no
+//! divergence, stops on the trace).
 mod common;
 use common::TABLE1;
 
 use std::path::Path;
 
 use safezones::human::HumanModel;
-use safezones::metrics::{run_metrics, RunMetrics, IDLE_SPEED_RADPS};
+use safezones::metrics::MetricsSpec;
+use safezones::metrics::{run_metrics, RunMetrics};
 use safezones::robot::RobotModel;
+use safezones::robot::{capsule_segments, forward_kinematics};
 use safezones::safety::strategies::find_strategy;
-use safezones::safety::{Mode, SupervisorParams};
+use safezones::safety::zones::min_clearance;
+use safezones::safety::{Mode, RestartRule, SupervisorParams};
 use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec, RunStatus, Trace};
 use safezones::trajectory::{random_task, Task, TaskSpec};
 use safezones::JointVec;
@@ -27,19 +32,45 @@ fn stationary_human(x: f64, y: f64) -> HumanModel {
 }
 
 fn run(human: &HumanModel, task: &Task, strategy: &str, timeout_s: f64) -> (Trace, RunMetrics) {
+    run_with(human, task, strategy, timeout_s, RestartRule::Receding)
+}
+
+fn run_with(human: &HumanModel, task: &Task, strategy: &str, timeout_s: f64, rule: RestartRule) -> (Trace, RunMetrics) {
     let robot = RobotModel::panda();
     let setup = EpisodeSetup {
         robot: &robot,
         human,
         plant: PlantSpec::default(),
         controller: ControllerSpec::default(),
-        supervisor: SupervisorParams::default(),
+        supervisor: SupervisorParams { restart: rule, ..SupervisorParams::default() },
         timeout_s,
     };
     let s = (find_strategy(strategy).unwrap().build)(&toml::Table::new()).unwrap();
     let trace = run_episode(&setup, task, s.as_ref());
-    let m = run_metrics(&trace, &robot, human);
+    let m = run_metrics(&trace, &robot, human, &MetricsSpec::default());
     (trace, m)
+}
+
+/// The clearance between the robot at the Table 1 start pose and a stationary human at (x, 0).
+fn start_clearance(x: f64) -> f64 {
+    let robot = RobotModel::panda();
+    let h = stationary_human(x, 0.0).state_at(0.0);
+    min_clearance(&robot, &capsule_segments(&robot, &forward_kinematics(&robot, &JointVec::from(TABLE1[0]))), &h)
+}
+
+/// x at which a stationary human is `clearance` from the start pose (bisection; the clearance
+/// grows with x beyond the base).
+fn human_at_clearance(clearance: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 3.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if start_clearance(mid) < clearance {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
 }
 
 #[test]
@@ -59,18 +90,55 @@ fn a_stationary_human_far_away_never_stops_the_robot() {
 }
 
 #[test]
-fn a_stationary_human_beside_the_base_keeps_the_robot_stopped() {
-    // Torso surface 2 cm from the base capsule: inside every strategy's zones at rest.
-    let human = stationary_human(0.24, 0.0);
+fn a_human_overlapping_the_start_pose_keeps_the_robot_at_rest_from_the_start() {
+    // The start is certified like a restart: the robot never moves, so nothing is "while moving".
+    let x = human_at_clearance(-0.02);
+    let human = stationary_human(x, 0.0);
     for strategy in ["optimal", "tentative", "iso-static"] {
-        let (trace, m) = run(&human, &table1(), strategy, 20.0);
+        let (trace, m) = run(&human, &table1(), strategy, 5.0);
         assert_eq!(m.status, RunStatus::Timeout, "{strategy}");
-        assert_eq!(m.t_time_s, None);
-        assert_eq!(m.r_stops, 1, "{strategy}: one stop, never released");
-        let stopped_at = trace.mode.iter().position(|m| *m == Mode::Stopped).expect("the robot stops");
-        assert!(trace.mode[stopped_at..].iter().all(|m| *m == Mode::Stopped), "{strategy}: never restarts");
-        let settled = stopped_at + 200;
-        assert!(trace.dq[settled..].iter().all(|dq| dq.norm() < IDLE_SPEED_RADPS), "{strategy}: idle after the stop");
+        assert_eq!(m.r_stops, 0, "{strategy}: never started, so never stopped");
+        assert!(trace.mode.iter().all(|m| *m == Mode::Stopped), "{strategy}: at rest throughout");
+        assert!(trace.dq.iter().all(|dq| dq.norm() < 1e-9), "{strategy}: the robot never moves");
+        assert!(m.min_sep_moving_m.is_none_or(|c| c > 0.0), "{strategy}: {:?}", m.min_sep_moving_m);
+        assert!(m.min_sep_m.unwrap() < 0.0, "{strategy}: the human does overlap the robot");
+        assert!((m.contact_at_rest_s - 5.0).abs() < 0.01, "{strategy}: contact at rest {}", m.contact_at_rest_s);
+    }
+}
+
+#[test]
+fn a_human_just_outside_the_rest_zones_chatters_under_receding_and_waits_under_lookahead() {
+    // 6 cm from the start pose: outside the zones at rest (r_v + v_h (t_r + t_s,min) ≈ r_v + 2.4 cm)
+    // but inside them as soon as the robot moves.
+    // Tentative's zones at rest are larger (its shortest candidate is t_s,wc/10 = 0.04 s: + 7.2 cm).
+    for (strategy, clearance) in [("optimal", 0.06), ("tentative", 0.10)] {
+        let human = stationary_human(human_at_clearance(clearance), 0.0);
+        let (_, receding) = run_with(&human, &table1(), strategy, 5.0, RestartRule::Receding);
+        assert!(receding.r_stops > 1 && receding.re_stops > 0, "{strategy}: receding {receding:?}");
+        assert!(receding.min_sep_moving_m.unwrap() > 0.0, "{strategy}: safe even so");
+        let (trace, lookahead) = run_with(&human, &table1(), strategy, 5.0, RestartRule::Lookahead);
+        assert_eq!((lookahead.r_stops, lookahead.re_stops), (0, 0), "{strategy}: lookahead {lookahead:?}");
+        assert!(trace.dq.iter().all(|dq| dq.norm() < 1e-9), "{strategy}: lookahead never releases the robot");
+    }
+}
+
+#[test]
+fn lookahead_releases_the_robot_once_a_walking_human_has_passed() {
+    // Random tasks that the walking human interrupts: every stop is released again and the task
+    // completes, safely.
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95();
+    for strategy in ["optimal", "tentative", "iso-static"] {
+        let mut stopped_runs = 0;
+        for sim in 0..6u64 {
+            let task = random_task(&robot, &TaskSpec::default(), 9100 + sim).unwrap();
+            let (trace, m) = run_with(&human, &task, strategy, 120.0, RestartRule::Lookahead);
+            assert_eq!(m.status, RunStatus::Ok, "{strategy}, sim {sim}: the task completes");
+            assert!(trace.stops.iter().all(|s| s.restarted_s.is_some()), "{strategy}, sim {sim}: every stop released");
+            assert!(m.min_sep_moving_m.unwrap() > 0.0, "{strategy}, sim {sim}");
+            stopped_runs += (m.r_stops > 0) as usize;
+        }
+        assert!(stopped_runs >= 2, "{strategy}: the human stopped the robot in {stopped_runs} of 6 runs");
     }
 }
 
@@ -85,9 +153,18 @@ fn assert_stops_are_clean(trace: &Trace, label: &str) {
         }
         let q_start = trace.q_d[i0];
         assert!((trace.q_d[i1] - q_start).amax() < 1e-9, "{label}: the stop trajectory returns to its start");
-        let err = (trace.q[i1] - q_start).amax();
-        assert!(err < 2e-3, "{label}: stop at {} ends {err:e} rad from its start configuration", stop.engaged_s);
-        assert!(trace.dq[i1].norm() < 0.05, "{label}: at rest after the stop: |dq| = {}", trace.dq[i1].norm());
+        // The stop engaged at t was planned by the tick at t − t_r (under either engagement): a
+        // worst-case fallback that no t_s made feasible is clipped at tau_max and tracks worse.
+        let t_r = SupervisorParams::default().reaction_time_s;
+        let planned = trace.ticks.iter().find(|t| (t.t - (stop.engaged_s - t_r)).abs() < 1e-9);
+        let fallback = planned.and_then(|t| t.decision).is_some_and(|d| !d.feasible);
+        // Its end state is checked only for stops the strategy found feasible; every stop stays
+        // within the joint limits.
+        if !fallback {
+            let err = (trace.q[i1] - q_start).amax();
+            assert!(err < 2e-3, "{label}: stop at {} ends {err:e} rad from its start configuration", stop.engaged_s);
+            assert!(trace.dq[i1].norm() < 0.05, "{label}: at rest after the stop: |dq| = {}", trace.dq[i1].norm());
+        }
         for i in i0..i1 {
             assert!(
                 robot.within_position_limits(&trace.q[i]),
@@ -120,33 +197,46 @@ fn table1_task_with_the_walking_human() {
 }
 
 #[test]
-fn random_tasks_keep_the_human_safe_under_every_strategy() {
+fn random_tasks_keep_the_human_safe_under_every_strategy_and_restart_rule() {
+    use rayon::prelude::*;
     let robot = RobotModel::panda();
     let human = HumanModel::operator_p95();
-    for strategy in ["optimal", "tentative", "iso-static"] {
-        let mut infeasible_stops = 0;
-        for sim in 0..20u64 {
-            let task = random_task(&robot, &TaskSpec::default(), 9000 + sim).unwrap();
-            let (trace, m) = run(&human, &task, strategy, 120.0);
-            assert_ne!(m.status, RunStatus::Diverged, "{strategy}, sim {sim}");
-            assert_eq!(m.status, RunStatus::Ok, "{strategy}, sim {sim}");
-            let sep = m.min_sep_moving_m.unwrap();
-            assert!(sep > 0.0, "{strategy}, sim {sim}: minimum clearance while moving {sep}");
-            // Every engaged stop ends at rest where it began, within the limits.
-            assert_stops_are_clean(&trace, &format!("{strategy}, sim {sim}"));
-            // Stops the strategy found feasible need no torque beyond the limits at all; a
-            // worst-case fallback (no feasible t_s existed) may be clipped at them.
-            let engaged_feasible = trace
-                .ticks
-                .iter()
-                .filter(|t| t.danger && t.mode != Mode::Stopped)
-                .all(|t| t.decision.is_some_and(|d| d.feasible));
-            if engaged_feasible {
-                assert_eq!(trace.saturated_steps, 0, "{strategy}, sim {sim}: a feasible stop saturated");
-            } else {
-                infeasible_stops += 1;
-            }
-        }
-        println!("{strategy}: {infeasible_stops} of 20 runs engaged a worst-case fallback stop");
+    let strategies = ["optimal", "tentative", "iso-static"];
+    for rule in [RestartRule::Receding, RestartRule::Lookahead] {
+        // 102 runs per rule: 34 random tasks under each strategy.
+        let infeasible: (usize, usize) = (0..102u64)
+            .into_par_iter()
+            .map(|run| {
+                let (sim, strategy) = (run / 3, strategies[(run % 3) as usize]);
+                let label = format!("{rule:?}, {strategy}, sim {sim}");
+                let task = random_task(&robot, &TaskSpec::default(), 9000 + sim).unwrap();
+                let (trace, m) = run_with(&human, &task, strategy, 120.0, rule);
+                // A run may time out (lookahead can keep approach 3's static zones waiting for a
+                // free window that never comes), never diverge; it is safe whenever it moves.
+                assert_ne!(m.status, RunStatus::Diverged, "{label}");
+                if rule == RestartRule::Receding {
+                    assert_eq!(m.status, RunStatus::Ok, "{label}");
+                }
+                let sep = m.min_sep_moving_m.unwrap_or(f64::INFINITY);
+                assert!(sep > 0.0, "{label}: minimum clearance while moving {sep}");
+                // Every engaged stop ends at rest where it began, within the limits.
+                assert_stops_are_clean(&trace, &label);
+                // Stops the strategy found feasible need no torque beyond the limits at all; a
+                // worst-case fallback (no feasible t_s existed) may be clipped at them.
+                let engaged_feasible = trace
+                    .ticks
+                    .iter()
+                    .filter(|t| t.danger && t.mode != Mode::Stopped)
+                    .all(|t| t.decision.is_some_and(|d| d.feasible));
+                if engaged_feasible {
+                    assert_eq!(trace.saturated_steps, 0, "{label}: a feasible stop saturated");
+                }
+                ((!engaged_feasible) as usize, (m.status == RunStatus::Timeout) as usize)
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        println!(
+            "{rule:?}: of 102 runs, {} engaged a worst-case fallback stop, {} timed out",
+            infeasible.0, infeasible.1
+        );
     }
 }

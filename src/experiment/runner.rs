@@ -282,7 +282,7 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
                 let task = task_for(plan, sim)?;
                 let clock = Instant::now();
                 let trace = run_episode(&setups[j], &task, approach.strategy.as_ref());
-                let metrics = run_metrics(&trace, &plan.robot, &plan.human);
+                let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
                 let seed = run_seed(plan.spec.experiment.seed, sim as u64);
                 let row = RunRow::new(sim, &approach.name, &approach.strategy_name, seed, &metrics);
                 let timing = RunTiming {

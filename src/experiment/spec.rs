@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::metrics::MetricsSpec;
 use crate::safety::SupervisorParams;
 use crate::sim::{ControllerSpec, PlantSpec};
 use crate::trajectory::TaskSpec;
@@ -24,6 +25,9 @@ pub struct ExperimentFile {
     /// `[task]`
     #[serde(default)]
     pub task: TaskSpec,
+    /// `[metrics]`
+    #[serde(default)]
+    pub metrics: MetricsSpec,
     /// `[[approach]]`, compared on the same tasks.
     #[serde(default)]
     pub approach: Vec<ApproachSpec>,

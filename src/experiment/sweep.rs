@@ -22,7 +22,7 @@ use crate::safety::strategies::find_strategy;
 pub const MAX_POINTS: usize = 10_000;
 
 /// Sections of the experiment file a sweep key may point into.
-const EXPERIMENT_SECTIONS: [&str; 4] = ["supervisor", "task", "plant", "controller"];
+const EXPERIMENT_SECTIONS: [&str; 5] = ["supervisor", "task", "plant", "controller", "metrics"];
 
 /// What a loaded experiment file is: one plan, or a sweep of plans.
 pub enum Experiment {

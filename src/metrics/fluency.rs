@@ -10,6 +10,26 @@ use crate::sim::{RunStatus, Trace};
 /// The robot is idle when ‖dq‖ is below this [rad/s] (the paper: 10⁻³).
 pub const IDLE_SPEED_RADPS: f64 = 1e-3;
 
+/// Which supervisor ticks the RMS of t_s and of the zone radii is taken over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RmsTicks {
+    /// Ticks with a decision at which the robot moves (‖dq‖ ≥ 1e-3 rad/s): the zones while
+    /// there is motion to protect, independent of how long the robot waits at rest.
+    #[default]
+    Moving,
+    /// Every tick with a decision, at rest too (where the zones are r_v + v_h (t_r + t_s)).
+    All,
+}
+
+/// `[metrics]` of an experiment: choices in how the per-run metrics are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsSpec {
+    /// Ticks the RMS of t_s and r_SZ is taken over.
+    pub rms_over: RmsTicks,
+}
+
 /// The metrics of one run. `None` where a value does not exist.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunMetrics {
@@ -24,9 +44,9 @@ pub struct RunMetrics {
     pub c_act_ws_pct: Option<f64>,
     /// R-STOPS: stops engaged.
     pub r_stops: usize,
-    /// RMS of t_s over the ticks with a decision \[s\].
+    /// RMS of t_s over the ticks of [`MetricsSpec::rms_over`] \[s\].
     pub ts_rms_s: Option<f64>,
-    /// RMS of r_SZ,k over the ticks with a decision \[m\].
+    /// RMS of r_SZ,k over the ticks of [`MetricsSpec::rms_over`] \[m\].
     pub rsz_rms_m: [Option<f64>; N_ROBOT_CAPSULES],
     /// Max |commanded torque| per joint while stopping [N·m]; None without stops.
     pub tau_stop_max_nm: [Option<f64>; N_JOINTS],
@@ -34,6 +54,16 @@ pub struct RunMetrics {
     /// supervisor has it moving or stopping \[m\]; None if it never moved. Once a stop has
     /// ended the robot is at rest by SSM's definition, however small its settling motion.
     pub min_sep_moving_m: Option<f64>,
+    /// Minimum actual clearance over the whole run, at rest too \[m\].
+    pub min_sep_m: Option<f64>,
+    /// Time the human's capsules overlap the robot's while it is at rest (‖dq‖ < 1e-3 rad/s)
+    /// \[s\]: allowed by ISO/TS 15066 speed and separation monitoring, but worth seeing.
+    pub contact_at_rest_s: f64,
+    /// Idle time (‖dq‖ < 1e-3 rad/s) up to the end of the run divided by R-STOPS \[s\]: what
+    /// a stop costs (the paper's R-IDLE · T-TIME / R-STOPS); None without stops.
+    pub idle_per_stop_s: Option<f64>,
+    /// Stops engaged within t_r + t_s,wc of the robot's last release from rest.
+    pub re_stops: usize,
 }
 
 /// Root mean square, scaled by the largest magnitude so that a constant sample returns exactly
@@ -51,25 +81,35 @@ fn rms(values: impl Iterator<Item = f64> + Clone) -> Option<f64> {
 
 /// Computes the metrics of a run from its trace; the human and the clearances are re-evaluated
 /// from the models at the recorded times.
-pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel) -> RunMetrics {
+pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: &MetricsSpec) -> RunMetrics {
     let n = trace.t.len();
     let active: Vec<bool> = trace.dq.iter().map(|dq| dq.norm() >= IDLE_SPEED_RADPS).collect();
     let idle = active.iter().filter(|a| !**a).count();
-    let (mut in_ws, mut active_in_ws) = (0usize, 0usize);
-    let mut min_sep: Option<f64> = None;
+    let (mut in_ws, mut active_in_ws, mut contact_at_rest) = (0usize, 0usize, 0usize);
+    let (mut min_sep, mut min_sep_all): (Option<f64>, Option<f64>) = (None, None);
+    let lower = |m: Option<f64>, c: f64| Some(m.map_or(c, |m: f64| m.min(c)));
     for i in 0..n {
         let h = human.state_at(trace.t[i]);
         if HumanModel::in_workspace(&h, robot.reach) {
             in_ws += 1;
             active_in_ws += active[i] as usize;
         }
+        let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
+        let c = min_clearance(robot, &segs, &h);
+        min_sep_all = lower(min_sep_all, c);
         if active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping) {
-            let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
-            let c = min_clearance(robot, &segs, &h);
-            min_sep = Some(min_sep.map_or(c, |m: f64| m.min(c)));
+            min_sep = lower(min_sep, c);
         }
+        contact_at_rest += (!active[i] && c < 0.0) as usize;
     }
-    let decisions: Vec<_> = trace.ticks.iter().filter_map(|t| t.decision).collect();
+    // A tick at t falls on plant step t / dt (ticks run before the step is recorded).
+    let moving_at = |t: f64| active.get((t / trace.dt).round() as usize).copied().unwrap_or(false);
+    let decisions: Vec<_> = trace
+        .ticks
+        .iter()
+        .filter(|t| spec.rms_over == RmsTicks::All || moving_at(t.t))
+        .filter_map(|t| t.decision)
+        .collect();
     let mut tau_stop: [Option<f64>; N_JOINTS] = [None; N_JOINTS];
     for (tau, mode) in trace.tau_cmd.iter().zip(&trace.mode) {
         if *mode == Mode::Stopping {
@@ -88,6 +128,10 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel) -> Run
         rsz_rms_m: std::array::from_fn(|k| rms(decisions.iter().map(|d| d.radii_m[k]))),
         tau_stop_max_nm: tau_stop,
         min_sep_moving_m: min_sep,
+        min_sep_m: min_sep_all,
+        contact_at_rest_s: contact_at_rest as f64 * trace.dt,
+        idle_per_stop_s: (!trace.stops.is_empty()).then(|| idle as f64 * trace.dt / trace.stops.len() as f64),
+        re_stops: trace.stops.iter().filter(|s| s.re_stop).count(),
     }
 }
 

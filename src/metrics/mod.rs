@@ -3,4 +3,4 @@
 pub mod fluency;
 pub mod stats;
 
-pub use fluency::{run_metrics, RunMetrics, IDLE_SPEED_RADPS};
+pub use fluency::{run_metrics, MetricsSpec, RmsTicks, RunMetrics, IDLE_SPEED_RADPS};

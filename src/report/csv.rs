@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::metrics::RunMetrics;
 
 /// The metric columns after `status`, in order.
-pub const METRIC_COLUMNS: [&str; 17] = [
+pub const METRIC_COLUMNS: [&str; 21] = [
     "t_time_s",
     "r_idle_pct",
     "c_act_ws_pct",
@@ -24,6 +24,10 @@ pub const METRIC_COLUMNS: [&str; 17] = [
     "tau_stop_max_nm_6",
     "tau_stop_max_nm_7",
     "min_sep_moving_m",
+    "min_sep_m",
+    "contact_at_rest_s",
+    "idle_per_stop_s",
+    "re_stops",
 ];
 
 /// The header of `runs.csv`.
@@ -56,7 +60,8 @@ impl RunRow {
         let mut values = vec![m.t_time_s, Some(m.r_idle_pct), m.c_act_ws_pct, Some(m.r_stops as f64), m.ts_rms_s];
         values.extend(m.rsz_rms_m);
         values.extend(m.tau_stop_max_nm);
-        values.push(m.min_sep_moving_m);
+        values.extend([m.min_sep_moving_m, m.min_sep_m, Some(m.contact_at_rest_s), m.idle_per_stop_s]);
+        values.push(Some(m.re_stops as f64));
         RunRow {
             sim,
             approach: approach.into(),

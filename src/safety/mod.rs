@@ -6,6 +6,6 @@ pub mod strategies;
 pub mod supervisor;
 pub mod zones;
 
-pub use params::{DeltaMode, StopEngagement, SupervisorParams};
+pub use params::{DeltaMode, RestartRule, StopEngagement, SupervisorParams};
 pub use strategies::{find_strategy, Decision, DecisionContext, StopStrategy, REGISTRY};
 pub use supervisor::{Mode, Supervisor, TickRecord};

@@ -24,6 +24,19 @@ pub enum StopEngagement {
     AfterReaction,
 }
 
+/// When a stopped robot is released (the start counts as a release from rest).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RestartRule {
+    /// As soon as the zones of the restart, evaluated at rest now, are clear of the human
+    /// (a receding horizon of one tick: at rest the zones are r_v + v_h (t_r + t_s)).
+    Receding,
+    /// Only when, at `restart_samples` instants over `restart_horizon_s` of the restart, the
+    /// strategy's zones around the robot at its pose then stay clear of the human moved
+    /// towards it at v_h meanwhile.
+    Lookahead,
+}
+
 /// `[supervisor]` of an experiment (keys left out take the defaults of SPEC §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -50,6 +63,14 @@ pub struct SupervisorParams {
     pub torque_margin: f64,
     /// Which stop a detected danger engages.
     pub engagement: StopEngagement,
+    /// When a stopped robot is released.
+    pub restart: RestartRule,
+    /// How far ahead `lookahead` checks the restart \[s\].
+    pub restart_horizon_s: f64,
+    /// Instants (both ends included) at which `lookahead` checks the restart.
+    pub restart_samples: usize,
+    /// Shortest restart trajectory \[s\] (a robot stopped at its waypoint needs no motion).
+    pub restart_min_s: f64,
 }
 
 impl Default for SupervisorParams {
@@ -65,6 +86,10 @@ impl Default for SupervisorParams {
             zone_samples: 10,
             torque_margin: 0.05,
             engagement: StopEngagement::CertifiedBackup,
+            restart: RestartRule::Receding,
+            restart_horizon_s: 0.5,
+            restart_samples: 10,
+            restart_min_s: 0.01,
         }
     }
 }
@@ -101,7 +126,13 @@ impl SupervisorParams {
                 format!("is {}, allowed: 0 <= torque_margin < 0.5", self.torque_margin),
             ));
         }
-        for (key, n) in [("feasibility_samples", self.feasibility_samples), ("zone_samples", self.zone_samples)] {
+        positive("restart_horizon_s", self.restart_horizon_s)?;
+        positive("restart_min_s", self.restart_min_s)?;
+        for (key, n) in [
+            ("feasibility_samples", self.feasibility_samples),
+            ("zone_samples", self.zone_samples),
+            ("restart_samples", self.restart_samples),
+        ] {
             if !(2..=10_000).contains(&n) {
                 return Err((key.into(), format!("is {n}, allowed: 2..=10000")));
             }

@@ -149,7 +149,13 @@ fn intersect(a: &[(f64, f64)], b: &[(f64, f64)]) -> Intervals {
 /// intervals of T and their intersection is the set. Joint limits bound the feasible stop
 /// times from above as well as from below (a long stop swings the arm far), and can leave
 /// islands narrower than any search grid; a search inside these intervals misses none.
-pub fn joint_limit_intervals(model: &RobotModel, start: &JointState, t_lo: f64, t_hi: f64, samples: usize) -> Intervals {
+pub fn joint_limit_intervals(
+    model: &RobotModel,
+    start: &JointState,
+    t_lo: f64,
+    t_hi: f64,
+    samples: usize,
+) -> Intervals {
     let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
     if !within(&start.q, lo, hi) {
         return Vec::new();

@@ -1,7 +1,8 @@
 //! The supervisory controller's state machine (paper Fig. 2 and 5; SPEC §8):
-//! tracking → stopping (the stop engaged at t0 + t_r) → stopped (the resting robot's zones
-//! re-tested every tick) → restarting (a rest-to-rest quintic to the next waypoint) →
-//! tracking the remaining segments. A stop may interrupt a restart.
+//! stopped at the start (released, like any restart, only once a tick finds the motion safe) →
+//! tracking → stopping (the certified stop engaged) → stopped (the resting robot's restart
+//! re-tested every tick under the [`RestartRule`]) → restarting (a rest-to-rest quintic to the
+//! next waypoint) → tracking the remaining segments. A stop may interrupt a restart.
 
 use serde::Serialize;
 
@@ -11,10 +12,10 @@ use crate::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
 use crate::trajectory::quintic::{acceleration_limited_duration, velocity_limited_duration};
 use crate::trajectory::{JointState, Quintic};
 
-use super::params::{StopEngagement, SupervisorParams};
+use super::params::{RestartRule, StopEngagement, SupervisorParams};
 use super::stop::stop_trajectory;
 use super::strategies::{Decision, DecisionContext, StopStrategy};
-use super::zones::zones_intersect;
+use super::zones::{zones_intersect, zones_intersect_with_margin};
 
 /// What the supervisor is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -87,6 +88,9 @@ pub struct StopEvent {
     pub stop_time_s: f64,
     /// Time the robot was released for a restart \[s\] (None if never).
     pub restarted_s: Option<f64>,
+    /// Engaged within t_r + t_s,wc of the robot's last release from rest (the start or a
+    /// restart): the release ran into the human again.
+    pub re_stop: bool,
 }
 
 /// The supervisor of one run.
@@ -109,11 +113,14 @@ pub struct Supervisor {
     pub stops: Vec<StopEvent>,
     /// Times \[s\] at which waypoints 1, 2, … were reached.
     pub arrivals: Vec<f64>,
+    /// Time \[s\] the robot was last released from rest (the start, then each restart).
+    released_at: Option<f64>,
 }
 
 impl Supervisor {
     /// A supervisor for the task through `waypoints` (the first is the start) with nominal
-    /// `segments` (segment k ends at waypoint k + 1).
+    /// `segments` (segment k ends at waypoint k + 1). The robot starts at rest: the first tick
+    /// that finds the nominal motion safe (under the restart rule) starts it.
     pub fn new(waypoints: Vec<JointVec>, segments: Vec<Quintic>, params: SupervisorParams) -> Self {
         assert!(waypoints.len() == segments.len() + 1 && !segments.is_empty(), "a task has at least one segment");
         let plan = Plan { active: segments[0], start: 0.0, target: 1 };
@@ -122,7 +129,7 @@ impl Supervisor {
             waypoints,
             segments,
             params,
-            mode: Mode::Tracking,
+            mode: Mode::Stopped,
             plan,
             pending: None,
             engaged: None,
@@ -132,6 +139,7 @@ impl Supervisor {
             rnea: RneaData::default(),
             stops: Vec::new(),
             arrivals: Vec::new(),
+            released_at: None,
         }
     }
 
@@ -229,7 +237,10 @@ impl Supervisor {
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
-        let danger = zones_intersect(&robot, &decision.radii_m, human);
+        let mut danger = zones_intersect(&robot, &decision.radii_m, human);
+        if let (Some(p), false, RestartRule::Lookahead) = (&restart, danger, self.params.restart) {
+            danger = !self.restart_stays_clear(model, strategy, p, t0, human);
+        }
         let engage_at = t0 + tr;
         let planned = PendingStop {
             engage_at,
@@ -243,10 +254,12 @@ impl Supervisor {
                 });
                 let stop = backup.unwrap_or(planned);
                 self.pending = Some(stop);
+                let window = tr + self.params.stop_time_worst_case_s;
                 self.stops.push(StopEvent {
                     engaged_s: stop.engage_at,
                     stop_time_s: stop.stop.duration(),
                     restarted_s: None,
+                    re_stop: self.released_at.is_some_and(|r| stop.engage_at - r <= window + 1e-9),
                 });
             }
             self.backup = None;
@@ -259,26 +272,65 @@ impl Supervisor {
         TickRecord { t: t0, mode, decision: Some(decision), danger, decision_ns }
     }
 
-    /// The restart from rest at `t0`: a rest-to-rest quintic to the waypoint the stopped motion
-    /// was heading to, as long as the larger of the velocity- and acceleration-limited durations.
+    /// The motion from rest at `t0`: before any stop, the nominal task from its start; after
+    /// one, a rest-to-rest quintic to the waypoint the stopped motion was heading to, as long
+    /// as the larger of the velocity- and acceleration-limited durations (at least
+    /// `restart_min_s`).
     fn restart_plan(&self, model: &RobotModel, t0: f64) -> Plan {
-        let target = self.engaged.expect("stopped after a stop").resume_target;
+        let Some(engaged) = self.engaged else {
+            return Plan { active: self.segments[0], start: t0, target: 1 };
+        };
+        let target = engaged.resume_target;
         let goal = self.waypoints[target];
         let span = goal - self.rest_q;
         let duration = velocity_limited_duration(&span, &model.limits.dq_max)
             .max(acceleration_limited_duration(&span, &model.limits.ddq_max))
-            .max(MIN_RESTART_S);
+            .max(self.params.restart_min_s);
         Plan { active: Quintic::rest_to_rest(&self.rest_q, &goal, duration), start: t0, target }
+    }
+
+    /// `lookahead`: whether the strategy's zones around the robot, at `restart_samples`
+    /// instants τ over `restart_horizon_s` of the motion `plan` begun at `t0`, stay clear of the
+    /// human as he is now inflated by v_h·τ (wherever he walks meanwhile). The decisions made
+    /// here only test; they are not the tick's decision.
+    fn restart_stays_clear(
+        &mut self,
+        model: &RobotModel,
+        strategy: &dyn StopStrategy,
+        plan: &Plan,
+        t0: f64,
+        human: &HumanState,
+    ) -> bool {
+        let p = self.params;
+        let n = p.restart_samples;
+        (1..n).all(|i| {
+            let tau = p.restart_horizon_s * i as f64 / (n - 1) as f64;
+            let reaction =
+                [0.0, 0.5 * p.reaction_time_s, p.reaction_time_s].map(|dt| self.preview_plan(plan, t0 + tau + dt).0);
+            let mut ctx = DecisionContext {
+                model,
+                params: &self.params,
+                reaction: &reaction,
+                human,
+                previous: self.previous.as_ref(),
+                rnea: &mut self.rnea,
+            };
+            let decision = strategy.decide(&mut ctx);
+            let robot = capsule_segments(model, &forward_kinematics(model, &reaction[0].q));
+            !zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau)
+        })
     }
 
     fn start_restart(&mut self, plan: Plan, t0: f64) {
         self.plan = plan;
-        self.mode = Mode::Restarting;
-        if let Some(last) = self.stops.last_mut() {
-            last.restarted_s = Some(t0);
+        self.released_at = Some(t0);
+        match self.stops.last_mut() {
+            Some(last) => {
+                last.restarted_s = Some(t0);
+                self.mode = Mode::Restarting;
+            }
+            // The start: the nominal task itself.
+            None => self.mode = Mode::Tracking,
         }
     }
 }
-
-/// Shortest restart \[s\] (a robot stopped exactly at its waypoint needs no motion at all).
-const MIN_RESTART_S: f64 = 0.01;

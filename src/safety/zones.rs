@@ -56,10 +56,8 @@ fn max_speed(v: &(Vec3, Vec3)) -> f64 {
 fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
     // Lines as (value at 0, slope).
     let chord = (a, (b - a) / h);
-    let secants: Vec<(f64, f64)> = [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))]
-        .into_iter()
-        .flatten()
-        .collect();
+    let secants: Vec<(f64, f64)> =
+        [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))].into_iter().flatten().collect();
     let at = |line: (f64, f64), x: f64| line.0 + line.1 * x;
     // Where the second differences on the two sides have opposite signs, f has an inflection in
     // the window and neither bound is guaranteed: there the larger secant is taken.
@@ -113,7 +111,8 @@ impl UpperIntegral {
     fn add(&mut self, left: Option<usize>, a: usize, b: usize, right: Option<usize>) {
         let w = &self.window;
         for k in 0..N_ROBOT_CAPSULES {
-            self.sum[k] += interval_upper_bound(self.h, left.map(|i| w[i][k]), w[a][k], w[b][k], right.map(|i| w[i][k]));
+            self.sum[k] +=
+                interval_upper_bound(self.h, left.map(|i| w[i][k]), w[a][k], w[b][k], right.map(|i| w[i][k]));
         }
     }
 
@@ -275,10 +274,20 @@ pub fn radii(
 /// The intersection test: any of the 24 (robot zone, human capsule) pairs closer than
 /// r_SZ,k + r_human,j.
 pub fn zones_intersect(robot: &[Segment; N_ROBOT_CAPSULES], radii: &CapsuleValues, human: &HumanState) -> bool {
+    zones_intersect_with_margin(robot, radii, human, 0.0)
+}
+
+/// [`zones_intersect`] with every human capsule's radius grown by `margin` \[m\].
+pub fn zones_intersect_with_margin(
+    robot: &[Segment; N_ROBOT_CAPSULES],
+    radii: &CapsuleValues,
+    human: &HumanState,
+    margin: f64,
+) -> bool {
     robot
         .iter()
         .zip(radii)
-        .any(|(r, rz)| human.capsules.iter().any(|h| segment_distance(r, &h.segment) < rz + h.radius))
+        .any(|(r, rz)| human.capsules.iter().any(|h| segment_distance(r, &h.segment) < rz + h.radius + margin))
 }
 
 /// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules.

@@ -1,6 +1,7 @@
-//! A deliberately broken strategy for fault-injection tests: it always reports danger-sized
-//! zones and a NaN stop time, so the first stop drives the state non-finite. A run using it
-//! must end `diverged` while the rest of the batch finishes.
+//! A deliberately broken strategy for fault-injection tests: its stop time is always NaN; its
+//! first decision reports no zones (so the robot starts, certifying a NaN stop), every later one
+//! danger-sized zones, so the stop engaged at the second tick drives the state non-finite. A
+//! run using it must end `diverged` while the rest of the batch finishes.
 
 use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
 use crate::robot::N_ROBOT_CAPSULES;
@@ -31,7 +32,8 @@ impl StopStrategy for FaultNan {
         "fault-nan"
     }
 
-    fn decide(&self, _ctx: &mut DecisionContext<'_>) -> Decision {
-        Decision { stop_time_s: f64::NAN, radii_m: [1e9; N_ROBOT_CAPSULES], feasible: false }
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        let radius = if ctx.previous.is_none() { 0.0 } else { 1e9 };
+        Decision { stop_time_s: f64::NAN, radii_m: [radius; N_ROBOT_CAPSULES], feasible: false }
     }
 }
