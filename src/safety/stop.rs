@@ -94,24 +94,66 @@ fn within(q: &JointVec, lo: &JointVec, hi: &JointVec) -> bool {
 /// Closed intervals of stop times, ascending and disjoint.
 pub type Intervals = Vec<(f64, f64)>;
 
-/// The stop times T ∈ [t_lo, t_hi] with g(T) = b·T² + a·T + c ≤ 0, as at most two intervals.
-fn quadratic_at_most_zero(b: f64, a: f64, c: f64, t_lo: f64, t_hi: f64) -> Intervals {
-    let clip = |lo: f64, hi: f64| -> Option<(f64, f64)> {
-        let (lo, hi) = (lo.max(t_lo), hi.min(t_hi));
-        (lo <= hi).then_some((lo, hi))
-    };
+/// Most intervals a constraint set keeps (each quadratic limit splits at most one off).
+const MAX_PIECES: usize = 16;
+
+/// A small set of disjoint, ascending intervals held on the stack.
+#[derive(Clone, Copy)]
+struct Pieces {
+    items: [(f64, f64); MAX_PIECES],
+    len: usize,
+}
+
+impl Pieces {
+    fn one(lo: f64, hi: f64) -> Self {
+        let mut p = Pieces { items: [(0.0, 0.0); MAX_PIECES], len: 0 };
+        p.push(lo, hi);
+        p
+    }
+
+    fn push(&mut self, lo: f64, hi: f64) {
+        if lo <= hi && self.len < MAX_PIECES {
+            self.items[self.len] = (lo, hi);
+            self.len += 1;
+        }
+    }
+
+    fn as_slice(&self) -> &[(f64, f64)] {
+        &self.items[..self.len]
+    }
+
+    /// Keeps the parts where b·T² + a·T + c ≤ 0.
+    fn keep_at_most_zero(&mut self, b: f64, a: f64, c: f64) {
+        let allowed = quadratic_at_most_zero(b, a, c);
+        let old = *self;
+        self.len = 0;
+        for &(x0, x1) in old.as_slice() {
+            for &(y0, y1) in allowed.as_slice() {
+                self.push(x0.max(y0), x1.min(y1));
+            }
+        }
+    }
+}
+
+/// Where b·T² + a·T + c ≤ 0 over the real line, as at most two intervals (±∞ at open ends).
+fn quadratic_at_most_zero(b: f64, a: f64, c: f64) -> Pieces {
+    let (inf, mut out) = (f64::INFINITY, Pieces::one(0.0, -1.0));
     if b == 0.0 {
-        return match a {
-            a if a > 0.0 => clip(f64::NEG_INFINITY, -c / a).into_iter().collect(),
-            a if a < 0.0 => clip(-c / a, f64::INFINITY).into_iter().collect(),
-            _ if c <= 0.0 => vec![(t_lo, t_hi)],
-            _ => Vec::new(),
-        };
+        match a {
+            a if a > 0.0 => out.push(-inf, -c / a),
+            a if a < 0.0 => out.push(-c / a, inf),
+            _ if c <= 0.0 => out.push(-inf, inf),
+            _ => {}
+        }
+        return out;
     }
     let disc = a * a - 4.0 * b * c;
     if disc < 0.0 {
         // No real root: g has the sign of b everywhere.
-        return if b < 0.0 { vec![(t_lo, t_hi)] } else { Vec::new() };
+        if b < 0.0 {
+            out.push(-inf, inf);
+        }
+        return out;
     }
     // Roots without cancellation (Numerical Recipes §5.6).
     let sign = if a >= 0.0 { 1.0 } else { -1.0 };
@@ -121,23 +163,11 @@ fn quadratic_at_most_zero(b: f64, a: f64, c: f64, t_lo: f64, t_hi: f64) -> Inter
         std::mem::swap(&mut r1, &mut r2);
     }
     if b > 0.0 {
-        clip(r1, r2).into_iter().collect()
+        out.push(r1, r2);
     } else {
-        [clip(f64::NEG_INFINITY, r1), clip(r2, f64::INFINITY)].into_iter().flatten().collect()
+        out.push(-inf, r1);
+        out.push(r2, inf);
     }
-}
-
-fn intersect(a: &[(f64, f64)], b: &[(f64, f64)]) -> Intervals {
-    let mut out = Vec::new();
-    for &(a0, a1) in a {
-        for &(b0, b1) in b {
-            let (lo, hi) = (a0.max(b0), a1.min(b1));
-            if lo <= hi {
-                out.push((lo, hi));
-            }
-        }
-    }
-    out.sort_by(|x, y| x.0.total_cmp(&y.0));
     out
 }
 
@@ -160,21 +190,31 @@ pub fn joint_limit_intervals(
     if !within(&start.q, lo, hi) {
         return Vec::new();
     }
-    let mut set = vec![(t_lo, t_hi)];
+    let mut set = Pieces::one(t_lo, t_hi);
     for k in 1..samples {
         let s = k as f64 / (samples - 1) as f64;
         let p1 = s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s)));
         let p2 = 0.5 * s * s * (1.0 - s).powi(3);
         for i in 0..N_JOINTS {
             let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
+            // The excursion a T + b T² over [t_lo, t_hi] lies between its values at the ends and
+            // at the vertex: most joints cannot reach a limit at all, and need no set algebra.
+            let e = |t: f64| t * (a + b * t);
+            let vertex = if b != 0.0 { (-a / (2.0 * b)).clamp(t_lo, t_hi) } else { t_lo };
+            let (e_min, e_max) = [e(t_lo), e(t_hi), e(vertex)]
+                .into_iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(m, x), v| (m.min(v), x.max(v)));
             // q_i + a T + b T² ≤ q_max  and  q_i + a T + b T² ≥ q_min.
-            let upper = quadratic_at_most_zero(b, a, start.q[i] - hi[i], t_lo, t_hi);
-            let lower = quadratic_at_most_zero(-b, -a, lo[i] - start.q[i], t_lo, t_hi);
-            set = intersect(&intersect(&set, &upper), &lower);
-            if set.is_empty() {
-                return set;
+            if start.q[i] + e_max > hi[i] {
+                set.keep_at_most_zero(b, a, start.q[i] - hi[i]);
+            }
+            if start.q[i] + e_min < lo[i] {
+                set.keep_at_most_zero(-b, -a, lo[i] - start.q[i]);
+            }
+            if set.len == 0 {
+                return Vec::new();
             }
         }
     }
-    set
+    set.as_slice().to_vec()
 }

@@ -54,41 +54,43 @@ fn max_speed(v: &(Vec3, Vec3)) -> f64 {
 /// window each extended secant does; so the bound holds wherever f does not change curvature
 /// within the window (a speed's kinks, where an arm part reverses, are convex).
 fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
-    // Lines as (value at 0, slope).
-    let chord = (a, (b - a) / h);
-    let secants: Vec<(f64, f64)> =
-        [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))].into_iter().flatten().collect();
+    // Lines as (value at 0, slope): the chord, then the secants that exist.
+    let mut lines = [(a, (b - a) / h); 3];
+    let mut n = 1;
+    for secant in [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))].into_iter().flatten() {
+        lines[n] = secant;
+        n += 1;
+    }
+    if n == 1 {
+        return 0.5 * h * (a + b);
+    }
     let at = |line: (f64, f64), x: f64| line.0 + line.1 * x;
     // Where the second differences on the two sides have opposite signs, f has an inflection in
     // the window and neither bound is guaranteed: there the larger secant is taken.
     let inflection = matches!((left, right), (Some(l), Some(r)) if (b - 2.0 * a + l) * (r - 2.0 * b + a) < 0.0);
     let envelope = |x: f64| {
-        let cap = if inflection {
-            secants.iter().map(|&l| at(l, x)).fold(f64::NEG_INFINITY, f64::max)
-        } else {
-            secants.iter().map(|&l| at(l, x)).fold(f64::INFINITY, f64::min)
-        };
-        if cap.is_finite() {
-            at(chord, x).max(cap)
-        } else {
-            at(chord, x)
-        }
+        let secants = lines[1..n].iter().map(|&l| at(l, x));
+        let cap =
+            if inflection { secants.fold(f64::NEG_INFINITY, f64::max) } else { secants.fold(f64::INFINITY, f64::min) };
+        at(lines[0], x).max(cap)
     };
-    // The envelope is linear between the pairwise crossings of the three lines.
-    let lines: Vec<(f64, f64)> = std::iter::once(chord).chain(secants.iter().copied()).collect();
-    let mut xs = vec![0.0, h];
-    for i in 0..lines.len() {
-        for j in i + 1..lines.len() {
+    // The envelope is linear between the pairwise crossings of the lines (at most three).
+    let mut xs = [0.0, h, h, h, h];
+    let mut m = 2;
+    for i in 0..n {
+        for j in i + 1..n {
             let ds = lines[i].1 - lines[j].1;
             if ds != 0.0 {
                 let x = (lines[j].0 - lines[i].0) / ds;
                 if x > 0.0 && x < h {
-                    xs.push(x);
+                    xs[m] = x;
+                    m += 1;
                 }
             }
         }
     }
-    xs.sort_by(f64::total_cmp);
+    let xs = &mut xs[..m];
+    xs.sort_unstable_by(f64::total_cmp);
     xs.windows(2).map(|w| 0.5 * (w[1] - w[0]) * (envelope(w[0]) + envelope(w[1]))).sum()
 }
 
