@@ -10,7 +10,7 @@ use crate::error::{parse_toml, Error, Result};
 use crate::io::write_atomic;
 use crate::report::boxplot::{draw_fig10, draw_fig11};
 use crate::report::csv::{read_runs, RunRow};
-use crate::report::sweep::{sweep_cells, sweep_csv, PointRows};
+use crate::report::sweep::{paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
 use crate::report::sweep_plot::{draw_sweep_heatmaps, draw_sweep_lines, Heatmap, XAxis};
 use crate::report::table::{summarize_runs, summary_text, table2_markdown};
 
@@ -63,6 +63,8 @@ pub fn write_reports(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
 pub const POINTS: &str = "points";
 /// The per-point statistics of a sweep.
 pub const SWEEP_CSV: &str = "sweep.csv";
+/// Every point's paired differences against point 0.
+pub const SWEEP_PAIRED_CSV: &str = "sweep-paired.csv";
 
 /// Results folder of point `k` of the sweep whose results folder is `dir`.
 pub fn point_dir(dir: &Path, k: usize) -> PathBuf {
@@ -112,7 +114,8 @@ fn file_key(key: &str) -> String {
 }
 
 /// Writes the reports of a sweep's results folder from its points' `runs.csv`: each point's
-/// `summary.csv` and `table2.md`, `sweep.csv`, and the figures (for one axis, or zipped axes,
+/// `summary.csv` and `table2.md`, `sweep.csv`, `sweep-paired.csv` (every point against point 0,
+/// run by run), and the figures (for one axis, or zipped axes,
 /// `sweep-<key>.png`; for two crossed axes, `sweep-heatmap-<approach>.png`; none for more).
 /// Returns the files written at the top.
 pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -131,6 +134,11 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
     let csv = dir.join(SWEEP_CSV);
     write_atomic(&csv, sweep_csv(&keys, &cells).as_bytes())?;
     let mut written = vec![csv];
+    if points.len() > 1 {
+        let paired = dir.join(SWEEP_PAIRED_CSV);
+        write_atomic(&paired, paired_csv(&keys, &paired_rows(&points, &order)).as_bytes())?;
+        written.push(paired);
+    }
     if grid.zip || grid.axis.len() == 1 {
         let first: Vec<&toml::Value> = grid.point.iter().map(|p| &p.values[0]).collect();
         let numbers: Option<Vec<f64>> =

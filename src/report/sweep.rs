@@ -127,3 +127,114 @@ pub fn sweep_csv(keys: &[String], cells: &[SweepCell]) -> String {
     }
     text
 }
+
+/// One row of `sweep-paired.csv`: a metric of one approach at one point, paired run by run
+/// (same simulation, both `ok`, both with a value) with the same approach at point 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairedRow {
+    /// Index of the point.
+    pub point: usize,
+    /// Its value on each axis.
+    pub values: Vec<toml::Value>,
+    /// Approach name.
+    pub approach: String,
+    /// Metric column.
+    pub metric: &'static str,
+    /// Pairs.
+    pub n: usize,
+    /// Mean of (this point − point 0) and its bootstrap interval.
+    pub mean_diff: Option<SampleStats>,
+    /// Share of pairs with exactly equal values.
+    pub equal_share: f64,
+    /// Median, 90th percentile and maximum of |this point − point 0|.
+    pub abs_diff: Option<(f64, f64, f64)>,
+}
+
+/// Paired differences of every point after the first against point 0, per approach (in
+/// `order`) and metric.
+pub fn paired_rows(points: &[PointRows], order: &[String]) -> Vec<PairedRow> {
+    let Some((reference, rest)) = points.split_first() else { return Vec::new() };
+    let mut bootstrap = Bootstrap::new(BOOTSTRAP_RESAMPLES, CONFIDENCE, BOOTSTRAP_SEED);
+    let mut out = Vec::new();
+    let ok = |rows: &'_ [RunRow]| -> std::collections::HashMap<(usize, String), Vec<Option<f64>>> {
+        rows.iter().filter(|r| r.status == "ok").map(|r| ((r.sim, r.approach.clone()), r.values.clone())).collect()
+    };
+    let base = ok(reference.rows);
+    for p in rest {
+        let here = ok(p.rows);
+        for approach in order {
+            for (i, metric) in METRIC_COLUMNS.iter().enumerate() {
+                let mut diffs: Vec<(usize, f64)> = here
+                    .iter()
+                    .filter(|((_, a), _)| a == approach)
+                    .filter_map(|(key, v)| Some((key.0, v[i]? - base.get(key)?[i]?)))
+                    .collect();
+                diffs.sort_by_key(|d| d.0);
+                let diffs: Vec<f64> = diffs.into_iter().map(|d| d.1).collect();
+                let mut abs: Vec<f64> = diffs.iter().map(|d| d.abs()).collect();
+                abs.sort_by(f64::total_cmp);
+                let n = diffs.len();
+                out.push(PairedRow {
+                    point: p.index,
+                    values: p.values.to_vec(),
+                    approach: approach.clone(),
+                    metric,
+                    n,
+                    mean_diff: sample_stats(&diffs, &mut bootstrap),
+                    equal_share: if n > 0 { abs.iter().filter(|d| **d == 0.0).count() as f64 / n as f64 } else { 0.0 },
+                    abs_diff: (n > 0).then(|| {
+                        use crate::metrics::stats::quantile_sorted;
+                        (quantile_sorted(&abs, 0.5), quantile_sorted(&abs, 0.9), abs[n - 1])
+                    }),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// `sweep-paired.csv` text: a comment line, the header, one row per point × approach × metric.
+pub fn paired_csv(keys: &[String], rows: &[PairedRow]) -> String {
+    let mut text = format!(
+        "# paired differences (point − point 0) per approach and metric over the simulations both ran ok; \
+         ci_lo/ci_hi: {:.0} % percentile-bootstrap interval of the mean difference, {BOOTSTRAP_RESAMPLES} \
+         resamples, SplitMix64 seed {BOOTSTRAP_SEED}\n",
+        CONFIDENCE * 100.0
+    );
+    let mut header: Vec<String> = vec!["point".into()];
+    header.extend(keys.iter().map(|k| csv_cell(&toml::Value::String(k.clone()))));
+    header.extend(
+        [
+            "approach",
+            "metric",
+            "n",
+            "mean_diff",
+            "ci_lo",
+            "ci_hi",
+            "equal_share",
+            "abs_diff_median",
+            "abs_diff_p90",
+            "abs_diff_max",
+        ]
+        .map(String::from),
+    );
+    text.push_str(&header.join(","));
+    text.push('\n');
+    for r in rows {
+        let mut row: Vec<String> = vec![r.point.to_string()];
+        row.extend(r.values.iter().map(csv_cell));
+        row.extend([r.approach.clone(), r.metric.to_string(), r.n.to_string()]);
+        match &r.mean_diff {
+            Some(s) => row.extend([s.summary.mean, s.mean_ci.0, s.mean_ci.1].map(|x| format!("{x}"))),
+            None => row.extend(std::iter::repeat_n(String::new(), 3)),
+        }
+        row.push(format!("{}", r.equal_share));
+        match r.abs_diff {
+            Some((a, b, c)) => row.extend([a, b, c].map(|x| format!("{x}"))),
+            None => row.extend(std::iter::repeat_n(String::new(), 3)),
+        }
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    text
+}
