@@ -178,3 +178,28 @@ fn sweep_cells_take_ok_runs_and_write_one_row_per_point_and_approach() {
     let columns = lines[1].split(',').count();
     assert_eq!(columns, 7 + 8 * METRIC_COLUMNS.len());
 }
+
+#[test]
+fn paired_rows_difference_each_point_against_point_0_task_by_task() {
+    use safezones::report::sweep::{paired_csv, paired_rows, PointRows};
+    // Point 0: T-TIME 10, 11, 12 on sims 0-2; point 1: 10, 11.5, (timeout) — two pairs, diffs 0 and 0.5.
+    let p0 = vec![row(0, "1", "ok", Some(10.0), 1.0), row(1, "1", "ok", Some(11.0), 2.0), row(2, "1", "ok", Some(12.0), 3.0)];
+    let p1 = vec![row(1, "1", "ok", Some(11.5), 2.0), row(0, "1", "ok", Some(10.0), 1.0), row(2, "1", "timeout", None, 5.0)];
+    let (v0, v1) = ([toml::Value::String("rapier".into())], [toml::Value::String("native-rk4".into())]);
+    let points = [PointRows { index: 0, values: &v0, rows: &p0 }, PointRows { index: 1, values: &v1, rows: &p1 }];
+    let rows = paired_rows(&points, &["1".to_string()]);
+    assert_eq!(rows.len(), METRIC_COLUMNS.len(), "one row per metric of point 1");
+    let t = rows.iter().find(|r| r.metric == "t_time_s").unwrap();
+    assert_eq!(t.n, 2, "the timeout pairs with nothing");
+    assert_eq!(t.mean_diff.unwrap().summary.mean, 0.25);
+    assert_eq!(t.equal_share, 0.5);
+    assert_eq!(t.abs_diff, Some((0.25, 0.45, 0.5)));
+    let (lo, hi) = t.mean_diff.unwrap().mean_ci;
+    assert!(lo >= 0.0 && hi <= 0.5 && lo < hi);
+    let stops = rows.iter().find(|r| r.metric == "r_stops").unwrap();
+    assert_eq!((stops.n, stops.equal_share), (2, 1.0));
+    let text = paired_csv(&["plant.kind".into()], &rows);
+    assert!(text.lines().nth(1).unwrap().starts_with("point,plant.kind,approach,metric,n,mean_diff,ci_lo,ci_hi,"));
+    assert!(text.contains("\n1,native-rk4,1,t_time_s,2,0.25,"), "{text}");
+    assert_eq!(paired_rows(&points[..1], &["1".to_string()]), vec![], "a single point has nothing to pair");
+}
