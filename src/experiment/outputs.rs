@@ -193,14 +193,29 @@ fn percentile(sorted: &[u32], p: f64) -> f64 {
     sorted[i] as f64 / 1000.0
 }
 
-/// `timing.csv`: per approach and in total, simulated seconds per wall second and the wall time
-/// of one supervisor decision (p50, p99, max) \[µs\]. Machine-dependent, so never in `runs.csv`.
+/// `timing.csv`: per approach and in total, simulated seconds per wall second, the wall time
+/// of one supervisor decision (p50, p99, max) \[µs\], and the shares of the runs' wall time
+/// spent in the plant, the supervisor (decisions and zone tests), the controller and the
+/// metrics \[%\]. Machine-dependent, so never in `runs.csv`.
 /// Rows follow `order` (the experiment's approaches); approaches without runs in this batch
 /// (all resumed, or another shard's) are left out.
 pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: f64, threads: usize) -> Result<String> {
     let mut text = String::from(
-        "approach,strategy,runs,simulated_s,run_wall_s,sim_s_per_wall_s,tick_p50_us,tick_p99_us,tick_max_us\n",
+        "approach,strategy,runs,simulated_s,run_wall_s,sim_s_per_wall_s,tick_p50_us,tick_p99_us,tick_max_us,\
+         plant_pct,supervisor_pct,controller_pct,metrics_pct\n",
     );
+    // Shares of the runs' wall time: the loop's stages and the metrics (the rest: bookkeeping).
+    let shares = |runs: &[&RunTiming]| {
+        let wall: f64 = runs.iter().map(|t| t.wall_s).sum::<f64>() * 1e9;
+        let pct = |f: &dyn Fn(&RunTiming) -> u64| 100.0 * runs.iter().map(|t| f(t) as f64).sum::<f64>() / wall.max(1.0);
+        format!(
+            "{:.1},{:.1},{:.1},{:.1}",
+            pct(&|t| t.stages.plant),
+            pct(&|t| t.stages.supervisor),
+            pct(&|t| t.stages.controller),
+            pct(&|t| t.metrics_ns)
+        )
+    };
     for a in order {
         let runs: Vec<&RunTiming> = timing.iter().filter(|t| &t.approach == a).collect();
         if runs.is_empty() {
@@ -211,17 +226,19 @@ pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: 
         let mut ns: Vec<u32> = runs.iter().flat_map(|t| t.decisions_ns.iter().copied()).collect();
         ns.sort_unstable();
         text.push_str(&format!(
-            "{a},{},{},{sim:.3},{wall:.3},{:.2},{:.1},{:.1},{:.1}\n",
+            "{a},{},{},{sim:.3},{wall:.3},{:.2},{:.1},{:.1},{:.1},{}\n",
             runs[0].strategy,
             runs.len(),
             sim / wall,
             percentile(&ns, 0.5),
             percentile(&ns, 0.99),
-            percentile(&ns, 1.0)
+            percentile(&ns, 1.0),
+            shares(&runs)
         ));
     }
     let sim: f64 = timing.iter().map(|t| t.simulated_s).sum();
-    text.push_str(&format!("all,,{},{sim:.3},{wall_s:.3},{:.2},,,\n", timing.len(), sim / wall_s));
+    let all: Vec<&RunTiming> = timing.iter().collect();
+    text.push_str(&format!("all,,{},{sim:.3},{wall_s:.3},{:.2},,,,{}\n", timing.len(), sim / wall_s, shares(&all)));
     text.push_str(&format!("# wall_s of the whole batch on {threads} threads: {wall_s:.3}\n"));
     write_atomic(&dir.join("timing.csv"), text.as_bytes())?;
     Ok(text)

@@ -60,6 +60,10 @@ pub struct RunTiming {
     pub sim: usize,
     /// Sweep point, for a point of a sweep.
     pub point: Option<usize>,
+    /// Wall time of the loop's stages, and of the metrics \[ns\].
+    pub stages: crate::sim::StageTimes,
+    /// Wall time of the metrics computed from the trace \[ns\].
+    pub metrics_ns: u64,
     /// Time \[s\] at which the run diverged, if it did.
     pub diverged_at: Option<f64>,
 }
@@ -282,7 +286,9 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
                 let task = task_for(plan, sim)?;
                 let clock = Instant::now();
                 let trace = run_episode(&setups[j], &task, approach.strategy.as_ref());
+                let metrics_clock = Instant::now();
                 let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
+                let metrics_ns = metrics_clock.elapsed().as_nanos() as u64;
                 let seed = run_seed(plan.spec.experiment.seed, sim as u64);
                 let row = RunRow::new(sim, &approach.name, &approach.strategy_name, seed, &metrics);
                 let timing = RunTiming {
@@ -293,6 +299,8 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
                     decisions_ns: trace.ticks.iter().filter(|t| t.decision.is_some()).map(|t| t.decision_ns).collect(),
                     sim,
                     point: plan.point.as_ref().map(|p| p.index),
+                    stages: trace.stage_ns,
+                    metrics_ns,
                     diverged_at: trace.diverged_at,
                 };
                 let partial = jobs[j].out.join(PARTIAL);

@@ -89,6 +89,19 @@ pub struct Trace {
     pub waypoint_times: Vec<f64>,
     /// Time \[s\] at which the state was found non-finite.
     pub diverged_at: Option<f64>,
+    /// Wall time spent in each stage of the loop; for timing reports only, never for results.
+    pub stage_ns: StageTimes,
+}
+
+/// Wall time \[ns\] of the stages of one run's loop (machine-dependent: timing reports only).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Supervisor ticks (the human posed, the strategy's decision, the zone test).
+    pub supervisor: u64,
+    /// The supervisor's reference and the computed-torque controller.
+    pub controller: u64,
+    /// Plant steps.
+    pub plant: u64,
 }
 
 /// Runs one simulation of `task` with `strategy`.
@@ -119,7 +132,15 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         peak_demand_ratio: 0.0,
         waypoint_times: Vec::new(),
         diverged_at: None,
+        stage_ns: StageTimes::default(),
     };
+    let lap = |clock: &mut std::time::Instant| {
+        let now = std::time::Instant::now();
+        let ns = now.duration_since(*clock).as_nanos() as u64;
+        *clock = now;
+        ns
+    };
+    let mut clock = std::time::Instant::now();
     for k in 0..=steps_max {
         let t = k as f64 * dt;
         let (q, dq) = plant.state();
@@ -131,9 +152,11 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         if k % ticks_every == 0 {
             // The human is kinematic: only the supervisor looks at him during the run (metrics
             // re-evaluate him from the trace), so he is posed at its ticks only.
+            lap(&mut clock);
             let human = setup.human.state_at(t);
             let record = supervisor.tick(model, strategy, t, &q, &human);
             trace.ticks.push(record);
+            trace.stage_ns.supervisor += lap(&mut clock);
         }
         let reference = supervisor.reference(t);
         if supervisor.mode() == Mode::Done {
@@ -141,14 +164,18 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             trace.status = RunStatus::Ok;
             break;
         }
+        lap(&mut clock);
         let tau = controller.torque(model, &reference, &q, &dq);
+        trace.stage_ns.controller += lap(&mut clock);
         trace.t.push(t);
         trace.q.push(q);
         trace.dq.push(dq);
         trace.tau_cmd.push(tau);
         trace.q_d.push(reference.q);
         trace.mode.push(supervisor.mode());
+        lap(&mut clock);
         plant.step(&tau);
+        trace.stage_ns.plant += lap(&mut clock);
     }
     trace.waypoint_times = supervisor.arrivals;
     trace.stops = supervisor.stops;

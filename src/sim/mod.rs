@@ -9,6 +9,6 @@ pub mod rapier_plant;
 pub mod tracking;
 
 pub use controller::{ControllerSpec, TrackingController};
-pub use episode::{run_episode, EpisodeSetup, RunStatus, Trace};
+pub use episode::{run_episode, EpisodeSetup, RunStatus, StageTimes, Trace};
 pub use plant::{build_plant, Plant, PlantEffects, PlantKind, PlantSpec};
 pub use tracking::{track_reference, TrackingTrace};
