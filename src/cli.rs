@@ -36,7 +36,8 @@ pub enum Command {
     Run {
         /// Experiment file (TOML).
         experiment: PathBuf,
-        /// Results folder [default: results/NAME, NAME from the experiment file].
+        /// Results folder [default: runs/NAME, NAME from the experiment file; an earlier run
+        /// there is moved to runs/NAME.previous].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads [default: all cores].
@@ -111,7 +112,7 @@ pub enum Command {
         /// Number of shards (array tasks).
         #[arg(long)]
         shards: usize,
-        /// Final results folder [default: results/NAME]; shards go to its shards/.
+        /// Final results folder [default: runs/NAME]; shards go to its shards/.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Slurm partition [default: the cluster's default].
@@ -186,7 +187,7 @@ fn run_other(cli: Cli) -> Result<()> {
         }
         Command::Sbatch { experiment, shards, out, partition, time, cpus_per_task, submit } => {
             let name = Experiment::load(&experiment)?.name().to_string();
-            let out = out.unwrap_or_else(|| Path::new("results").join(&name));
+            let out = out.unwrap_or_else(|| Path::new(DEFAULT_RUNS).join(&name));
             let opts = crate::experiment::slurm::SbatchOptions {
                 experiment,
                 name,
@@ -416,7 +417,10 @@ fn run_command(
         }
     }
     let name = loaded.name().to_string();
-    let out = out.unwrap_or_else(|| Path::new("results").join(&name));
+    let (out, kept) = match out {
+        Some(out) => (out, None),
+        None => default_out(&name, resume || force)?,
+    };
     let threads_used = threads.unwrap_or_else(rayon::current_num_threads);
     let opts = RunOptions { out: out.clone(), threads, shard, resume, force };
     let (timings, wall_s, order) = match &loaded {
@@ -450,6 +454,12 @@ fn run_command(
         out.display()
     );
     eprint!("{timing}");
+    if let Some(previous) = &kept {
+        eprintln!("the earlier run's outputs in {} were moved to {}", out.display(), previous.display());
+    }
+    if shard.is_none() {
+        eprintln!("{}", reproduction_report(&loaded, &out, &name));
+    }
     match &loaded {
         Experiment::Single(_) if shard.is_none() => {
             println!("{}", std::fs::read_to_string(out.join("table2.md")).unwrap_or_default())
@@ -481,6 +491,73 @@ fn run_command(
         ));
     }
     Ok(())
+}
+
+/// Where `run` writes when no `--out` is given: `runs/NAME/` (git-ignored), never the committed
+/// `results/NAME/`. A folder there that holds an earlier run is moved to `runs/NAME.previous/`
+/// (replacing an older one) unless the run resumes or overwrites it (`--resume`, `--force`),
+/// so that the main command works again and again and loses nothing; returns the folder and,
+/// if one was moved, where to.
+fn default_out(name: &str, in_place: bool) -> Result<(PathBuf, Option<PathBuf>)> {
+    let out = Path::new(DEFAULT_RUNS).join(name);
+    let earlier =
+        crate::experiment::runner::holds_results(&out) || out.join(crate::experiment::outputs::POINTS).exists();
+    if in_place || !earlier {
+        return Ok((out, None));
+    }
+    let previous = Path::new(DEFAULT_RUNS).join(format!("{name}.previous"));
+    // Not while another run writes it: its lock is taken for the move.
+    let lock = crate::io::FolderLock::acquire(&out)?;
+    if previous.exists() {
+        std::fs::remove_dir_all(&previous).map_err(Error::io(&previous, "cannot remove"))?;
+    }
+    std::fs::rename(&out, &previous).map_err(Error::io(&out, "cannot move the earlier run's outputs"))?;
+    drop(lock);
+    let _ = std::fs::remove_file(previous.join(crate::io::LOCK));
+    Ok((out, Some(previous)))
+}
+
+/// Default results folder of `run`, git-ignored.
+pub const DEFAULT_RUNS: &str = "runs";
+/// Where an experiment's committed reference results live.
+pub const COMMITTED_RESULTS: &str = "results";
+
+/// Whether the runs.csv just written in `out` reproduce the committed `results/NAME/` (every
+/// point's, for a sweep).
+fn reproduction_report(loaded: &Experiment, out: &Path, name: &str) -> String {
+    let committed = Path::new(COMMITTED_RESULTS).join(name);
+    let same_folder =
+        std::fs::canonicalize(out).ok().zip(std::fs::canonicalize(&committed).ok()).is_some_and(|(a, b)| a == b);
+    if same_folder {
+        return format!("{} regenerated in place", committed.display());
+    }
+    let files: Vec<PathBuf> = match loaded {
+        Experiment::Single(_) => vec![PathBuf::from(crate::experiment::runner::RUNS)],
+        Experiment::Sweep(s) => s
+            .points
+            .iter()
+            .map(|p| {
+                crate::experiment::outputs::point_dir(Path::new(""), p.index).join(crate::experiment::runner::RUNS)
+            })
+            .collect(),
+    };
+    if !committed.join(&files[0]).exists() {
+        return format!("no committed results to compare with ({} holds none)", committed.display());
+    }
+    let differ: Vec<String> = files
+        .iter()
+        .filter(|f| std::fs::read(out.join(f)).ok() != std::fs::read(committed.join(f)).ok())
+        .map(|f| f.display().to_string())
+        .collect();
+    if differ.is_empty() {
+        format!(
+            "reproduced {}: {} byte for byte",
+            committed.display(),
+            files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", ")
+        )
+    } else {
+        format!("differs from {}: {} not byte-identical", committed.display(), differ.join(", "))
+    }
 }
 
 fn report_command(dir: &Path) -> Result<()> {
@@ -557,7 +634,7 @@ fn trace_command(
     let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
     let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
     let out = out.unwrap_or_else(|| {
-        let base = Path::new("results").join(&plan.spec.experiment.name);
+        let base = Path::new(COMMITTED_RESULTS).join(&plan.spec.experiment.name);
         let base = match &plan.point {
             Some(p) => crate::experiment::outputs::point_dir(&base, p.index),
             None => base,

@@ -165,3 +165,34 @@ fn trace_writes_a_consistent_time_series_and_plots() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("known: 1, 2, 3"));
 }
+
+#[test]
+fn the_main_command_works_twice_and_says_whether_it_reproduced_the_committed_results() {
+    // A folder laid out like a clone: an experiment file and its committed results/NAME/.
+    let dir = temp_dir("front-door");
+    std::fs::create_dir_all(dir.join("experiments")).unwrap();
+    let text = common::smoke_text().replace("simulations = 4", "simulations = 1");
+    std::fs::write(dir.join("experiments/smoke.toml"), &text).unwrap();
+    let run_here = |args: &[&str]| {
+        let o = bin().current_dir(&dir).arg("run").arg("experiments/smoke.toml").args(args).output().unwrap();
+        assert!(o.status.success(), "run {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let first = run_here(&[]);
+    assert!(first.contains("results in runs/smoke"), "{first}");
+    assert!(first.contains("no committed results to compare with"), "{first}");
+    // Commit results as a project would (regenerated in place with --out results/NAME --force).
+    let committed = run_here(&["--out", "results/smoke"]);
+    assert!(committed.contains("results/smoke regenerated in place"), "{committed}");
+    let second = run_here(&[]);
+    assert!(second.contains("reproduced results/smoke: runs.csv byte for byte"), "{second}");
+    assert!(second.contains("the earlier run's outputs in runs/smoke were moved to runs/smoke.previous"), "{second}");
+    assert_eq!(read(&dir.join("runs/smoke.previous/runs.csv")), read(&dir.join("runs/smoke/runs.csv")));
+    // A third run replaces the older .previous; a changed committed file is reported.
+    let mut changed = read(&dir.join("results/smoke/runs.csv"));
+    changed.push_str("\n");
+    std::fs::write(dir.join("results/smoke/runs.csv"), changed).unwrap();
+    let third = run_here(&[]);
+    assert!(third.contains("differs from results/smoke: runs.csv not byte-identical"), "{third}");
+    assert!(!dir.join("runs/smoke.previous/runs.partial.csv").exists());
+}

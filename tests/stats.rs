@@ -183,8 +183,13 @@ fn sweep_cells_take_ok_runs_and_write_one_row_per_point_and_approach() {
 fn paired_rows_difference_each_point_against_point_0_task_by_task() {
     use safezones::report::sweep::{paired_csv, paired_rows, PointRows};
     // Point 0: T-TIME 10, 11, 12 on sims 0-2; point 1: 10, 11.5, (timeout) — two pairs, diffs 0 and 0.5.
-    let p0 = vec![row(0, "1", "ok", Some(10.0), 1.0), row(1, "1", "ok", Some(11.0), 2.0), row(2, "1", "ok", Some(12.0), 3.0)];
-    let p1 = vec![row(1, "1", "ok", Some(11.5), 2.0), row(0, "1", "ok", Some(10.0), 1.0), row(2, "1", "timeout", None, 5.0)];
+    let p0 = vec![
+        row(0, "1", "ok", Some(10.0), 1.0),
+        row(1, "1", "ok", Some(11.0), 2.0),
+        row(2, "1", "ok", Some(12.0), 3.0),
+    ];
+    let p1 =
+        vec![row(1, "1", "ok", Some(11.5), 2.0), row(0, "1", "ok", Some(10.0), 1.0), row(2, "1", "timeout", None, 5.0)];
     let (v0, v1) = ([toml::Value::String("rapier".into())], [toml::Value::String("native-rk4".into())]);
     let points = [PointRows { index: 0, values: &v0, rows: &p0 }, PointRows { index: 1, values: &v1, rows: &p1 }];
     let rows = paired_rows(&points, &["1".to_string()]);
