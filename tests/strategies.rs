@@ -48,13 +48,9 @@ fn with_ctx<R>(
 fn dense_scan(start: &JointState, params: &SupervisorParams) -> Option<f64> {
     let robot = RobotModel::panda();
     let mut rnea = RneaData::default();
-    let mut feasible =
+    let feasible =
         |t: f64| stop_is_feasible(&robot, &mut rnea, start, t, params.feasibility_samples, params.torque_margin);
-    let (lo, hi) = (params.stop_time_min_s, params.stop_time_worst_case_s);
-    let steps = ((hi - lo) / 1e-3).round() as usize;
-    let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t))?;
-    let fine = (0..=20).map(|i| (first - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t));
-    fine.or(Some(first))
+    dense_scan_with(feasible, params.stop_time_min_s, params.stop_time_worst_case_s)
 }
 
 #[test]

@@ -223,17 +223,8 @@ impl Supervisor {
             Mode::Stopped => restart.expect("built when stopped"),
             _ => return TickRecord { t: t0, mode, decision: None, danger: false, decision_ns: 0 },
         };
-        let reaction = [0.0, 0.5 * tr, tr].map(|dt| self.preview_plan(&plan, t0 + dt).0);
-        let mut ctx = DecisionContext {
-            model,
-            params: &self.params,
-            reaction: &reaction,
-            human,
-            previous: self.previous.as_ref(),
-            rnea: &mut self.rnea,
-        };
         let clock = std::time::Instant::now();
-        let decision = strategy.decide(&mut ctx);
+        let (decision, reaction) = self.decide_along(model, strategy, &plan, t0, human);
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
@@ -289,6 +280,29 @@ impl Supervisor {
         Plan { active: Quintic::rest_to_rest(&self.rest_q, &goal, duration), start: t0, target }
     }
 
+    /// The strategy's decision for the robot following `plan` from `t`: the reaction states at
+    /// t, t + t_r/2 and t + t_r, against the human as given; returns it with those states.
+    fn decide_along(
+        &mut self,
+        model: &RobotModel,
+        strategy: &dyn StopStrategy,
+        plan: &Plan,
+        t: f64,
+        human: &HumanState,
+    ) -> (Decision, [JointState; 3]) {
+        let tr = self.params.reaction_time_s;
+        let reaction = [0.0, 0.5 * tr, tr].map(|dt| self.preview_plan(plan, t + dt).0);
+        let mut ctx = DecisionContext {
+            model,
+            params: &self.params,
+            reaction: &reaction,
+            human,
+            previous: self.previous.as_ref(),
+            rnea: &mut self.rnea,
+        };
+        (strategy.decide(&mut ctx), reaction)
+    }
+
     /// `lookahead`: whether the strategy's zones around the robot, at `restart_samples`
     /// instants τ over `restart_horizon_s` of the motion `plan` begun at `t0`, stay clear of the
     /// human as he is now inflated by v_h·τ (wherever he walks meanwhile). The decisions made
@@ -305,17 +319,7 @@ impl Supervisor {
         let n = p.restart_samples;
         (1..n).all(|i| {
             let tau = p.restart_horizon_s * i as f64 / (n - 1) as f64;
-            let reaction =
-                [0.0, 0.5 * p.reaction_time_s, p.reaction_time_s].map(|dt| self.preview_plan(plan, t0 + tau + dt).0);
-            let mut ctx = DecisionContext {
-                model,
-                params: &self.params,
-                reaction: &reaction,
-                human,
-                previous: self.previous.as_ref(),
-                rnea: &mut self.rnea,
-            };
-            let decision = strategy.decide(&mut ctx);
+            let (decision, reaction) = self.decide_along(model, strategy, plan, t0 + tau, human);
             let robot = capsule_segments(model, &forward_kinematics(model, &reaction[0].q));
             !zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau)
         })
