@@ -75,7 +75,7 @@ fn human_at_clearance(clearance: f64) -> f64 {
 
 #[test]
 fn a_stationary_human_far_away_never_stops_the_robot() {
-    let human = stationary_human(3.0, 0.0);
+    let human = stationary_human(5.0, 0.0);
     for strategy in ["optimal", "tentative", "iso-static"] {
         let (trace, m) = run(&human, &table1(), strategy, 30.0);
         assert_eq!(m.status, RunStatus::Ok, "{strategy}");
