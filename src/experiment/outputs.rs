@@ -108,6 +108,14 @@ fn manifest_names(dir: &Path) -> Result<(String, Vec<String>)> {
     }
 }
 
+/// A value as a plot label: strings bare, anything else as TOML.
+fn label_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => value_text(other),
+    }
+}
+
 /// A file-name-safe form of a key.
 fn file_key(key: &str) -> String {
     key.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect()
@@ -145,13 +153,13 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
             first.iter().map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect();
         let x = match numbers {
             Some(n) => XAxis::Numbers(n),
-            None => XAxis::Labels(first.iter().map(|v| value_text(v)).collect()),
+            None => XAxis::Labels(first.iter().map(|v| label_text(v)).collect()),
         };
         let path = dir.join(format!("sweep-{}.png", keys.iter().map(|k| file_key(k)).collect::<Vec<_>>().join("+")));
         draw_sweep_lines(&path, &keys.join(" / "), &x, &order, &cells)?;
         written.push(path);
     } else if grid.axis.len() == 2 {
-        let labels = |a: &GridAxis| a.values.iter().map(value_text).collect::<Vec<_>>();
+        let labels = |a: &GridAxis| a.values.iter().map(label_text).collect::<Vec<_>>();
         let (rows_l, cols_l) = (labels(&grid.axis[0]), labels(&grid.axis[1]));
         for (ai, approach) in order.iter().enumerate() {
             let map = |metric: &str| -> Vec<Vec<Option<f64>>> {

@@ -40,12 +40,16 @@ impl XAxis {
     }
 
     fn range(&self) -> (f64, f64) {
-        let (lo, hi) = match self {
-            XAxis::Numbers(v) => v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x))),
-            XAxis::Labels(l) => (0.0, l.len().saturating_sub(1) as f64),
-        };
-        let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
-        (lo - pad, hi + pad)
+        match self {
+            XAxis::Numbers(v) => {
+                let (lo, hi) =
+                    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+                let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
+                (lo - pad, hi + pad)
+            }
+            // Half a slot either side, so that the outer labels are not clipped.
+            XAxis::Labels(l) => (-0.5, l.len().saturating_sub(1) as f64 + 0.5),
+        }
     }
 }
 
