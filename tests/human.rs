@@ -227,3 +227,41 @@ fn bad_human_files_fail_clearly() {
     let err = load_err(&P95.replace("turn_time_s = 0.6", "turn_time_s = 2.0"));
     assert!(err.contains("motion.turn_time_s"), "{err}");
 }
+
+fn with_preset(preset: &str) -> HumanModel {
+    // The file lists all-zero angles, which a preset may replace.
+    let text = P95.replace("preset = \"custom\"", &format!("preset = \"{preset}\""));
+    assert_ne!(text, P95, "the human file names its preset");
+    HumanModel::from_toml_str(Path::new("humans/preset.toml"), &text).unwrap()
+}
+
+#[test]
+fn posture_presets_place_the_arms_as_named() {
+    let hanging = with_preset("hanging").state_at(0.0);
+    assert_eq!(hanging.capsules, HumanModel::operator_p95().state_at(0.0).capsules, "hanging is the all-zero pose");
+    // Body frame of the stationary-at-start human: heading from the path; compare in it.
+    let (c, s) = (hanging.body.heading.cos(), hanging.body.heading.sin());
+    let forward = |v: safezones::Vec3| v.x * c + v.y * s;
+    for (name, upper_forward, forearm_forward) in [("carrying", 0.0, 0.4325), ("reaching", 0.30875, 0.4325)] {
+        let h = with_preset(name).state_at(0.0);
+        for k in [2, 3] {
+            let upper = h.capsules[k].segment.b - h.capsules[k].segment.a;
+            let forearm = h.capsules[k + 2].segment.b - h.capsules[k + 2].segment.a;
+            assert!((forward(upper) - upper_forward).abs() < 1e-9, "{name}: upper arm {upper:?}");
+            assert!((forward(forearm) - forearm_forward).abs() < 1e-9, "{name}: forearm {forearm:?}");
+            assert!(forearm.z.abs() < 1e-9, "{name}: the forearm is horizontal");
+        }
+    }
+    // Extended arms sweep faster in the turns than the 1.6 m/s the supervisor assumes.
+    let fastest = |m: &HumanModel| (0..10_000).map(|i| m.max_point_speed(i as f64 * 1e-3)).fold(0.0, f64::max);
+    let (carrying, reaching) = (fastest(&with_preset("carrying")), fastest(&with_preset("reaching")));
+    assert!(reaching > carrying && carrying > 1.6 + 1e-3, "carrying {carrying} m/s, reaching {reaching} m/s");
+    println!("fastest point over one lap: carrying {carrying:.3} m/s, reaching {reaching:.3} m/s");
+    let err = load_err(
+        &P95.replace("preset = \"custom\"", "preset = \"carrying\"")
+            .replace("left = { shoulder_flexion = 0.0,", "left = { shoulder_flexion = 0.3,"),
+    );
+    assert!(err.contains("pose.preset") && err.contains("\"carrying\"") && err.contains("custom"), "{err}");
+    let err = load_err(&P95.replace("preset = \"custom\"", "preset = \"waving\""));
+    assert!(err.contains("waving") && err.contains("reaching"), "{err}");
+}

@@ -87,7 +87,7 @@ pub mod spec {
 
     /// A joint angle as a function of time: a constant, or
     /// `offset + amplitude·sin(2π t/period + phase)`.
-    #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+    #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
     #[serde(untagged)]
     pub enum Angle {
         /// A constant angle \[rad\].
@@ -113,7 +113,7 @@ pub mod spec {
     }
 
     /// The four joint angles of one arm (all zero: hanging straight at the side).
-    #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Arm {
         /// Rotation about the body's lateral axis; positive swings the arm forward.
@@ -134,12 +134,57 @@ pub mod spec {
     #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Pose {
+        /// A named posture of both arms, or `custom` (the angles of `left` and `right`).
+        #[serde(default)]
+        pub preset: PosePreset,
         /// Left arm.
         #[serde(default)]
         pub left: Arm,
         /// Right arm.
         #[serde(default)]
         pub right: Arm,
+    }
+
+    /// Named arm postures (both arms alike).
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum PosePreset {
+        /// The joint angles of `[pose] left` and `right` (all zero by default: hanging).
+        #[default]
+        Custom,
+        /// Arms hanging at the sides (every angle 0): the anthropometric table's standing posture.
+        Hanging,
+        /// Carrying: upper arms hanging, elbows bent 90° so the forearms point forward.
+        Carrying,
+        /// Reaching forward: arms straight and horizontal in front (shoulder flexion 90°).
+        Reaching,
+    }
+
+    impl PosePreset {
+        /// The name used in human files.
+        pub fn name(self) -> &'static str {
+            match self {
+                PosePreset::Custom => "custom",
+                PosePreset::Hanging => "hanging",
+                PosePreset::Carrying => "carrying",
+                PosePreset::Reaching => "reaching",
+            }
+        }
+
+        /// The preset's angles for one arm; None for `custom`.
+        pub fn arm(self) -> Option<Arm> {
+            let (flexion, elbow) = match self {
+                PosePreset::Custom => return None,
+                PosePreset::Hanging => (0.0, 0.0),
+                PosePreset::Carrying => (0.0, std::f64::consts::FRAC_PI_2),
+                PosePreset::Reaching => (std::f64::consts::FRAC_PI_2, 0.0),
+            };
+            Some(Arm {
+                shoulder_flexion: Angle::Constant(flexion),
+                elbow_flexion: Angle::Constant(elbow),
+                ..Arm::default()
+            })
+        }
     }
 
     /// `[motion]`: a closed path walked lap after lap, or a stationary human.
@@ -313,7 +358,24 @@ impl HumanModel {
                 angle(format!("pose.{side}.elbow_flexion"), &a.elbow_flexion)?,
             ])
         };
-        let arms = [arm("left", &s.pose.left)?, arm("right", &s.pose.right)?];
+        let (left, right) = match s.pose.preset.arm() {
+            None => (s.pose.left, s.pose.right),
+            Some(preset) => {
+                let default = spec::Arm::default();
+                if s.pose.left != default || s.pose.right != default {
+                    return Err(bad(
+                        "pose.preset",
+                        format!(
+                            "is {:?} but pose.left or pose.right sets joint angles too; allowed: a preset \
+                             (hanging, carrying, reaching) or the angles with preset = \"custom\"",
+                            s.pose.preset.name()
+                        ),
+                    ));
+                }
+                (preset, preset)
+            }
+        };
+        let arms = [arm("left", &left)?, arm("right", &right)?];
 
         let motion = match &s.motion {
             spec::Motion::Stationary { position_m, heading_rad } => Motion::Stationary {

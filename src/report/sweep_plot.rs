@@ -42,8 +42,7 @@ impl XAxis {
     fn range(&self) -> (f64, f64) {
         match self {
             XAxis::Numbers(v) => {
-                let (lo, hi) =
-                    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+                let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
                 let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 };
                 (lo - pad, hi + pad)
             }
