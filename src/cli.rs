@@ -85,7 +85,7 @@ pub enum Command {
         /// Approach name (as in the experiment file).
         #[arg(long)]
         approach: String,
-        /// Sweep point (for an experiment file with a [sweep]).
+        /// Sweep point (for an experiment file with a `[sweep]` table).
         #[arg(long)]
         point: Option<usize>,
         /// Output folder [default: results/NAME/trace-simI-APPROACH, or

@@ -60,7 +60,7 @@ pub struct RunTiming {
     pub sim: usize,
     /// Sweep point, for a point of a sweep.
     pub point: Option<usize>,
-    /// Wall time of the loop's stages, and of the metrics \[ns\].
+    /// Wall time of the loop's stages (plant, supervisor, controller) \[ns\].
     pub stages: crate::sim::StageTimes,
     /// Wall time of the metrics computed from the trace \[ns\].
     pub metrics_ns: u64,

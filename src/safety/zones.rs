@@ -137,7 +137,7 @@ impl UpperIntegral {
 }
 
 /// S_r,k (eq. 2): distance travelled by each capsule's end caps during the reaction time,
-/// the conservative integral ([`UpperIntegral`]) of their speed over the states at t0,
+/// the conservative integral (`UpperIntegral`, see [`stop_distances`]) of their speed over the states at t0,
 /// t0 + t_r/2, t0 + t_r.
 pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f64) -> CapsuleValues {
     let mut integral = UpperIntegral::new(t_r / 2.0);
@@ -166,7 +166,7 @@ fn direction(robot: &Segment, human: &[Segment; N_HUMAN_CAPSULES], shift: &Vec3)
 }
 
 /// S_s,k (eq. 3): distance covered by each capsule during the stop, the conservative integral
-/// ([`UpperIntegral`]) over `samples` points of v_δ,k (eq. 9) when `human` is given, or of the
+/// (`UpperIntegral`: per interval the larger of the chord and the extended neighbouring secants) over `samples` points of v_δ,k (eq. 9) when `human` is given, or of the
 /// full end-cap speed (undirected) when it is not. Directed: each capsule has its own copy of
 /// the human, which walks straight towards that capsule at v_h from t0 (reaction time
 /// included) along the direction δ had at t0; δ is re-evaluated at every sample from the copy's
