@@ -37,7 +37,8 @@ fn manifest_name(dir: &Path) -> Result<String> {
 }
 
 /// Merges the shards of a sweep point by point; the sweep manifests must agree.
-fn merge_sweep(shards: &[PathBuf], out: &Path, force: bool, grid: &Grid) -> Result<usize> {
+/// The first shard's manifest, once every shard's agrees with it (provenance aside).
+fn agreed_manifest(shards: &[PathBuf], what: &str) -> Result<String> {
     let first = read(&shards[0].join(MANIFEST))?;
     for dir in &shards[1..] {
         if !same_plan(&read(&dir.join(MANIFEST))?, &first) {
@@ -45,12 +46,17 @@ fn merge_sweep(shards: &[PathBuf], out: &Path, force: bool, grid: &Grid) -> Resu
                 dir.join(MANIFEST),
                 "experiment",
                 format!(
-                    "differs from {}: the shards come from different sweeps, experiment files, models or seeds",
+                    "differs from {}: the shards come from different {what}, models or seeds",
                     shards[0].join(MANIFEST).display()
                 ),
             ));
         }
     }
+    Ok(first)
+}
+
+fn merge_sweep(shards: &[PathBuf], out: &Path, force: bool, grid: &Grid) -> Result<usize> {
+    let first = agreed_manifest(shards, "sweeps, experiment files")?;
     if (holds_results(out) || out.join(POINTS).exists()) && !force {
         return Err(Error::invalid(
             out,
@@ -70,20 +76,9 @@ fn merge_sweep(shards: &[PathBuf], out: &Path, force: bool, grid: &Grid) -> Resu
 
 /// Merges the `runs.csv` of `shards` into `out` (manifest and runs.csv only); returns the rows.
 fn merge_folder(shards: &[PathBuf], out: &Path, force: bool) -> Result<Vec<RunRow>> {
-    let first = read(&shards[0].join(MANIFEST))?;
+    let first = agreed_manifest(shards, "experiment files")?;
     let mut rows = Vec::new();
     for dir in shards {
-        let manifest = read(&dir.join(MANIFEST))?;
-        if !same_plan(&manifest, &first) {
-            return Err(Error::invalid(
-                dir.join(MANIFEST),
-                "experiment",
-                format!(
-                    "differs from {}: the shards come from different experiment files, models or seeds",
-                    shards[0].join(MANIFEST).display()
-                ),
-            ));
-        }
         if dir.join(PARTIAL).exists() {
             return Err(Error::invalid(
                 dir,
