@@ -500,9 +500,7 @@ fn run_command(
 /// if one was moved, where to.
 fn default_out(name: &str, in_place: bool) -> Result<(PathBuf, Option<PathBuf>)> {
     let out = Path::new(DEFAULT_RUNS).join(name);
-    let earlier =
-        crate::experiment::runner::holds_results(&out) || out.join(crate::experiment::outputs::POINTS).exists();
-    if in_place || !earlier {
+    if in_place || !crate::experiment::runner::holds_results(&out) {
         return Ok((out, None));
     }
     let previous = Path::new(DEFAULT_RUNS).join(format!("{name}.previous"));

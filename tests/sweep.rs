@@ -79,6 +79,18 @@ fn every_point_of_a_2x2_sweep_equals_its_experiment_written_by_hand() {
     }
 }
 
+/// Starts `run ARGS --out OUT` in the background and returns it once `ready` holds (within 2 min).
+fn spawn_run_until(args: &[&str], out: &Path, what: &str, ready: impl Fn() -> bool) -> std::process::Child {
+    let child =
+        bin().arg("run").args(args).arg("--out").arg(out).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let start = Instant::now();
+    while !ready() {
+        assert!(start.elapsed() < Duration::from_secs(120), "{what} did not appear");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child
+}
+
 /// Every file below `dir` (relative path → bytes), timing.csv (wall clock) left out.
 fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     fn walk(base: &Path, dir: &Path, files: &mut BTreeMap<String, Vec<u8>>) {
@@ -145,22 +157,10 @@ fn sweep_outputs_are_identical_across_threads_shards_and_a_kill_with_resume() {
 
     // SIGKILL part-way, then --resume: the same bytes.
     let killed = dir.join("killed");
-    let mut child = bin()
-        .args(["run", file, "--threads", "1", "--out"])
-        .arg(&killed)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    let done = |k: usize| {
-        let p = killed.join(format!("points/{k}/runs.partial.csv"));
-        std::fs::read_to_string(p).map_or(0, |t| t.lines().count().saturating_sub(1))
-    };
-    while done(1) < 1 {
-        assert!(start.elapsed() < Duration::from_secs(120), "no rows of point 1 appeared");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let rows_of_point_1 = killed.join("points/1/runs.partial.csv");
+    let mut child = spawn_run_until(&[file, "--threads", "1"], &killed, "a row of point 1", || {
+        std::fs::read_to_string(&rows_of_point_1).is_ok_and(|t| t.lines().count() > 1)
+    });
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!killed.join("sweep.csv").exists() && !killed.join("points/2/runs.csv").exists(), "killed part-way");
@@ -266,18 +266,9 @@ fn a_second_run_into_a_locked_folder_exits_2_at_once_and_the_first_finishes_inta
     let smoke = "experiments/smoke.toml";
     let (reference, out) = (dir.join("reference"), dir.join("out"));
     run_ok(&[smoke, "--simulations", "2", "--threads", "1"], &reference);
-    let mut first = bin()
-        .args(["run", smoke, "--simulations", "2", "--threads", "1", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while !out.join("runs.partial.csv").exists() {
-        assert!(start.elapsed() < Duration::from_secs(60), "the first run did not start");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let partial = out.join("runs.partial.csv");
+    let mut first =
+        spawn_run_until(&[smoke, "--simulations", "2", "--threads", "1"], &out, "the first run", || partial.exists());
     for extra in [&[][..], &["--resume"][..], &["--force"][..]] {
         let clock = Instant::now();
         let o = bin().args(["run", smoke, "--simulations", "2", "--out"]).arg(&out).args(extra).output().unwrap();

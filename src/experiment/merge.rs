@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::outputs::{point_dir, read_grid, write_reports, write_sweep_reports, POINTS};
+use super::outputs::{manifest_names, point_dir, read_grid, write_reports, write_sweep_reports};
 use super::runner::{holds_results, same_plan, MANIFEST, PARTIAL, RUNS};
 use super::sweep::Grid;
 use crate::error::{Error, Result};
@@ -22,18 +22,12 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<usize> {
     match read_grid(&shards[0])? {
         None => {
             let rows = merge_folder(shards, out, force)?;
-            let name = manifest_name(out)?;
+            let (name, _) = manifest_names(out)?;
             write_reports(out, &format!("{name}: Table 2"))?;
             Ok(rows.len())
         }
         Some(grid) => merge_sweep(shards, out, force, &grid),
     }
-}
-
-fn manifest_name(dir: &Path) -> Result<String> {
-    let path = dir.join(MANIFEST);
-    let value: toml::Value = crate::error::parse_toml(&path, &read(&path)?)?;
-    Ok(value["experiment"]["experiment"]["name"].as_str().unwrap_or("merged").to_string())
 }
 
 /// Merges the shards of a sweep point by point; the sweep manifests must agree.
@@ -57,7 +51,7 @@ fn agreed_manifest(shards: &[PathBuf], what: &str) -> Result<String> {
 
 fn merge_sweep(shards: &[PathBuf], out: &Path, force: bool, grid: &Grid) -> Result<usize> {
     let first = agreed_manifest(shards, "sweeps, experiment files")?;
-    if (holds_results(out) || out.join(POINTS).exists()) && !force {
+    if holds_results(out) && !force {
         return Err(Error::invalid(
             out,
             "--out",

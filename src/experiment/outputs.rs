@@ -5,12 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use super::runner::{RunTiming, MANIFEST, RUNS};
-use super::sweep::{value_text, Grid, GridAxis};
+use super::sweep::{Grid, GridAxis};
 use crate::error::{parse_toml, Error, Result};
 use crate::io::write_atomic;
 use crate::report::boxplot::{draw_fig10, draw_fig11};
 use crate::report::csv::{read_runs, RunRow};
-use crate::report::sweep::{paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
+use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
 use crate::report::sweep_plot::{draw_sweep_heatmaps, draw_sweep_lines, Heatmap, XAxis};
 use crate::report::table::{summarize_runs, summary_text, table2_markdown};
 
@@ -94,7 +94,7 @@ pub fn read_grid(dir: &Path) -> Result<Option<Grid>> {
 }
 
 /// Experiment name and approach names (in file order) recorded in a folder's manifest.
-fn manifest_names(dir: &Path) -> Result<(String, Vec<String>)> {
+pub fn manifest_names(dir: &Path) -> Result<(String, Vec<String>)> {
     let (path, manifest) = read_manifest(dir)?;
     let exp = manifest.get("experiment");
     let name = exp.and_then(|e| e.get("experiment")).and_then(|e| e.get("name")).and_then(|n| n.as_str());
@@ -105,14 +105,6 @@ fn manifest_names(dir: &Path) -> Result<(String, Vec<String>)> {
     match (name, approaches) {
         (Some(n), Some(a)) if !a.is_empty() => Ok((n.to_string(), a)),
         _ => Err(Error::invalid(path, "experiment", "has no name or approaches; allowed: the manifest `run` writes")),
-    }
-}
-
-/// A value as a plot label: strings bare, anything else as TOML.
-fn label_text(v: &toml::Value) -> String {
-    match v {
-        toml::Value::String(s) => s.clone(),
-        other => value_text(other),
     }
 }
 
@@ -153,13 +145,13 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
             first.iter().map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect();
         let x = match numbers {
             Some(n) => XAxis::Numbers(n),
-            None => XAxis::Labels(first.iter().map(|v| label_text(v)).collect()),
+            None => XAxis::Labels(first.iter().map(|v| bare_text(v)).collect()),
         };
         let path = dir.join(format!("sweep-{}.png", keys.iter().map(|k| file_key(k)).collect::<Vec<_>>().join("+")));
         draw_sweep_lines(&path, &keys.join(" / "), &x, &order, &cells)?;
         written.push(path);
     } else if grid.axis.len() == 2 {
-        let labels = |a: &GridAxis| a.values.iter().map(label_text).collect::<Vec<_>>();
+        let labels = |a: &GridAxis| a.values.iter().map(bare_text).collect::<Vec<_>>();
         let (rows_l, cols_l) = (labels(&grid.axis[0]), labels(&grid.axis[1]));
         for (ai, approach) in order.iter().enumerate() {
             let map = |metric: &str| -> Vec<Vec<Option<f64>>> {

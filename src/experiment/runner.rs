@@ -119,9 +119,9 @@ pub struct Job<'a> {
     pub out: PathBuf,
 }
 
-/// Whether `dir` holds the outputs of a run (finished or not).
+/// Whether `dir` holds the outputs of a run (finished or not), of one experiment or a sweep.
 pub fn holds_results(dir: &Path) -> bool {
-    [RUNS, PARTIAL, MANIFEST].iter().any(|f| dir.join(f).exists())
+    [RUNS, PARTIAL, MANIFEST, POINTS].iter().any(|f| dir.join(f).exists())
 }
 
 /// Checks `job.out` against the options before anything is written: a folder with results
@@ -186,7 +186,7 @@ pub fn run_sweep(sweep: &Sweep, opts: &RunOptions) -> Result<Vec<Outcome>> {
     let _lock = FolderLock::acquire(&opts.out)?;
     let manifest = sweep.manifest();
     let top = opts.out.join(MANIFEST);
-    if holds_results(&opts.out) || opts.out.join(POINTS).exists() {
+    if holds_results(&opts.out) {
         if opts.resume {
             let found = std::fs::read_to_string(&top).map_err(Error::io(&top, "cannot read"))?;
             if !same_plan(&found, &manifest) {

@@ -77,14 +77,19 @@ pub fn sweep_cells(points: &[PointRows], order: &[String]) -> Vec<SweepCell> {
     cells
 }
 
-/// A CSV cell: numbers as their shortest exact text, strings bare, arrays and tables as TOML;
-/// quoted when they hold a comma, a quote or a line break.
-pub fn csv_cell(v: &toml::Value) -> String {
-    let text = match v {
+/// A value as text for a table or a plot label: numbers as their shortest exact text, strings
+/// bare, arrays and tables as TOML.
+pub fn bare_text(v: &toml::Value) -> String {
+    match v {
         toml::Value::String(s) => s.clone(),
         toml::Value::Float(f) => format!("{f}"),
         other => other.to_string(),
-    };
+    }
+}
+
+/// A CSV cell: [`bare_text`], quoted when it holds a comma, a quote or a line break.
+pub fn csv_cell(v: &toml::Value) -> String {
+    let text = bare_text(v);
     if text.contains([',', '"', '\n']) {
         format!("\"{}\"", text.replace('"', "\"\""))
     } else {

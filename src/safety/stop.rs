@@ -105,8 +105,12 @@ struct Pieces {
 }
 
 impl Pieces {
+    fn empty() -> Self {
+        Pieces { items: [(0.0, 0.0); MAX_PIECES], len: 0 }
+    }
+
     fn one(lo: f64, hi: f64) -> Self {
-        let mut p = Pieces { items: [(0.0, 0.0); MAX_PIECES], len: 0 };
+        let mut p = Pieces::empty();
         p.push(lo, hi);
         p
     }
@@ -137,7 +141,7 @@ impl Pieces {
 
 /// Where b·T² + a·T + c ≤ 0 over the real line, as at most two intervals (±∞ at open ends).
 fn quadratic_at_most_zero(b: f64, a: f64, c: f64) -> Pieces {
-    let (inf, mut out) = (f64::INFINITY, Pieces::one(0.0, -1.0));
+    let (inf, mut out) = (f64::INFINITY, Pieces::empty());
     if b == 0.0 {
         match a {
             a if a > 0.0 => out.push(-inf, -c / a),

@@ -174,7 +174,7 @@ impl Optimal {
     /// The bracketing grid of `bracket_points` over [lo, hi] (its two ends if it is shorter
     /// than the tolerance). An end that a joint limit sets is moved 1 ns inwards, where the
     /// sampled positions are inside the limit by ~1e-10 rad rather than on it to within rounding.
-    fn grid(&self, ctx: &DecisionContext<'_>, lo: f64, hi: f64) -> Vec<f64> {
+    fn grid(&self, ctx: &DecisionContext<'_>, lo: f64, hi: f64) -> impl Iterator<Item = f64> {
         const INSET_S: f64 = 1e-9;
         let (t_min, t_wc) = (ctx.params.stop_time_min_s, ctx.params.stop_time_worst_case_s);
         let (lo, hi) = if hi - lo > 2.0 * INSET_S {
@@ -182,11 +182,9 @@ impl Optimal {
         } else {
             (lo, hi)
         };
-        let m = self.bracket_points;
-        if hi - lo <= self.tolerance_s {
-            return vec![lo, hi];
-        }
-        (0..m).map(|i| lo + (hi - lo) * i as f64 / (m - 1) as f64).collect()
+        let short = hi - lo <= self.tolerance_s;
+        let m = if short { 2 } else { self.bracket_points };
+        (0..m).map(move |i| if short && i == 1 { hi } else { lo + (hi - lo) * i as f64 / (m - 1) as f64 })
     }
 
     /// The smallest feasible t_s in [lo, hi]. Scans the grid upwards; in the cell that holds
@@ -227,7 +225,7 @@ impl Optimal {
     /// The feasible t_s in [lo, hi] closest to t_s,prev (the objective decreases below t_s,prev
     /// and increases above it): map the feasible sub-intervals, take the best point of each.
     fn closest_in(&self, ctx: &mut DecisionContext<'_>, lo: f64, hi: f64, t_prev: f64) -> Option<f64> {
-        let mut points = self.grid(ctx, lo, hi);
+        let mut points: Vec<f64> = self.grid(ctx, lo, hi).collect();
         let prev = t_prev.clamp(lo, hi);
         if let Err(at) = points.binary_search_by(|p| p.total_cmp(&prev)) {
             points.insert(at, prev);
