@@ -1,5 +1,6 @@
 //! Cross-checks: algorithms that must agree with each other (CRBA vs RNEA, analytic vs
-//! finite-difference velocities, power balance, quintic boundary conditions).
+//! finite-difference velocities, power balance, quintic boundary conditions, the capsules'
+//! extent bound against sampled configurations).
 mod common;
 
 use common::Rng;
@@ -181,4 +182,26 @@ fn rest_to_rest_peaks_match_the_closed_forms() {
     let pa = Quintic::rest_to_rest(&q0, &q1, ta);
     let peak = (0..7).map(|j| pa.eval(t_peak).ddq[j].abs() / model.limits.ddq_max[j]).fold(0.0, f64::max);
     assert!((peak - 1.0).abs() < 1e-9, "acceleration-limited duration: peak ratio {peak}");
+}
+
+#[test]
+fn the_capsule_extent_bound_holds_in_every_sampled_configuration() {
+    // The metrics skip clearance computations with this bound, so it must never be exceeded,
+    // beyond the joint limits too.
+    use safezones::geometry::horizontal_distance_to_z_axis;
+    let robot = RobotModel::panda();
+    let bound = robot.capsule_horizontal_extent_bound();
+    let mut rng = Rng(15066);
+    let mut largest: f64 = 0.0;
+    for _ in 0..20_000 {
+        let q = rng.symmetric(&JointVec::repeat(std::f64::consts::PI));
+        for (k, s) in capsule_segments(&robot, &forward_kinematics(&robot, &q)).iter().enumerate() {
+            let far = s.a.xy().norm().max(s.b.xy().norm()) + robot.capsules[k].radius;
+            assert!(far <= bound, "capsule {k} reaches {far} m from the axis at {q:?}, bound {bound}");
+            largest = largest.max(far);
+            assert!(horizontal_distance_to_z_axis(s) <= far);
+        }
+    }
+    // Not vacuous: the arm stretched out comes within 15 % of it.
+    assert!(largest > 0.85 * bound, "largest sampled {largest} m, bound {bound} m");
 }

@@ -153,14 +153,10 @@ fn assert_stops_are_clean(trace: &Trace, label: &str) {
         }
         let q_start = trace.q_d[i0];
         assert!((trace.q_d[i1] - q_start).amax() < 1e-9, "{label}: the stop trajectory returns to its start");
-        // The stop engaged at t was planned by the tick at t − t_r (under either engagement): a
-        // worst-case fallback that no t_s made feasible is clipped at tau_max and tracks worse.
-        let t_r = SupervisorParams::default().reaction_time_s;
-        let planned = trace.ticks.iter().find(|t| (t.t - (stop.engaged_s - t_r)).abs() < 1e-9);
-        let fallback = planned.and_then(|t| t.decision).is_some_and(|d| !d.feasible);
-        // Its end state is checked only for stops the strategy found feasible; every stop stays
-        // within the joint limits.
-        if !fallback {
+        // A stop beyond the torque limits (a worst-case fallback) is clipped at tau_max and tracks
+        // worse: its end state is checked only for feasible stops; every stop stays within the
+        // joint limits.
+        if stop.feasible {
             let err = (trace.q[i1] - q_start).amax();
             assert!(err < 2e-3, "{label}: stop at {} ends {err:e} rad from its start configuration", stop.engaged_s);
             assert!(trace.dq[i1].norm() < 0.05, "{label}: at rest after the stop: |dq| = {}", trace.dq[i1].norm());
@@ -223,11 +219,7 @@ fn random_tasks_keep_the_human_safe_under_every_strategy_and_restart_rule() {
                 assert_stops_are_clean(&trace, &label);
                 // Stops the strategy found feasible need no torque beyond the limits at all; a
                 // worst-case fallback (no feasible t_s existed) may be clipped at them.
-                let engaged_feasible = trace
-                    .ticks
-                    .iter()
-                    .filter(|t| t.danger && t.mode != Mode::Stopped)
-                    .all(|t| t.decision.is_some_and(|d| d.feasible));
+                let engaged_feasible = trace.stops.iter().all(|s| s.feasible);
                 if engaged_feasible {
                     assert_eq!(trace.saturated_steps, 0, "{label}: a feasible stop saturated");
                 }
@@ -239,4 +231,48 @@ fn random_tasks_keep_the_human_safe_under_every_strategy_and_restart_rule() {
             infeasible.0, infeasible.1
         );
     }
+}
+
+/// The clearance minima and the contact time at rest computed at every step, as the metrics
+/// would without skipping any: (min while moving, min overall, contact at rest [s]).
+fn clearances_step_by_step(trace: &Trace, human: &HumanModel) -> (Option<f64>, Option<f64>, f64) {
+    let robot = RobotModel::panda();
+    let (mut moving, mut all, mut contact) = (None::<f64>, None::<f64>, 0usize);
+    for i in 0..trace.t.len() {
+        let segs = capsule_segments(&robot, &forward_kinematics(&robot, &trace.q[i]));
+        let c = min_clearance(&robot, &segs, &human.state_at(trace.t[i]));
+        let active = trace.dq[i].norm() >= safezones::metrics::IDLE_SPEED_RADPS;
+        all = Some(all.map_or(c, |m| m.min(c)));
+        if active && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping) {
+            moving = Some(moving.map_or(c, |m| m.min(c)));
+        }
+        contact += (!active && c < 0.0) as usize;
+    }
+    (moving, all, contact as f64 * trace.dt)
+}
+
+#[test]
+fn the_metrics_skip_only_steps_that_cannot_change_the_clearances() {
+    // Walking human (approach 3 waits while he walks into the resting robot), random tasks, and a
+    // stationary human overlapping the start pose (never moving: no clearance while moving).
+    let walking = HumanModel::operator_p95();
+    let robot = RobotModel::panda();
+    let mut cases: Vec<(HumanModel, Task, &str)> = vec![
+        (walking.clone(), table1(), "iso-static"),
+        (walking.clone(), table1(), "optimal"),
+        (stationary_human(human_at_clearance(-0.02), 0.0), table1(), "tentative"),
+    ];
+    for sim in 0..8 {
+        cases.push((walking.clone(), random_task(&robot, &TaskSpec::default(), 700 + sim).unwrap(), "iso-static"));
+    }
+    let mut contact_runs = 0;
+    for (human, task, strategy) in &cases {
+        let (trace, m) = run(human, task, strategy, 40.0);
+        let (moving, all, contact) = clearances_step_by_step(&trace, human);
+        assert_eq!(m.min_sep_moving_m, moving, "{strategy}");
+        assert_eq!(m.min_sep_m, all, "{strategy}");
+        assert_eq!(m.contact_at_rest_s, contact, "{strategy}");
+        contact_runs += (contact > 0.0) as usize;
+    }
+    assert!(contact_runs >= 2, "only {contact_runs} runs with contact at rest: the test sees no overlap");
 }

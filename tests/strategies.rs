@@ -124,7 +124,7 @@ fn both_fall_back_to_the_worst_case_when_nothing_is_feasible() {
         let s = (find_strategy(name).unwrap().build)(&toml::Table::new()).unwrap();
         let d = with_ctx(&reaction, 0.0, &params, |ctx| s.decide(ctx));
         assert_eq!(d.stop_time_s, 0.4, "{name}");
-        assert!(!d.feasible, "{name}");
+        assert_eq!(d.feasible, Some(false), "{name}");
     }
 }
 
@@ -170,7 +170,7 @@ fn zones_of_approach_1_are_never_larger_than_approach_2_and_both_below_approach_
     for (i, reaction) in sample_states(30, 10).iter().enumerate() {
         let t_h = 0.033 * i as f64;
         let d: Vec<_> = strategies.iter().map(|s| with_ctx(reaction, t_h, &params, |ctx| s.decide(ctx))).collect();
-        if !(d[0].feasible && d[1].feasible) {
+        if !(d[0].feasible == Some(true) && d[1].feasible == Some(true)) {
             continue;
         }
         checked += 1;

@@ -239,7 +239,8 @@ pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: 
     let sim: f64 = timing.iter().map(|t| t.simulated_s).sum();
     let all: Vec<&RunTiming> = timing.iter().collect();
     text.push_str(&format!("all,,{},{sim:.3},{wall_s:.3},{:.2},,,,{}\n", timing.len(), sim / wall_s, shares(&all)));
-    text.push_str(&format!("# wall_s of the whole batch on {threads} threads: {wall_s:.3}\n"));
+    let plural = if threads == 1 { "" } else { "s" };
+    text.push_str(&format!("# wall_s of the whole batch on {threads} thread{plural}: {wall_s:.3}\n"));
     write_atomic(&dir.join("timing.csv"), text.as_bytes())?;
     Ok(text)
 }

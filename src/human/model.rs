@@ -5,6 +5,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use crate::error::{read_toml, Error, Result};
+use crate::math::Vec3;
 
 use super::motion::{Motion, PathMotion};
 
@@ -187,6 +188,10 @@ pub mod spec {
         }
     }
 
+    fn is_zero_offset(offset: &[f64; 2]) -> bool {
+        *offset == [0.0, 0.0]
+    }
+
     /// `[motion]`: a closed path walked lap after lap, or a stationary human.
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
@@ -204,6 +209,11 @@ pub mod spec {
             /// Time offset into the lap at t = 0 \[s\].
             #[serde(default)]
             start_time_s: f64,
+            /// Translation (x, y) of the whole path in the base frame \[m\], e.g. to move the
+            /// rectangle along its long axis without editing its corners (written to manifests
+            /// only when not zero).
+            #[serde(default, skip_serializing_if = "is_zero_offset")]
+            offset_m: [f64; 2],
         },
         /// Stand still.
         Stationary {
@@ -278,7 +288,13 @@ pub struct HumanModel {
     pub motion: Motion,
     /// The file spec the model was built from.
     pub spec: spec::HumanFile,
+    /// Shoulder, elbow and hand of each arm in the body frame, for an arm whose four angles
+    /// are constant (computed once when the model is built; the model is never changed after).
+    pub(super) fixed_arms: [Option<ArmPoints>; 2],
 }
+
+/// Shoulder, elbow and hand end points of one arm in the body frame \[m\].
+pub(super) type ArmPoints = (Vec3, Vec3, Vec3);
 
 impl HumanModel {
     /// Loads and validates a human file.
@@ -383,11 +399,14 @@ impl HumanModel {
                 y: finite("motion.position_m[1]", position_m[1])?,
                 heading: finite("motion.heading_rad", *heading_rad)?,
             },
-            spec::Motion::Path { corners_m, speed_mps, lap_time_s, turn_time_s, start_time_s } => {
-                Motion::Path(PathMotion::new(path, corners_m, *speed_mps, *lap_time_s, *turn_time_s, *start_time_s)?)
+            spec::Motion::Path { corners_m, speed_mps, lap_time_s, turn_time_s, start_time_s, offset_m } => {
+                let dx = finite("motion.offset_m[0]", offset_m[0])?;
+                let dy = finite("motion.offset_m[1]", offset_m[1])?;
+                let corners: Vec<[f64; 2]> = corners_m.iter().map(|c| [c[0] + dx, c[1] + dy]).collect();
+                Motion::Path(PathMotion::new(path, &corners, *speed_mps, *lap_time_s, *turn_time_s, *start_time_s)?)
             }
         };
-        Ok(HumanModel {
+        let mut model = HumanModel {
             name: s.human.name.clone(),
             floor_z: -table_height,
             torso,
@@ -398,7 +417,10 @@ impl HumanModel {
             arms,
             motion,
             spec: s,
-        })
+            fixed_arms: [None, None],
+        };
+        model.fixed_arms = std::array::from_fn(|i| model.constant_arm_points(i));
+        Ok(model)
     }
 
     /// Radii of the six capsules \[m\], in the order of [`HUMAN_CAPSULE_NAMES`].

@@ -1,7 +1,7 @@
 //! The human's capsules at time t: the body frame placed by its motion, the arms posed by
 //! their joint angles (shoulder flexion, abduction, rotation; elbow flexion).
 
-use super::model::{ArmFns, HumanModel, N_HUMAN_CAPSULES};
+use super::model::{AngleFn, ArmFns, ArmPoints, HumanModel, N_HUMAN_CAPSULES};
 use super::motion::BodyState;
 use crate::geometry::{Capsule, Segment};
 use crate::math::{rot_x, rot_z, Mat3, Vec3};
@@ -21,6 +21,15 @@ pub struct HumanState {
 }
 
 impl HumanState {
+    /// Smallest horizontal distance of any capsule surface from the base z axis \[m\]
+    /// (negative where a capsule reaches across it).
+    pub fn horizontal_distance_to_z_axis(&self) -> f64 {
+        self.capsules
+            .iter()
+            .map(|c| crate::geometry::horizontal_distance_to_z_axis(&c.segment) - c.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The six capsule axes.
     pub fn segments(&self) -> [Segment; N_HUMAN_CAPSULES] {
         self.capsules.map(|c| c.segment)
@@ -28,7 +37,7 @@ impl HumanState {
 }
 
 /// Elbow and hand end points of one arm in the body frame; `side` is +1 left, −1 right.
-fn arm_points(model: &HumanModel, arm: &ArmFns, side: f64, t: f64) -> (Vec3, Vec3, Vec3) {
+fn arm_points(model: &HumanModel, arm: &ArmFns, side: f64, t: f64) -> ArmPoints {
     let shoulder = Vec3::new(0.0, side * model.shoulder.0, model.shoulder.1);
     let [flexion, abduction, rotation, elbow] = arm.map(|f| f.at(t));
     // The arm hangs along −z; flexion swings it forward (+x), abduction outward (±y).
@@ -39,7 +48,23 @@ fn arm_points(model: &HumanModel, arm: &ArmFns, side: f64, t: f64) -> (Vec3, Vec
     (shoulder, elbow_point, hand)
 }
 
+/// +1 for the left arm (index 0), −1 for the right.
+fn side_sign(arm: usize) -> f64 {
+    if arm == 0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
 impl HumanModel {
+    /// The points of arm `arm` (0 left, 1 right) if its four angles are constant: the same
+    /// arithmetic as at any t, done once.
+    pub(super) fn constant_arm_points(&self, arm: usize) -> Option<ArmPoints> {
+        let fns = &self.arms[arm];
+        fns.iter().all(|f| matches!(f, AngleFn::Constant(_))).then(|| arm_points(self, fns, side_sign(arm), 0.0))
+    }
+
     /// The human at time `t` \[s\].
     pub fn state_at(&self, t: f64) -> HumanState {
         let body = self.motion.body_at(t);
@@ -49,8 +74,8 @@ impl HumanModel {
         let vertical = |c: (f64, f64, f64)| {
             Capsule::new(Segment::new(place(Vec3::new(0.0, 0.0, c.0)), place(Vec3::new(0.0, 0.0, c.1))), c.2)
         };
-        let (ls, le, lh) = arm_points(self, &self.arms[0], 1.0, t);
-        let (rs, re, rh) = arm_points(self, &self.arms[1], -1.0, t);
+        let pose = |arm: usize| self.fixed_arms[arm].unwrap_or_else(|| arm_points(self, &self.arms[arm], side_sign(arm), t));
+        let ((ls, le, lh), (rs, re, rh)) = (pose(0), pose(1));
         let (ru, rf) = (self.upper_arm.1, self.forearm_hand.1);
         HumanState {
             body,
@@ -96,6 +121,6 @@ impl HumanModel {
     /// Whether any capsule reaches into the vertical cylinder of `radius` \[m\] around the
     /// base z axis (the human is at least partially in the robot workspace).
     pub fn in_workspace(state: &HumanState, radius: f64) -> bool {
-        state.capsules.iter().any(|c| crate::geometry::horizontal_distance_to_z_axis(&c.segment) - c.radius < radius)
+        state.horizontal_distance_to_z_axis() < radius
     }
 }

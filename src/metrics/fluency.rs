@@ -88,16 +88,27 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
     let (mut in_ws, mut active_in_ws, mut contact_at_rest) = (0usize, 0usize, 0usize);
     let (mut min_sep, mut min_sep_all): (Option<f64>, Option<f64>) = (None, None);
     let lower = |m: Option<f64>, c: f64| Some(m.map_or(c, |m: f64| m.min(c)));
+    let extent = robot.capsule_horizontal_extent_bound();
     for i in 0..n {
         let h = human.state_at(trace.t[i]);
-        if HumanModel::in_workspace(&h, robot.reach) {
+        let nearest = h.horizontal_distance_to_z_axis();
+        if nearest < robot.reach {
             in_ws += 1;
             active_in_ws += active[i] as usize;
+        }
+        let moving = active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping);
+        // The clearance is at least this (no robot point lies farther than `extent` from the
+        // axis; 1e-9 m covers rounding): a step whose bound already exceeds every minimum it
+        // could lower, and 0, changes nothing and is skipped, so the results are exact.
+        let bound = nearest - extent - 1e-9;
+        let matters = |m: Option<f64>| m.is_none_or(|m| bound <= m);
+        if !(matters(min_sep_all) || (moving && matters(min_sep)) || (!active[i] && bound <= 0.0)) {
+            continue;
         }
         let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
         let c = min_clearance(robot, &segs, &h);
         min_sep_all = lower(min_sep_all, c);
-        if active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping) {
+        if moving {
             min_sep = lower(min_sep, c);
         }
         contact_at_rest += (!active[i] && c < 0.0) as usize;

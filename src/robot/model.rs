@@ -499,6 +499,29 @@ impl RobotModel {
         })
     }
 
+    /// An upper bound \[m\], for every configuration, on the horizontal distance from the base z
+    /// axis of any point of any capsule (surfaces included): frame 1's origin is fixed, and
+    /// every later origin, the flange and an attachment lie at most their translation's length
+    /// further (triangle inequality); a segment's farthest point is an end point.
+    pub fn capsule_horizontal_extent_bound(&self) -> f64 {
+        let frame_bound = |frame: usize| -> f64 {
+            if frame == 0 {
+                return 0.0;
+            }
+            let chain: f64 = self.joints[1..frame.min(N_JOINTS)].iter().map(|j| j.origin.norm()).sum();
+            let flange = if frame == FLANGE { self.flange_origin.norm() } else { 0.0 };
+            self.joints[0].origin.xy().norm() + chain + flange
+        };
+        let point = |a: &Attachment| {
+            if a.frame == 0 {
+                a.offset.xy().norm()
+            } else {
+                frame_bound(a.frame) + a.offset.norm()
+            }
+        };
+        self.capsules.iter().map(|c| point(&c.a).max(point(&c.b)) + c.radius).fold(0.0, f64::max)
+    }
+
     /// Whether `q` lies within the joint position limits (inclusive).
     pub fn within_position_limits(&self, q: &JointVec) -> bool {
         (0..N_JOINTS).all(|i| q[i] >= self.limits.q_min[i] && q[i] <= self.limits.q_max[i])

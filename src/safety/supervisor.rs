@@ -13,7 +13,7 @@ use crate::trajectory::quintic::{acceleration_limited_duration, velocity_limited
 use crate::trajectory::{JointState, Quintic};
 
 use super::params::{RestartRule, StopEngagement, SupervisorParams};
-use super::stop::stop_trajectory;
+use super::stop::{stop_is_feasible, stop_trajectory};
 use super::strategies::{Decision, DecisionContext, StopStrategy};
 use super::zones::{zones_intersect, zones_intersect_with_margin};
 
@@ -91,6 +91,9 @@ pub struct StopEvent {
     /// Engaged within t_r + t_s,wc of the robot's last release from rest (the start or a
     /// restart): the release ran into the human again.
     pub re_stop: bool,
+    /// Whether the engaged stop meets eq. (7) and the joint limits at the supervisor's
+    /// feasibility samples (false: a worst-case fallback that the torque limits cannot track).
+    pub feasible: bool,
 }
 
 /// The supervisor of one run.
@@ -246,11 +249,21 @@ impl Supervisor {
                 let stop = backup.unwrap_or(planned);
                 self.pending = Some(stop);
                 let window = tr + self.params.stop_time_worst_case_s;
+                let p = &self.params;
+                let feasible = stop_is_feasible(
+                    model,
+                    &mut self.rnea,
+                    &stop.stop.start(),
+                    stop.stop.duration(),
+                    p.feasibility_samples,
+                    p.torque_margin,
+                );
                 self.stops.push(StopEvent {
                     engaged_s: stop.engage_at,
                     stop_time_s: stop.stop.duration(),
                     restarted_s: None,
                     re_stop: self.released_at.is_some_and(|r| stop.engage_at - r <= window + 1e-9),
+                    feasible,
                 });
             }
             self.backup = None;

@@ -76,9 +76,8 @@ impl StopStrategy for IsoStatic {
 
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let r = self.radius(ctx.model, ctx.params);
-        let t_wc = ctx.params.stop_time_worst_case_s;
-        // The static zones never depend on it; reported so that stops beyond the torque limits show.
-        let feasible = ctx.feasible(t_wc);
-        Decision { stop_time_s: t_wc, radii_m: [r; N_ROBOT_CAPSULES], feasible }
+        // Nothing is searched: the stop is always t_s,wc (whether an engaged one meets the torque
+        // limits is checked by the supervisor, StopEvent::feasible).
+        Decision { stop_time_s: ctx.params.stop_time_worst_case_s, radii_m: [r; N_ROBOT_CAPSULES], feasible: None }
     }
 }

@@ -26,8 +26,12 @@ pub struct Decision {
     pub stop_time_s: f64,
     /// Safety-zone radii r_SZ,k of the four capsules \[m\].
     pub radii_m: CapsuleValues,
-    /// Whether a stop meeting eq. (7) was found (false: the worst-case fallback).
-    pub feasible: bool,
+    /// Whether the strategy's search found a stop meeting eq. (7) (false: it fell back to the
+    /// worst case); None for a strategy whose stop time is fixed and searches nothing. The
+    /// supervisor checks every stop it engages itself ([`StopEvent::feasible`]).
+    ///
+    /// [`StopEvent::feasible`]: crate::safety::supervisor::StopEvent::feasible
+    pub feasible: Option<bool>,
 }
 
 /// Everything a strategy may look at. New fields can be added without breaking strategies.

@@ -263,6 +263,6 @@ impl StopStrategy for Optimal {
         let t_prev = ctx.previous.map_or(t_wc, |d| d.stop_time_s);
         let found = self.minimise(ctx, t_prev);
         let t_s = found.unwrap_or(t_wc);
-        Decision { stop_time_s: t_s, radii_m: ctx.dynamic_radii(t_s, true), feasible: found.is_some() }
+        Decision { stop_time_s: t_s, radii_m: ctx.dynamic_radii(t_s, true), feasible: Some(found.is_some()) }
     }
 }
