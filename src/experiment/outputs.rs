@@ -5,13 +5,17 @@
 use std::path::{Path, PathBuf};
 
 use super::runner::{RunTiming, MANIFEST, RUNS};
+use super::spec::ObjectiveSpec;
 use super::sweep::{Grid, GridAxis};
 use crate::error::{parse_toml, Error, Result};
 use crate::io::write_atomic;
 use crate::report::boxplot::{draw_fig10, draw_fig11};
 use crate::report::csv::{read_runs, RunRow};
 use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
-use crate::report::sweep_plot::{draw_sweep_heatmaps, draw_sweep_lines, Heatmap, XAxis};
+use crate::report::objective;
+use crate::report::sweep_plot::{
+    draw_objective, draw_sweep_heatmaps, draw_sweep_lines, Heatmap, ObjectiveLine, ObjectivePanel, XAxis,
+};
 use crate::report::table::{summarize_runs, summary_text, table2_markdown};
 
 /// Approach names in the order of their first appearance (rows are sorted by sim, then approach).
@@ -65,6 +69,10 @@ pub const POINTS: &str = "points";
 pub const SWEEP_CSV: &str = "sweep.csv";
 /// Every point's paired differences against point 0.
 pub const SWEEP_PAIRED_CSV: &str = "sweep-paired.csv";
+/// A sweep's objective at every point (sweeps with `[sweep.objective]`).
+pub const OBJECTIVE_CSV: &str = "objective.csv";
+/// The objective's landscape.
+pub const OBJECTIVE_PNG: &str = "objective.png";
 
 /// Results folder of point `k` of the sweep whose results folder is `dir`.
 pub fn point_dir(dir: &Path, k: usize) -> PathBuf {
@@ -108,6 +116,92 @@ pub fn manifest_names(dir: &Path) -> Result<(String, Vec<String>)> {
     }
 }
 
+/// The `[sweep.objective]` recorded in a sweep's manifest, if any.
+fn read_objective(dir: &Path) -> Result<Option<ObjectiveSpec>> {
+    let (path, manifest) = read_manifest(dir)?;
+    let spec = manifest.get("experiment").and_then(|e| e.get("sweep")).and_then(|s| s.get("objective"));
+    match spec {
+        None => Ok(None),
+        Some(o) => o.clone().try_into().map(Some).map_err(|e: toml::de::Error| {
+            Error::invalid(path, "experiment.sweep.objective", format!("{}", e.to_string().trim_end()))
+        }),
+    }
+}
+
+/// `objective.csv` and `objective.png` of a sweep with an objective.
+fn write_objective(
+    dir: &Path,
+    name: &str,
+    spec: &ObjectiveSpec,
+    grid: &Grid,
+    keys: &[String],
+    points: &[PointRows],
+) -> Result<Vec<PathBuf>> {
+    let rows = objective::evaluate(spec, points);
+    let csv = dir.join(OBJECTIVE_CSV);
+    write_atomic(&csv, objective::objective_csv(keys, spec, &rows).as_bytes())?;
+    let xi = keys.iter().position(|k| *k == spec.x).expect("checked when loaded");
+    let others: Vec<usize> = (0..keys.len()).filter(|&i| i != xi).collect();
+    // The last other axis spreads over columns when there are two or more; the rest colour lines.
+    let (column_axis, colour_axes) = match others.split_last() {
+        Some((last, rest)) if !rest.is_empty() => (Some(*last), rest.to_vec()),
+        _ => (None, others.clone()),
+    };
+    let columns: Vec<String> = match column_axis {
+        Some(c) => grid.axis[c].values.iter().map(|v| format!("{} = {}", keys[c], bare_text(v))).collect(),
+        None => vec![String::new()],
+    };
+    let mut lines: Vec<ObjectiveLine> = Vec::new();
+    for r in &rows {
+        let label = colour_axes.iter().map(|&i| bare_text(&r.values[i])).collect::<Vec<_>>().join(", ");
+        let column = column_axis.map_or(0, |c| grid.axis[c].values.iter().position(|v| *v == r.values[c]).unwrap_or(0));
+        let x = r.values[xi].as_float().or_else(|| r.values[xi].as_integer().map(|i| i as f64));
+        let x = x.unwrap_or_else(|| grid.axis[xi].values.iter().position(|v| *v == r.values[xi]).unwrap_or(0) as f64);
+        let mut values: Vec<Option<f64>> = r.means.clone();
+        values.extend(r.shares.iter().map(|s| Some(*s)));
+        values.push(r.j);
+        match lines.iter_mut().find(|l| l.label == label && l.column == column) {
+            Some(l) => l.points.push((x, values)),
+            None => lines.push(ObjectiveLine { label, column, points: vec![(x, values)] }),
+        }
+    }
+    for l in &mut lines {
+        l.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let a = &spec.approach;
+    let mut panels: Vec<ObjectivePanel> = spec
+        .mean
+        .iter()
+        .map(|t| ObjectivePanel {
+            title: format!("({a}) mean {}", t.metric),
+            y_label: t.metric.clone(),
+            band: Some((t.target - t.scale, t.target + t.scale)),
+            log: false,
+        })
+        .collect();
+    panels.extend(spec.share_not.iter().map(|t| ObjectivePanel {
+        title: format!("({a}) share {} ≠ {}", t.metric, t.value),
+        y_label: "share".into(),
+        band: Some((0.0, t.scale)),
+        log: false,
+    }));
+    let best = objective::chosen(&rows);
+    panels.push(ObjectivePanel {
+        title: match best {
+            Some(b) => format!("J; minimum {:.3} at point {}", b.j.unwrap_or(f64::NAN), b.point),
+            None => "J (no point has every run finished)".into(),
+        },
+        y_label: "J".into(),
+        band: None,
+        log: true,
+    });
+    let png = dir.join(OBJECTIVE_PNG);
+    let colours = colour_axes.iter().map(|&i| keys[i].as_str()).collect::<Vec<_>>().join(", ");
+    let title = format!("{name}: objective against {}, bands: target ± scale (lines: {colours})", spec.x);
+    draw_objective(&png, &title, &spec.x, &columns, &panels, &lines)?;
+    Ok(vec![csv, png])
+}
+
 /// A file-name-safe form of a key.
 fn file_key(key: &str) -> String {
     key.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect()
@@ -138,6 +232,9 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
         let paired = dir.join(SWEEP_PAIRED_CSV);
         write_atomic(&paired, paired_csv(&keys, &paired_rows(&points, &order)).as_bytes())?;
         written.push(paired);
+    }
+    if let Some(spec) = read_objective(dir)? {
+        written.extend(write_objective(dir, &name, &spec, &grid, &keys, &points)?);
     }
     if grid.zip || grid.axis.len() == 1 {
         let first: Vec<&toml::Value> = grid.point.iter().map(|p| &p.values[0]).collect();

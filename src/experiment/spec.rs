@@ -83,6 +83,53 @@ pub struct SweepSpec {
     /// Pair the axes element-wise instead of forming their cartesian product.
     #[serde(default)]
     pub zip: bool,
+    /// `[sweep.objective]`: a criterion, fixed before the sweep runs, that picks one point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<ObjectiveSpec>,
+}
+
+/// `[sweep.objective]`: J = Σ ((mean − target) / scale)² over the `[[sweep.objective.mean]]`
+/// terms + Σ (share / scale)² over the `[[sweep.objective.share_not]]` terms, all over one
+/// approach's runs at a point. A point where any of its runs did not finish (`ok`) has no J.
+/// The chosen point has the smallest J; a tie goes to the lowest point index (list each
+/// axis's preferred value first).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveSpec {
+    /// The approach whose runs J is taken over.
+    pub approach: String,
+    /// The axis drawn along x in `objective.png` (one line per combination of the others).
+    pub x: String,
+    /// Mean terms.
+    #[serde(default)]
+    pub mean: Vec<MeanTerm>,
+    /// Share terms.
+    #[serde(default)]
+    pub share_not: Vec<ShareTerm>,
+}
+
+/// `((mean of metric − target) / scale)²`.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MeanTerm {
+    /// A column of `runs.csv`.
+    pub metric: String,
+    /// Target mean.
+    pub target: f64,
+    /// Scale (e.g. the target's standard deviation).
+    pub scale: f64,
+}
+
+/// `(share of runs whose metric ≠ value / scale)²`.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShareTerm {
+    /// A column of `runs.csv`.
+    pub metric: String,
+    /// The value every run should have.
+    pub value: f64,
+    /// Scale of the share (0..1).
+    pub scale: f64,
 }
 
 /// `[[sweep.axis]]`: one key and its values (`values` or `range`).

@@ -12,9 +12,10 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::plan::{referenced_files, Plan, PointRecord, Provenance};
-use super::spec::{AxisSpec, ExperimentFile, SweepSpec};
+use super::spec::{AxisSpec, ExperimentFile, ObjectiveSpec, SweepSpec};
 use crate::error::{read_toml, Error, Result};
 use crate::human::model::spec::HumanFile;
+use crate::report::csv::METRIC_COLUMNS;
 use crate::robot::model::spec::RobotFile;
 use crate::safety::strategies::find_strategy;
 
@@ -143,6 +144,39 @@ struct SweepManifest<'a> {
     grid: Grid,
 }
 
+/// Checks a `[sweep.objective]`: its approach is one of the experiment's, its metrics are
+/// columns of `runs.csv`, targets finite, scales finite and > 0, `x` one of the axes' keys.
+fn check_objective(o: &ObjectiveSpec, base: &ExperimentFile, axes: &[Axis]) -> std::result::Result<(), (String, String)> {
+    let names: Vec<&str> = base.approach.iter().map(|a| a.name.as_str()).collect();
+    if !names.contains(&o.approach.as_str()) {
+        return Err(("approach".into(), format!("is `{}`; allowed: an approach of the experiment ({})", o.approach, names.join(", "))));
+    }
+    let keys: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
+    if !keys.contains(&o.x.as_str()) {
+        return Err(("x".into(), format!("is `{}`; allowed: the key of an axis ({})", o.x, keys.join(", "))));
+    }
+    if o.mean.is_empty() && o.share_not.is_empty() {
+        return Err(("mean".into(), "and share_not are both empty; allowed: at least one term".into()));
+    }
+    let terms = o.mean.iter().map(|t| (&t.metric, t.target, t.scale)).map(|t| ("mean", t));
+    let shares = o.share_not.iter().map(|t| (&t.metric, t.value, t.scale)).map(|t| ("share_not", t));
+    for (i, (table, (metric, target, scale))) in terms.chain(shares).enumerate() {
+        let i = if table == "mean" { i } else { i - o.mean.len() };
+        let at = |k: &str| format!("{table}[{i}].{k}");
+        if !METRIC_COLUMNS.contains(&metric.as_str()) {
+            return Err((at("metric"), format!("is `{metric}`; allowed: a column of runs.csv ({})", METRIC_COLUMNS.join(", "))));
+        }
+        let what = if table == "mean" { "target" } else { "value" };
+        if !target.is_finite() {
+            return Err((at(what), format!("is {target}; allowed: a finite number")));
+        }
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err((at("scale"), format!("is {scale}; allowed: a finite number > 0")));
+        }
+    }
+    Ok(())
+}
+
 /// Renders a value for messages and file names (`0.005`, `"rapier"`, `[1, 2]`).
 pub fn value_text(v: &toml::Value) -> String {
     match v {
@@ -184,6 +218,9 @@ impl Sweep {
                 checked.push(v);
             }
             axes.push(Axis { key: a.key.clone(), values: checked, target });
+        }
+        if let Some(o) = &sweep.objective {
+            check_objective(o, &base, &axes).map_err(|(k, m)| bad(format!("sweep.objective.{k}"), m))?;
         }
         let combos = grid_indices(&axes, sweep.zip).map_err(|(k, m)| bad(k, m))?;
         let mut points = Vec::with_capacity(combos.len());

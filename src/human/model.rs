@@ -188,10 +188,6 @@ pub mod spec {
         }
     }
 
-    fn is_zero_offset(offset: &[f64; 2]) -> bool {
-        *offset == [0.0, 0.0]
-    }
-
     /// `[motion]`: a closed path walked lap after lap, or a stationary human.
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
@@ -210,9 +206,8 @@ pub mod spec {
             #[serde(default)]
             start_time_s: f64,
             /// Translation (x, y) of the whole path in the base frame \[m\], e.g. to move the
-            /// rectangle along its long axis without editing its corners (written to manifests
-            /// only when not zero).
-            #[serde(default, skip_serializing_if = "is_zero_offset")]
+            /// rectangle along its long axis without editing its corners.
+            #[serde(default)]
             offset_m: [f64; 2],
         },
         /// Stand still.

@@ -277,3 +277,111 @@ fn draw_heatmap(
     }
     Ok(())
 }
+
+/// One panel row of the objective figure: a title, a y label, a band to draw (target ± scale,
+/// or [0, scale] for a share) and whether y is drawn on a log10 scale.
+pub struct ObjectivePanel {
+    /// Title.
+    pub title: String,
+    /// Y label.
+    pub y_label: String,
+    /// Horizontal band (lo, hi), e.g. the paper's mean ± its standard deviation.
+    pub band: Option<(f64, f64)>,
+    /// log10 of the value is drawn (values ≤ 0 are left out).
+    pub log: bool,
+}
+
+/// One line of the objective figure: its label, the column it is drawn in, and per point
+/// along x one value per panel (None: no value).
+pub struct ObjectiveLine {
+    /// Legend text.
+    pub label: String,
+    /// Column (e.g. a placement).
+    pub column: usize,
+    /// (x, one value per panel).
+    pub points: Vec<(f64, Vec<Option<f64>>)>,
+}
+
+/// The objective's landscape: rows = panels, columns = `columns` titles, lines coloured in
+/// order of first appearance of their label.
+pub fn draw_objective(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    columns: &[String],
+    panels: &[ObjectivePanel],
+    lines: &[ObjectiveLine],
+) -> Result<()> {
+    let mut labels: Vec<&str> = Vec::new();
+    for l in lines {
+        if !labels.contains(&l.label.as_str()) {
+            labels.push(&l.label);
+        }
+    }
+    let colour = |label: &str| PALETTE[labels.iter().position(|l| *l == label).unwrap_or(0) % PALETTE.len()];
+    let legend: Vec<String> = labels
+        .iter()
+        .enumerate()
+        .map(|(i, l)| format!("{l} {}", COLOUR_NAMES[i % COLOUR_NAMES.len()]))
+        .collect();
+    let n_cols = columns.len().max(1);
+    write_png(path, (620 * n_cols as u32, 40 + 330 * panels.len().max(1) as u32), |root| {
+        let (top, body) = root.split_vertically(40);
+        top.draw(&Text::new(format!("{title}; {}", legend.join(", ")), (12, 10), (FONT, 18))).map_err(err)?;
+        let areas = body.split_evenly((panels.len().max(1), n_cols));
+        for (r, panel) in panels.iter().enumerate() {
+            let y = |v: f64| if panel.log { (v > 0.0).then(|| v.log10()) } else { Some(v) };
+            for (c, column) in columns.iter().enumerate() {
+                let series: Vec<(&str, Vec<(f64, f64)>)> = lines
+                    .iter()
+                    .filter(|l| l.column == c)
+                    .map(|l| (l.label.as_str(), l.points.iter().filter_map(|(x, v)| Some((*x, y(v[r]?)?))).collect()))
+                    .collect();
+                let xs = lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
+                let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+                let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+                let band = panel.band.and_then(|(lo, hi)| Some((y(lo).unwrap_or(f64::NAN), y(hi)?)));
+                let extra = band.iter().flat_map(|b| [b.0, b.1]).filter(|v| v.is_finite());
+                let (lo, hi) =
+                    ys.chain(extra).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+                let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+                let pad = if hi > lo { 0.06 * (hi - lo) } else { 0.5 };
+                let (x0, x1) = if x0.is_finite() { (x0, x1.max(x0 + 1e-9)) } else { (0.0, 1.0) };
+                let xpad = 0.03 * (x1 - x0);
+                let caption = if columns.len() > 1 { format!("{}, {column}", panel.title) } else { panel.title.clone() };
+                let mut chart = ChartBuilder::on(&areas[r * n_cols + c])
+                    .caption(caption, (FONT, 17))
+                    .margin(8)
+                    .x_label_area_size(36)
+                    .y_label_area_size(56)
+                    .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (lo - pad)..(hi + pad))
+                    .map_err(err)?;
+                let y_desc = if panel.log { format!("log10 {}", panel.y_label) } else { panel.y_label.clone() };
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_desc)
+                    .x_label_formatter(&|v| tick_text(*v))
+                    .label_style((FONT, 13))
+                    .axis_desc_style((FONT, 14))
+                    .draw()
+                    .map_err(err)?;
+                if let Some((b0, b1)) = band {
+                    let b0 = if b0.is_finite() { b0 } else { lo - pad };
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x0 - xpad, b0), (x1 + xpad, b1)],
+                            RGBColor(120, 120, 120).mix(0.18).filled(),
+                        )))
+                        .map_err(err)?;
+                }
+                for (label, pts) in &series {
+                    let col = colour(label);
+                    chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2))).map_err(err)?;
+                    chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, col.filled()))).map_err(err)?;
+                }
+            }
+        }
+        Ok(())
+    })
+}
