@@ -181,6 +181,13 @@ fn validate(dir: &Path, name: &str, tail: &str) -> (Option<i32>, String) {
 
 #[test]
 fn bad_sweeps_exit_2_with_one_message_naming_file_and_key() {
+    // One axis (supervisor.xi_m) and an objective with one mean term.
+    let objective = |approach: &str, x: &str, metric: &str, scale: &str| {
+        format!(
+            "\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nvalues = [0.0]\n\n[sweep.objective]\napproach = \"{approach}\"\n\
+             x = \"{x}\"\n[[sweep.objective.mean]]\nmetric = \"{metric}\"\ntarget = 1.0\nscale = {scale}\n"
+        )
+    };
     let dir = temp_dir("sweep-bad");
     let axis = |key: &str, values: &str| format!("\n[[sweep.axis]]\nkey = \"{key}\"\nvalues = {values}\n");
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
@@ -237,6 +244,38 @@ fn bad_sweeps_exit_2_with_one_message_naming_file_and_key() {
             "duplicate-axis",
             axis("supervisor.xi_m", "[0.0]") + &axis("supervisor.xi_m", "[0.1]"),
             vec!["sweep.axis[1].key", "two axes"],
+        ),
+        (
+            "objective-unknown-approach",
+            objective("9", "supervisor.xi_m", "t_time_s", "1.0"),
+            vec!["key `sweep.objective.approach`", "`9`", "1, 2, 3"],
+        ),
+        (
+            "objective-x-not-an-axis",
+            objective("3", "supervisor.reaction_time_s", "t_time_s", "1.0"),
+            vec!["key `sweep.objective.x`", "supervisor.xi_m"],
+        ),
+        (
+            "objective-unknown-metric",
+            objective("3", "supervisor.xi_m", "t_tme_s", "1.0"),
+            vec!["key `sweep.objective.mean[0].metric`", "t_tme_s", "r_idle_pct"],
+        ),
+        (
+            "objective-zero-scale",
+            objective("3", "supervisor.xi_m", "t_time_s", "0.0"),
+            vec!["key `sweep.objective.mean[0].scale`", "> 0"],
+        ),
+        (
+            "objective-bad-share-scale",
+            axis("supervisor.xi_m", "[0.0]")
+                + "\n[sweep.objective]\napproach = \"3\"\nx = \"supervisor.xi_m\"\n\
+                   [[sweep.objective.share_not]]\nmetric = \"r_stops\"\nvalue = 3\nscale = -1\n",
+            vec!["key `sweep.objective.share_not[0].scale`", "is -1"],
+        ),
+        (
+            "objective-no-terms",
+            axis("supervisor.xi_m", "[0.0]") + "\n[sweep.objective]\napproach = \"3\"\nx = \"supervisor.xi_m\"\n",
+            vec!["key `sweep.objective.mean`", "at least one term"],
         ),
     ];
     for (name, tail, needles) in cases {

@@ -114,3 +114,70 @@ pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::spec::{MeanTerm, ShareTerm};
+
+    fn spec() -> ObjectiveSpec {
+        ObjectiveSpec {
+            approach: "3".into(),
+            x: "k".into(),
+            mean: vec![MeanTerm { metric: "t_time_s".into(), target: 29.0, scale: 0.5 }],
+            share_not: vec![ShareTerm { metric: "r_stops".into(), value: 3.0, scale: 0.05 }],
+        }
+    }
+
+    fn row(approach: &str, status: &str, t_time: Option<f64>, stops: f64) -> RunRow {
+        let mut values = vec![None; METRIC_COLUMNS.len()];
+        let at = |c: &str| METRIC_COLUMNS.iter().position(|m| *m == c).unwrap();
+        values[at("t_time_s")] = t_time;
+        values[at("r_stops")] = Some(stops);
+        RunRow { sim: 0, approach: approach.into(), strategy: "s".into(), seed: 0, status: status.into(), values }
+    }
+
+    #[test]
+    fn j_is_the_sum_of_the_squared_scaled_terms_over_the_objectives_approach() {
+        let rows = [
+            row("3", "ok", Some(28.0), 3.0),
+            row("3", "ok", Some(29.0), 2.0),
+            // Another approach's runs do not count.
+            row("1", "ok", Some(10.0), 0.0),
+        ];
+        let v = [toml::Value::Float(0.0)];
+        let r = evaluate(&spec(), &[PointRows { index: 0, values: &v, rows: &rows }]);
+        assert_eq!((r[0].runs, r[0].ok), (2, 2));
+        assert_eq!(r[0].means, vec![Some(28.5)]);
+        assert_eq!(r[0].shares, vec![0.5]);
+        // ((28.5 − 29) / 0.5)² + (0.5 / 0.05)² = 1 + 100.
+        assert!((r[0].j.unwrap() - 101.0).abs() < 1e-9, "{:?}", r[0].j);
+    }
+
+    #[test]
+    fn a_run_that_did_not_finish_leaves_its_point_without_j_and_counts_in_the_share() {
+        let rows = [row("3", "ok", Some(29.0), 3.0), row("3", "timeout", None, 3.0)];
+        let v = [toml::Value::Float(0.0)];
+        let r = evaluate(&spec(), &[PointRows { index: 0, values: &v, rows: &rows }]);
+        assert_eq!(r[0].j, None);
+        assert_eq!(r[0].shares, vec![0.5]);
+        assert!(chosen(&r).is_none());
+    }
+
+    #[test]
+    fn the_smallest_j_is_chosen_and_a_tie_goes_to_the_lowest_point() {
+        let good = [row("3", "ok", Some(29.0), 3.0)];
+        let worse = [row("3", "ok", Some(30.0), 3.0)];
+        let v = [toml::Value::Float(0.0)];
+        let points = [
+            PointRows { index: 0, values: &v, rows: &worse },
+            PointRows { index: 1, values: &v, rows: &good },
+            PointRows { index: 2, values: &v, rows: &good },
+        ];
+        let r = evaluate(&spec(), &points);
+        assert_eq!(chosen(&r).map(|c| c.point), Some(1));
+        let csv = objective_csv(&["k".into()], &spec(), &r);
+        let flags: Vec<&str> = csv.lines().skip(2).map(|l| l.rsplit(',').next().unwrap()).collect();
+        assert_eq!(flags, ["false", "true", "false"]);
+    }
+}

@@ -357,8 +357,10 @@ pub fn draw_objective(
                     .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (lo - pad)..(hi + pad))
                     .map_err(err)?;
                 let y_desc = if panel.log { format!("log10 {}", panel.y_label) } else { panel.y_label.clone() };
+                // No minor grid: a figure of many panels stays small (and legible).
                 chart
                     .configure_mesh()
+                    .light_line_style(WHITE)
                     .x_desc(x_label)
                     .y_desc(y_desc)
                     .x_label_formatter(&|v| tick_text(*v))
