@@ -1,12 +1,18 @@
 //! Human model: lap timing, speed bound, turns, hand-computed positions, workspace predicate,
-//! anthropometric dimensions, and rejection of bad human files.
+//! anthropometric dimensions, posture presets and the path offset (on the literal file), the
+//! default file as the literal one with the identified values, and rejection of bad files.
 
 use std::f64::consts::PI;
 use std::path::Path;
 
 use safezones::human::{HumanModel, Motion};
 
-const P95: &str = include_str!("../humans/operator-p95.toml");
+/// The literal scenario, whose geometry and timing the hand computations below assume.
+const P95: &str = include_str!("../humans/operator-p95-literal.toml");
+
+fn literal() -> HumanModel {
+    HumanModel::from_toml_str(Path::new("humans/operator-p95-literal.toml"), P95).unwrap()
+}
 const R_WS: f64 = 0.855;
 
 fn path_of(m: &HumanModel) -> &safezones::human::PathMotion {
@@ -18,7 +24,7 @@ fn path_of(m: &HumanModel) -> &safezones::human::PathMotion {
 
 #[test]
 fn lap_time_is_ten_seconds_and_the_path_closes() {
-    let m = HumanModel::operator_p95();
+    let m = literal();
     let p = path_of(&m);
     let total: f64 = p.sides.iter().map(|s| s.duration).sum();
     assert!((total - 10.0).abs() < 1e-12, "lap time {total}");
@@ -36,7 +42,7 @@ fn lap_time_is_ten_seconds_and_the_path_closes() {
 
 #[test]
 fn every_side_peaks_at_the_human_speed() {
-    let m = HumanModel::operator_p95();
+    let m = literal();
     let p = path_of(&m);
     assert_eq!(p.sides.len(), 4);
     for (k, s) in p.sides.iter().enumerate() {
@@ -53,7 +59,7 @@ fn every_side_peaks_at_the_human_speed() {
 
 #[test]
 fn no_capsule_point_exceeds_the_human_speed() {
-    let m = HumanModel::operator_p95();
+    let m = literal();
     let mut worst: f64 = 0.0;
     for i in 0..20_000 {
         worst = worst.max(m.max_point_speed(i as f64 * 1e-3));
@@ -65,7 +71,7 @@ fn no_capsule_point_exceeds_the_human_speed() {
 
 #[test]
 fn heading_turns_by_a_quarter_at_each_corner() {
-    let m = HumanModel::operator_p95();
+    let m = literal();
     let p = path_of(&m);
     let mid = |s: &safezones::human::motion::Side| m.motion.body_at(s.t_start + s.duration / 2.0);
     let headings: Vec<f64> = p.sides.iter().map(|s| mid(s).heading).collect();
@@ -83,7 +89,7 @@ fn heading_turns_by_a_quarter_at_each_corner() {
 
 #[test]
 fn positions_match_hand_computed_values() {
-    let m = HumanModel::operator_p95();
+    let m = literal();
     // Perimeter 2(4 + 1.71) = 11.42 m; a = 4 v² / (v T − P) = 10.24 / 4.58; ramp v/a.
     let a = 10.24 / 4.58;
     let ramp = 1.6 / a;
@@ -110,7 +116,7 @@ fn positions_match_hand_computed_values() {
 
 #[test]
 fn workspace_predicate_is_true_on_the_near_sides_only() {
-    let m = HumanModel::operator_p95();
+    let m = literal();
     let p = path_of(&m);
     let inside = |t: f64| HumanModel::in_workspace(&m.state_at(t), R_WS);
     let s = &p.sides;
@@ -156,7 +162,7 @@ fn capsule_dimensions_follow_the_anthropometric_table() {
     let r_f = hb / 2.0;
     let r_h = hl / 2.0;
     let chin = h - 2.0 * (h - eye); // A3
-    let m = HumanModel::operator_p95();
+    let m = literal();
     let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-12, "{what}: model {a}, table {b}");
     close(m.torso.0, hh, "torso bottom = hip height");
     close(m.torso.1, hs, "torso top = shoulder height");
@@ -182,7 +188,10 @@ fn a_stationary_human_can_be_expressed() {
         "type = \"path\"\ncorners_m = [[3.145, -0.855], [3.145, 0.855], [-0.855, 0.855], [-0.855, -0.855], [3.145, -0.855]]\n",
         "type = \"stationary\"\nposition_m = [0.5, 0.2]\nheading_rad = 3.0\n",
     );
-    let text = text.replace("speed_mps = 1.6\nlap_time_s = 10.0\n", "").replace("turn_time_s = 0.6\n", "");
+    let text = text
+        .replace("offset_m = [0.0, 0.0]\n", "")
+        .replace("speed_mps = 1.6\nlap_time_s = 10.0\n", "")
+        .replace("turn_time_s = 0.6\n", "");
     let m = HumanModel::from_toml_str(Path::new("humans/still.toml"), &text).unwrap();
     let (a, b) = (m.state_at(0.0), m.state_at(7.5));
     assert_eq!(a.capsules, b.capsules);
@@ -238,7 +247,7 @@ fn with_preset(preset: &str) -> HumanModel {
 #[test]
 fn posture_presets_place_the_arms_as_named() {
     let hanging = with_preset("hanging").state_at(0.0);
-    assert_eq!(hanging.capsules, HumanModel::operator_p95().state_at(0.0).capsules, "hanging is the all-zero pose");
+    assert_eq!(hanging.capsules, literal().state_at(0.0).capsules, "hanging is the all-zero pose");
     // Body frame of the stationary-at-start human: heading from the path; compare in it.
     let (c, s) = (hanging.body.heading.cos(), hanging.body.heading.sin());
     let forward = |v: safezones::Vec3| v.x * c + v.y * s;
@@ -264,4 +273,41 @@ fn posture_presets_place_the_arms_as_named() {
     assert!(err.contains("pose.preset") && err.contains("\"carrying\"") && err.contains("custom"), "{err}");
     let err = load_err(&P95.replace("preset = \"custom\"", "preset = \"waving\""));
     assert!(err.contains("waving") && err.contains("reaching"), "{err}");
+}
+
+#[test]
+fn an_offset_moves_the_whole_path_and_nothing_else() {
+    let base = literal();
+    let text = P95.replace("offset_m = [0.0, 0.0]", "offset_m = [-0.25, 0.1]");
+    assert_ne!(text, P95, "the literal file states its offset");
+    let moved = HumanModel::from_toml_str(Path::new("humans/moved.toml"), &text).unwrap();
+    for i in 0..2000 {
+        let t = i as f64 * 0.01;
+        let (a, b) = (base.state_at(t), moved.state_at(t));
+        assert!((b.body.x - a.body.x + 0.25).abs() < 1e-12 && (b.body.y - a.body.y - 0.1).abs() < 1e-12, "t = {t}");
+        assert_eq!((a.body.heading, a.body.vx, a.body.vy), (b.body.heading, b.body.vx, b.body.vy), "t = {t}");
+        for (ca, cb) in a.capsules.iter().zip(&b.capsules) {
+            let d = cb.segment.a - ca.segment.a;
+            assert!((d.x + 0.25).abs() < 1e-12 && (d.y - 0.1).abs() < 1e-12 && d.z.abs() < 1e-12, "t = {t}");
+        }
+    }
+    let err = load_err(&P95.replace("offset_m = [0.0, 0.0]", "offset_m = [nan, 0.0]"));
+    assert!(err.contains("motion.offset_m[0]") && err.contains("finite"), "{err}");
+}
+
+#[test]
+fn the_default_human_is_the_literal_one_with_the_identified_values() {
+    // Exactly the three values the identification chose (README "What was identified, from
+    // what"; tests/identify.rs reads them back from results/identify).
+    let text = P95
+        .replace("preset = \"custom\"", "preset = \"carrying\"")
+        .replace("offset_m = [0.0, 0.0]", "offset_m = [-0.25, 0.0]")
+        .replace("turn_time_s = 0.6\n", "turn_time_s = 0.6\nstart_time_s = 2.0\n");
+    let expected = HumanModel::from_toml_str(Path::new("humans/identified.toml"), &text).unwrap();
+    let default = HumanModel::operator_p95();
+    for i in 0..2000 {
+        let t = i as f64 * 0.01;
+        assert_eq!(default.state_at(t), expected.state_at(t), "t = {t}");
+    }
+    assert_eq!(default.floor_z, literal().floor_z);
 }
