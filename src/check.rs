@@ -1,7 +1,8 @@
 //! Regression check of a results folder against a committed baseline (`safezones check`).
 //!
 //! A baseline holds, per approach and metric, the expected mean (and optionally std) with a
-//! tolerance and a direction, plus cross-approach orderings and run-level rules. The verdict of
+//! tolerance and a direction, plus cross-approach orderings, paired comparisons (a bootstrap
+//! interval of a paired difference on the right side of zero) and run-level rules. The verdict of
 //! every check is printed as a table; the command exits 0 when all pass, 1 on a regression and
 //! 2 on a usage or input error.
 
@@ -12,7 +13,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::{parse_toml, Error, Result};
 use crate::experiment::outputs::approach_order;
 use crate::io::write_atomic;
+use crate::metrics::paired::Better;
 use crate::report::csv::{read_runs, RunRow, METRIC_COLUMNS};
+use crate::report::paired::{better_of, pair_rows};
 use crate::report::table::{summarize_runs, SummaryRow};
 
 /// Which way a metric may move without failing.
@@ -63,6 +66,20 @@ pub struct OrderingCheck {
     pub order: Vec<String>,
 }
 
+/// `better` beats `than` on `metric`, task by task: the 95 % bootstrap interval of the mean
+/// paired difference (better − than, over the simulations both ran ok) lies entirely on the
+/// better side of zero (below for lower-is-better metrics, above for higher-is-better).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairedCheck {
+    /// Column of runs.csv.
+    pub metric: String,
+    /// The approach claimed better.
+    pub better: String,
+    /// The approach it is compared with.
+    pub than: String,
+}
+
 /// Rules every run must meet.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,6 +112,9 @@ pub struct Baseline {
     /// Cross-approach orderings.
     #[serde(default)]
     pub ordering: Vec<OrderingCheck>,
+    /// Paired comparisons.
+    #[serde(default)]
+    pub paired: Vec<PairedCheck>,
     /// Per-approach metrics.
     #[serde(default)]
     pub metric: Vec<MetricCheck>,
@@ -119,14 +139,15 @@ pub struct Verdict {
 pub fn read_baseline(path: &Path) -> Result<Baseline> {
     let text = std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))?;
     let b: Baseline = parse_toml(path, &text)?;
-    for (i, m) in b.metric.iter().enumerate() {
-        if !METRIC_COLUMNS.contains(&m.metric.as_str()) {
-            return Err(Error::invalid(
-                path,
-                format!("metric[{i}].metric"),
-                format!("{:?} is not a runs.csv column; allowed: {}", m.metric, METRIC_COLUMNS.join(", ")),
-            ));
+    let column = |key: String, metric: &str| -> Result<()> {
+        if METRIC_COLUMNS.contains(&metric) {
+            return Ok(());
         }
+        let allowed = METRIC_COLUMNS.join(", ");
+        Err(Error::invalid(path, key, format!("{metric:?} is not a runs.csv column; allowed: {allowed}")))
+    };
+    for (i, m) in b.metric.iter().enumerate() {
+        column(format!("metric[{i}].metric"), &m.metric)?;
         for (key, v) in [("mean", m.mean), ("abs_tol", m.abs_tol), ("rel_tol", m.rel_tol)] {
             if !v.is_finite() || (key != "mean" && v < 0.0) {
                 return Err(Error::invalid(
@@ -135,6 +156,16 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
                     format!("is {v}, allowed: a finite number (>= 0 for tolerances)"),
                 ));
             }
+        }
+    }
+    for (i, c) in b.paired.iter().enumerate() {
+        column(format!("paired[{i}].metric"), &c.metric)?;
+        if c.better == c.than {
+            return Err(Error::invalid(
+                path,
+                format!("paired[{i}].than"),
+                format!("is {:?}, the same as `better`; allowed: another approach", c.than),
+            ));
         }
     }
     Ok(b)
@@ -183,6 +214,33 @@ pub fn check_rows(rows: &[RunRow], baseline: &Baseline) -> Vec<Verdict> {
             check: format!("{} mean: {}", o.metric, o.order.join(" <= ")),
             baseline: "non-decreasing".into(),
             measured: means.iter().map(|m| m.map_or("-".into(), |v| format!("{v:.4}"))).collect::<Vec<_>>().join(" / "),
+            tolerance: "-".into(),
+            pass,
+        });
+    }
+    let pairs = if baseline.paired.is_empty() { Vec::new() } else { pair_rows(rows, &order) };
+    for c in &baseline.paired {
+        let lower = better_of(&c.metric) == Better::Lower;
+        // pair_rows gives every pair once, earlier approach first: flip the sign if needed.
+        let found = pairs.iter().find_map(|p| {
+            if p.metric != c.metric {
+                None
+            } else if p.first == c.better && p.second == c.than {
+                Some(p.stats.ci)
+            } else if p.first == c.than && p.second == c.better {
+                Some(p.stats.ci.map(|(lo, hi)| (-hi, -lo)))
+            } else {
+                None
+            }
+        });
+        let ci = found.flatten();
+        let pass = ci.is_some_and(|(lo, hi)| if lower { hi < 0.0 } else { lo > 0.0 });
+        out.push(Verdict {
+            check: format!("{} paired: ({}) better than ({})", c.metric, c.better, c.than),
+            baseline: format!("95 % CI of ({}) − ({}) {} 0", c.better, c.than, if lower { "<" } else { ">" }),
+            measured: ci.map_or("missing (fewer than 5 pairs or no such approach)".into(), |(lo, hi)| {
+                format!("[{lo:.4}, {hi:.4}]")
+            }),
             tolerance: "-".into(),
             pass,
         });
@@ -298,7 +356,8 @@ pub fn refreshed_baseline(rows: &[RunRow], previous: Option<&Baseline>) -> Basel
     let ordering = previous
         .map(|p| p.ordering.clone())
         .unwrap_or_else(|| vec![OrderingCheck { metric: "t_time_s".into(), order: order.clone() }]);
-    Baseline { rules: previous.map(|p| p.rules.clone()).unwrap_or_default(), ordering, metric }
+    let paired = previous.map(|p| p.paired.clone()).unwrap_or_default();
+    Baseline { rules: previous.map(|p| p.rules.clone()).unwrap_or_default(), ordering, paired, metric }
 }
 
 /// `safezones check`: returns whether every check passed.

@@ -1,5 +1,5 @@
-//! `safezones check` against the committed CI baseline: pass, regressions (exit 1), a malformed
-//! baseline (exit 2), and --write-baseline.
+//! `safezones check` against the committed CI baseline: pass, regressions (exit 1) of a mean,
+//! an ordering and a paired rule, a malformed baseline (exit 2), and --write-baseline.
 mod common;
 use common::{bin, temp_dir};
 
@@ -53,6 +53,38 @@ fn check_passes_on_the_baseline_and_fails_on_regressions() {
     assert_eq!(code, 1, "{out}");
     assert!(out.lines().any(|l| l.contains("t_time_s mean: 3 <= 2 <= 1") && l.contains("FAIL")), "{out}");
 
+    // The committed baseline claims (1) beats (2) and (2) beats (3), task by task; the reverse
+    // claims fail, each with its interval, and the paired rules are also kept on rewrite.
+    let claims: Vec<(String, String, String)> = toml::from_str::<toml::Value>(&text).unwrap()["paired"]
+        .as_array()
+        .expect("the CI baseline has paired rules")
+        .iter()
+        .map(|c| {
+            let s = |k: &str| c[k].as_str().unwrap().to_string();
+            (s("metric"), s("better"), s("than"))
+        })
+        .collect();
+    assert!(claims.iter().any(|c| c.1 == "1" && c.2 == "2") && claims.iter().any(|c| c.1 == "2" && c.2 == "3"));
+    assert!(out.lines().filter(|l| l.contains("paired:") && l.contains("pass")).count() == claims.len(), "{out}");
+    let swapped = dir.join("swapped.toml");
+    let mut b: toml::Value = toml::from_str(&text).unwrap();
+    for c in b["paired"].as_array_mut().unwrap() {
+        let (better, than) = (c["better"].clone(), c["than"].clone());
+        c["better"] = than;
+        c["than"] = better;
+    }
+    std::fs::write(&swapped, toml::to_string(&b).unwrap()).unwrap();
+    let (code, out, _) = check(&results, &swapped, &[]);
+    assert_eq!(code, 1, "{out}");
+    let failed: Vec<&str> = out.lines().filter(|l| l.contains("FAIL")).collect();
+    assert_eq!(failed.len(), claims.len(), "only the reversed claims fail:\n{out}");
+    assert!(failed.iter().all(|l| l.contains("paired:") && l.contains('[')), "{out}");
+    let same = dir.join("same.toml");
+    std::fs::write(&same, text.replacen("than = \"2\"", "than = \"1\"", 1)).unwrap();
+    let (code, _, err) = check(&results, &same, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("same.toml") && err.contains("paired[") && err.contains("another approach"), "{err}");
+
     // Malformed baselines are input errors.
     let broken = dir.join("broken.toml");
     std::fs::write(&broken, text.replacen("direction = ", "directionn = ", 1)).unwrap();
@@ -79,6 +111,7 @@ fn check_passes_on_the_baseline_and_fails_on_regressions() {
         assert_eq!(n["mean"], o["mean"], "values refreshed from the results");
     }
     assert_eq!(new[0]["rel_tol"].as_float(), Some(0.07), "edited tolerance kept");
+    assert_eq!(rewritten["paired"], original["paired"], "paired rules kept");
     let new_base = dir.join("new.toml");
     let (code, _, _) = check(&results, &new_base, &["--write-baseline"]);
     assert_eq!(code, 0);

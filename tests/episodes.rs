@@ -172,7 +172,11 @@ fn assert_stops_are_clean(trace: &Trace, label: &str) {
             assert!(trace.dq[i1].norm() < 0.1, "{label}: at rest after the stop: |dq| = {}", trace.dq[i1].norm());
             let i2 = i1 + (0.04 / trace.dt).round() as usize;
             if i2 < trace.t.len() && trace.mode[i1..=i2].iter().all(|m| *m == Mode::Stopped) {
-                assert!(trace.dq[i2].norm() < 0.01, "{label}: settled 40 ms after the stop: |dq| = {}", trace.dq[i2].norm());
+                assert!(
+                    trace.dq[i2].norm() < 0.01,
+                    "{label}: settled 40 ms after the stop: |dq| = {}",
+                    trace.dq[i2].norm()
+                );
             }
         }
         for i in i0..i1 {

@@ -11,10 +11,12 @@ use crate::error::{parse_toml, Error, Result};
 use crate::io::write_atomic;
 use crate::report::boxplot::{draw_fig10, draw_fig11};
 use crate::report::csv::{read_runs, RunRow};
-use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
 use crate::report::objective;
+use crate::report::paired::{pair_rows, paired_markdown, pairs_csv, PAIRED_SUMMARY};
+use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
 use crate::report::sweep_plot::{
-    draw_objective, draw_sweep_heatmaps, draw_sweep_lines, Heatmap, ObjectiveLine, ObjectivePanel, XAxis,
+    draw_objective, draw_paired, draw_sweep_heatmaps, draw_sweep_lines, Heatmap, ObjectiveLine, ObjectivePanel,
+    PairedPanel, XAxis,
 };
 use crate::report::table::{summarize_runs, summary_text, table2_markdown};
 
@@ -50,18 +52,43 @@ pub fn write_summary(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
     let order = approach_order(&rows);
     let summary = summarize_runs(&rows, &order);
     write_atomic(&dir.join("summary.csv"), summary_text(&summary).as_bytes())?;
-    write_atomic(&dir.join("table2.md"), table2_markdown(&summary, &order, title).as_bytes())?;
+    let pairs = pair_rows(&rows, &order);
+    let table = table2_markdown(&summary, &order, title) + &paired_markdown(&pairs);
+    write_atomic(&dir.join("table2.md"), table.as_bytes())?;
     Ok(rows)
 }
 
-/// Writes summary, table and plots of the folder `dir` from its `runs.csv`.
+/// Writes summary, table and plots of the folder `dir` from its `runs.csv`, and with two or
+/// more approaches their paired comparison (`paired.csv`, `paired.png`).
 pub fn write_reports(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
     let rows = write_summary(dir, title)?;
     let order = approach_order(&rows);
     draw_fig10(&rows, &order, &dir.join("fig10.png"))?;
     draw_fig11(&rows, &order, &manifest_tau_max(dir)?, &dir.join("fig11.png"))?;
+    if order.len() > 1 {
+        let pairs = pair_rows(&rows, &order);
+        write_atomic(&dir.join(PAIRED_CSV), pairs_csv(&pairs).as_bytes())?;
+        let panels: Vec<PairedPanel> = PAIRED_SUMMARY
+            .iter()
+            .map(|(metric, label, _)| PairedPanel {
+                title: label.to_string(),
+                pairs: pairs
+                    .iter()
+                    .filter(|p| p.metric == *metric)
+                    .map(|p| (format!("({}) − ({})", p.first, p.second), p.stats.mean_diff, p.stats.ci))
+                    .collect(),
+            })
+            .collect();
+        let caption = format!("Paired differences over the same tasks, mean and 95 % bootstrap interval ({title})");
+        draw_paired(&dir.join(PAIRED_PNG), &caption, &panels)?;
+    }
     Ok(rows)
 }
+
+/// The approaches' paired comparison (folders with two or more approaches).
+pub const PAIRED_CSV: &str = "paired.csv";
+/// Its figure.
+pub const PAIRED_PNG: &str = "paired.png";
 
 /// Folder of the sweep points, inside a sweep's results folder.
 pub const POINTS: &str = "points";
@@ -123,7 +150,7 @@ fn read_objective(dir: &Path) -> Result<Option<ObjectiveSpec>> {
     match spec {
         None => Ok(None),
         Some(o) => o.clone().try_into().map(Some).map_err(|e: toml::de::Error| {
-            Error::invalid(path, "experiment.sweep.objective", format!("{}", e.to_string().trim_end()))
+            Error::invalid(path, "experiment.sweep.objective", e.to_string().trim_end().to_string())
         }),
     }
 }

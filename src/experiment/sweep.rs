@@ -146,10 +146,17 @@ struct SweepManifest<'a> {
 
 /// Checks a `[sweep.objective]`: its approach is one of the experiment's, its metrics are
 /// columns of `runs.csv`, targets finite, scales finite and > 0, `x` one of the axes' keys.
-fn check_objective(o: &ObjectiveSpec, base: &ExperimentFile, axes: &[Axis]) -> std::result::Result<(), (String, String)> {
+fn check_objective(
+    o: &ObjectiveSpec,
+    base: &ExperimentFile,
+    axes: &[Axis],
+) -> std::result::Result<(), (String, String)> {
     let names: Vec<&str> = base.approach.iter().map(|a| a.name.as_str()).collect();
     if !names.contains(&o.approach.as_str()) {
-        return Err(("approach".into(), format!("is `{}`; allowed: an approach of the experiment ({})", o.approach, names.join(", "))));
+        return Err((
+            "approach".into(),
+            format!("is `{}`; allowed: an approach of the experiment ({})", o.approach, names.join(", ")),
+        ));
     }
     let keys: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
     if !keys.contains(&o.x.as_str()) {
@@ -164,7 +171,10 @@ fn check_objective(o: &ObjectiveSpec, base: &ExperimentFile, axes: &[Axis]) -> s
         let i = if table == "mean" { i } else { i - o.mean.len() };
         let at = |k: &str| format!("{table}[{i}].{k}");
         if !METRIC_COLUMNS.contains(&metric.as_str()) {
-            return Err((at("metric"), format!("is `{metric}`; allowed: a column of runs.csv ({})", METRIC_COLUMNS.join(", "))));
+            return Err((
+                at("metric"),
+                format!("is `{metric}`; allowed: a column of runs.csv ({})", METRIC_COLUMNS.join(", ")),
+            ));
         }
         let what = if table == "mean" { "target" } else { "value" };
         if !target.is_finite() {

@@ -74,7 +74,8 @@ impl HumanModel {
         let vertical = |c: (f64, f64, f64)| {
             Capsule::new(Segment::new(place(Vec3::new(0.0, 0.0, c.0)), place(Vec3::new(0.0, 0.0, c.1))), c.2)
         };
-        let pose = |arm: usize| self.fixed_arms[arm].unwrap_or_else(|| arm_points(self, &self.arms[arm], side_sign(arm), t));
+        let pose =
+            |arm: usize| self.fixed_arms[arm].unwrap_or_else(|| arm_points(self, &self.arms[arm], side_sign(arm), t));
         let ((ls, le, lh), (rs, re, rh)) = (pose(0), pose(1));
         let (ru, rf) = (self.upper_arm.1, self.forearm_hand.1);
         HumanState {

@@ -5,6 +5,7 @@ pub mod boxplot;
 pub mod csv;
 pub mod human_plot;
 pub mod objective;
+pub mod paired;
 pub mod plot;
 pub mod sweep;
 pub mod sweep_plot;

@@ -55,19 +55,12 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 .collect();
             let complete = !runs.is_empty() && ok.len() == runs.len() && means.iter().all(Option::is_some);
             let j = complete.then(|| {
-                let m: f64 = spec.mean.iter().zip(&means).map(|(t, m)| ((m.unwrap() - t.target) / t.scale).powi(2)).sum();
+                let m: f64 =
+                    spec.mean.iter().zip(&means).map(|(t, m)| ((m.unwrap() - t.target) / t.scale).powi(2)).sum();
                 let s: f64 = spec.share_not.iter().zip(&shares).map(|(t, s)| (s / t.scale).powi(2)).sum();
                 m + s
             });
-            ObjectiveRow {
-                point: p.index,
-                values: p.values.to_vec(),
-                runs: runs.len(),
-                ok: ok.len(),
-                means,
-                shares,
-                j,
-            }
+            ObjectiveRow { point: p.index, values: p.values.to_vec(), runs: runs.len(), ok: ok.len(), means, shares, j }
         })
         .collect()
 }

@@ -319,11 +319,8 @@ pub fn draw_objective(
         }
     }
     let colour = |label: &str| PALETTE[labels.iter().position(|l| *l == label).unwrap_or(0) % PALETTE.len()];
-    let legend: Vec<String> = labels
-        .iter()
-        .enumerate()
-        .map(|(i, l)| format!("{l} {}", COLOUR_NAMES[i % COLOUR_NAMES.len()]))
-        .collect();
+    let legend: Vec<String> =
+        labels.iter().enumerate().map(|(i, l)| format!("{l} {}", COLOUR_NAMES[i % COLOUR_NAMES.len()])).collect();
     let n_cols = columns.len().max(1);
     write_png(path, (620 * n_cols as u32, 40 + 330 * panels.len().max(1) as u32), |root| {
         let (top, body) = root.split_vertically(40);
@@ -348,7 +345,8 @@ pub fn draw_objective(
                 let pad = if hi > lo { 0.06 * (hi - lo) } else { 0.5 };
                 let (x0, x1) = if x0.is_finite() { (x0, x1.max(x0 + 1e-9)) } else { (0.0, 1.0) };
                 let xpad = 0.03 * (x1 - x0);
-                let caption = if columns.len() > 1 { format!("{}, {column}", panel.title) } else { panel.title.clone() };
+                let caption =
+                    if columns.len() > 1 { format!("{}, {column}", panel.title) } else { panel.title.clone() };
                 let mut chart = ChartBuilder::on(&areas[r * n_cols + c])
                     .caption(caption, (FONT, 17))
                     .margin(8)
@@ -381,6 +379,84 @@ pub fn draw_objective(
                     let col = colour(label);
                     chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2))).map_err(err)?;
                     chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, col.filled()))).map_err(err)?;
+                }
+            }
+        }
+        Ok(())
+    })
+}
+
+/// One panel of the paired figure: a title and, per pair (its label), the mean difference
+/// and its interval (None: no value).
+pub struct PairedPanel {
+    /// Title (the metric and its unit).
+    pub title: String,
+    /// One entry per pair.
+    pub pairs: Vec<PairedPoint>,
+}
+
+/// A pair's label, its mean difference and the interval (None: no value).
+pub type PairedPoint = (String, Option<f64>, Option<(f64, f64)>);
+
+/// The paired figure: one panel per metric, the pairs along x, each a point at its mean
+/// difference with its interval as an error bar, and the zero line.
+pub fn draw_paired(path: &Path, title: &str, panels: &[PairedPanel]) -> Result<()> {
+    write_png(path, (420 * panels.len().max(1) as u32, 520), |root| {
+        let (top, body) = root.split_vertically(36);
+        top.draw(&Text::new(title.to_string(), (12, 8), (FONT, 18))).map_err(err)?;
+        for (area, panel) in body.split_evenly((1, panels.len().max(1))).iter().zip(panels) {
+            let ys =
+                panel.pairs.iter().flat_map(|(_, m, ci)| m.iter().copied().chain(ci.iter().flat_map(|c| [c.0, c.1])));
+            let (lo, hi) = ys.chain([0.0]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            let pad = if hi > lo { 0.08 * (hi - lo) } else { 0.5 };
+            let labels: Vec<String> = panel.pairs.iter().map(|p| p.0.clone()).collect();
+            let n = labels.len();
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, (FONT, 17))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(60)
+                .build_cartesian_2d(-0.5..(n as f64 - 0.5), (lo - pad)..(hi + pad))
+                .map_err(err)?;
+            let formatter = |v: &f64| {
+                let i = v.round();
+                if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
+                    labels[i as usize].clone()
+                } else {
+                    String::new()
+                }
+            };
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .x_labels(2 * n + 1)
+                .x_label_formatter(&formatter)
+                .y_desc("first − second")
+                .label_style((FONT, 14))
+                .axis_desc_style((FONT, 15))
+                .draw()
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new([(-0.5, 0.0), (n as f64 - 0.5, 0.0)], BLACK.stroke_width(1)))
+                .map_err(err)?;
+            for (i, (_, mean, ci)) in panel.pairs.iter().enumerate() {
+                let c = PALETTE[i % PALETTE.len()];
+                let x = i as f64;
+                if let Some((a, b)) = ci {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(vec![(x, *a), (x, *b)], c.stroke_width(3))))
+                        .map_err(err)?;
+                    for y in [a, b] {
+                        chart
+                            .draw_series(std::iter::once(PathElement::new(
+                                vec![(x - 0.12, *y), (x + 0.12, *y)],
+                                c.stroke_width(2),
+                            )))
+                            .map_err(err)?;
+                    }
+                }
+                if let Some(m) = mean {
+                    chart.draw_series(std::iter::once(Circle::new((x, *m), 6, c.filled()))).map_err(err)?;
                 }
             }
         }
