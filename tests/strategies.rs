@@ -5,7 +5,7 @@
 mod common;
 
 use safezones::human::HumanModel;
-use safezones::robot::{RneaData, RobotModel};
+use safezones::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
 use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, stop_trajectory};
 use safezones::safety::strategies::iso_static::IsoStatic;
 use safezones::safety::strategies::optimal::Optimal;
@@ -331,4 +331,64 @@ fn the_stop_distance_never_falls_below_a_fine_reference_and_stays_within_its_bou
     }
     assert!(stops >= 1000, "{stops} stops");
     assert!(worst > 0.02, "the undirected bound is not vacuous: worst excess {worst}");
+}
+
+#[test]
+fn iso_dynamic_radius_is_the_iso_formula_with_the_robots_speed_now() {
+    let robot = RobotModel::panda();
+    let params = SupervisorParams::default();
+    let s = (find_strategy("iso-dynamic").unwrap().build)(&toml::Table::new()).unwrap();
+    // At rest: r_v,k + v_h (t_r + t_s,wc) = r_v,k + 1.6 · 0.405 m.
+    let rest = JointState::at_rest(JointVec::from([0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]));
+    let d = with_ctx(&[rest; 3], 0.0, &params, |ctx| s.decide(ctx));
+    for (k, r) in d.radii_m.iter().enumerate() {
+        assert!((r - (robot.capsules[k].radius + 0.648)).abs() < 1e-12, "capsule {k}: {r}");
+    }
+    assert_eq!((d.stop_time_s, d.feasible), (0.4, None));
+    // Moving: v_r from central differences of the end caps' positions (a − r u, b + r u), an
+    // independent path from the analytic velocities the strategy uses.
+    let cap_points = |q: &JointVec| -> Vec<safezones::math::Vec3> {
+        let segs = capsule_segments(&robot, &forward_kinematics(&robot, q));
+        segs.iter()
+            .enumerate()
+            .flat_map(|(k, s)| {
+                let u = (s.b - s.a).normalize();
+                let r = robot.capsules[k].radius;
+                [s.a - u * r, s.b + u * r]
+            })
+            .collect()
+    };
+    for reaction in sample_states(4, 5) {
+        let (q, dq) = (reaction[0].q, reaction[0].dq);
+        let h = 1e-6;
+        let (after, before) = (cap_points(&(q + dq * h)), cap_points(&(q - dq * h)));
+        let v_r = after.iter().zip(&before).map(|(a, b)| (a - b).norm() / (2.0 * h)).fold(0.0, f64::max);
+        let expected = 1.6 * 0.405 + v_r * (0.005 + 0.2);
+        let d = with_ctx(&reaction, 0.0, &params, |ctx| s.decide(ctx));
+        for (k, r) in d.radii_m.iter().enumerate() {
+            let want = robot.capsules[k].radius + expected;
+            assert!((r - want).abs() < 1e-6, "capsule {k}: {r} vs {want} (v_r {v_r})");
+        }
+    }
+}
+
+#[test]
+fn iso_dynamic_zones_lie_between_approach_1_and_approach_3() {
+    let params = SupervisorParams::default();
+    let build = |n: &str| (find_strategy(n).unwrap().build)(&toml::Table::new()).unwrap();
+    let (optimal, dynamic, fixed) = (build("optimal"), build("iso-dynamic"), build("iso-static"));
+    let (mut between, mut total) = (0, 0);
+    for (i, reaction) in sample_states(20, 10).iter().enumerate() {
+        let t_h = 0.05 * i as f64;
+        let d: Vec<_> = [&optimal, &dynamic, &fixed]
+            .iter()
+            .map(|s| with_ctx(reaction, t_h, &params, |ctx| s.decide(ctx)))
+            .collect();
+        for k in 0..4 {
+            total += 1;
+            between += (d[0].radii_m[k] <= d[1].radii_m[k] && d[1].radii_m[k] <= d[2].radii_m[k]) as usize;
+        }
+    }
+    assert!(between * 100 >= 95 * total, "between (1) and (3) in {between} of {total} capsule-ticks");
+    println!("iso-dynamic between (1) and (3) in {between} of {total} capsule-ticks");
 }

@@ -15,6 +15,7 @@ use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
 
 pub mod fault_nan;
 pub mod fixed_time;
+pub mod iso_dynamic;
 pub mod iso_static;
 pub mod optimal;
 pub mod tentative;
@@ -102,7 +103,7 @@ pub struct StrategyEntry {
 
 /// All built-in strategies. Add yours here.
 pub const REGISTRY: &[StrategyEntry] =
-    &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY, fixed_time::ENTRY, fault_nan::ENTRY];
+    &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY, iso_dynamic::ENTRY, fixed_time::ENTRY, fault_nan::ENTRY];
 
 /// Looks up a strategy by name.
 pub fn find_strategy(name: &str) -> Option<&'static StrategyEntry> {
