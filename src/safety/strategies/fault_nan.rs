@@ -3,7 +3,7 @@
 //! danger-sized zones, so the stop engaged at the second tick drives the state non-finite. A
 //! run using it must end `diverged` while the rest of the batch finishes.
 
-use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
+use super::{no_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
 use crate::robot::N_ROBOT_CAPSULES;
 
 /// Registry entry.
@@ -14,12 +14,8 @@ pub const ENTRY: StrategyEntry = StrategyEntry {
     build,
 };
 
-#[derive(Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Params {}
-
 fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
-    let _: Params = parse_params(table)?;
+    no_params(table)?;
     Ok(Box::new(FaultNan))
 }
 

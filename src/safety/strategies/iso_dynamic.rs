@@ -8,7 +8,7 @@
 //! brakes along a straight line at constant deceleration, which the engaged quintic stop
 //! (back to where it began) does not: the zones are not an upper bound of the stop's sweep.
 
-use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
+use super::{no_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
 use crate::robot::N_ROBOT_CAPSULES;
 use crate::safety::zones::end_caps;
 
@@ -20,12 +20,8 @@ pub const ENTRY: StrategyEntry = StrategyEntry {
     build,
 };
 
-#[derive(Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Params {}
-
 fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
-    let _: Params = parse_params(table)?;
+    no_params(table)?;
     Ok(Box::new(IsoDynamic))
 }
 

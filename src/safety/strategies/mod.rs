@@ -115,6 +115,14 @@ pub fn strategy_names() -> String {
     REGISTRY.iter().map(|e| e.name).collect::<Vec<_>>().join(", ")
 }
 
+/// For a strategy without parameters: rejects every key of its table.
+pub fn no_params(table: &toml::Table) -> Result<(), String> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Nothing {}
+    parse_params::<Nothing>(table).map(|_| ())
+}
+
 /// Parses a strategy's parameter table into its serde struct (strict: unknown keys rejected).
 pub fn parse_params<T: DeserializeOwned>(table: &toml::Table) -> Result<T, String> {
     T::deserialize(toml::Value::Table(table.clone())).map_err(|e| e.to_string().trim_end().to_string())
