@@ -373,22 +373,46 @@ fn iso_dynamic_radius_is_the_iso_formula_with_the_robots_speed_now() {
 }
 
 #[test]
-fn iso_dynamic_zones_lie_between_approach_1_and_approach_3() {
+fn iso_dynamic_zones_lie_between_approach_1_and_approach_3_along_a_traced_run() {
+    use safezones::safety::Mode;
+    use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec};
+    let (robot, human) = (RobotModel::panda(), HumanModel::operator_p95());
     let params = SupervisorParams::default();
     let build = |n: &str| (find_strategy(n).unwrap().build)(&toml::Table::new()).unwrap();
     let (optimal, dynamic, fixed) = (build("optimal"), build("iso-dynamic"), build("iso-static"));
     let (mut between, mut total) = (0, 0);
-    for (i, reaction) in sample_states(20, 10).iter().enumerate() {
-        let t_h = 0.05 * i as f64;
-        let d: Vec<_> = [&optimal, &dynamic, &fixed]
-            .iter()
-            .map(|s| with_ctx(reaction, t_h, &params, |ctx| s.decide(ctx)))
-            .collect();
-        for k in 0..4 {
-            total += 1;
-            between += (d[0].radii_m[k] <= d[1].radii_m[k] && d[1].radii_m[k] <= d[2].radii_m[k]) as usize;
+    for seed in [7100, 7101, 7102] {
+        let task = random_task(&robot, &TaskSpec::default(), seed).unwrap();
+        let setup = EpisodeSetup {
+            robot: &robot,
+            human: &human,
+            plant: PlantSpec::default(),
+            controller: ControllerSpec::default(),
+            supervisor: params,
+            timeout_s: 60.0,
+        };
+        let trace = run_episode(&setup, &task, dynamic.as_ref());
+        // Until the first stop the robot follows the nominal task from its release at t = 0, so
+        // every tick's decision context is the nominal reaction states and the human then.
+        assert!(!trace.ticks[0].danger, "seed {seed}: released at the first tick");
+        let nominal = task.nominal();
+        let first_stop = trace.stops.first().map_or(f64::INFINITY, |s| s.engaged_s);
+        for tick in trace.ticks.iter().filter(|k| k.mode == Mode::Tracking && k.t + params.reaction_time_s < first_stop)
+        {
+            let t = tick.t;
+            let reaction = [nominal.eval(t), nominal.eval(t + 0.0025), nominal.eval(t + 0.005)];
+            let d: Vec<_> = [&optimal, &dynamic, &fixed]
+                .iter()
+                .map(|s| with_ctx(&reaction, t, &params, |ctx| s.decide(ctx)))
+                .collect();
+            assert_eq!(Some(d[1]), tick.decision, "seed {seed}, t = {t}: the context is the run's");
+            for k in 0..4 {
+                total += 1;
+                between += (d[0].radii_m[k] <= d[1].radii_m[k] && d[1].radii_m[k] <= d[2].radii_m[k]) as usize;
+            }
         }
     }
+    assert!(total >= 1000, "only {total} capsule-ticks before the first stops");
     assert!(between * 100 >= 95 * total, "between (1) and (3) in {between} of {total} capsule-ticks");
-    println!("iso-dynamic between (1) and (3) in {between} of {total} capsule-ticks");
+    println!("iso-dynamic between (1) and (3) in {between} of {total} capsule-ticks of traced runs");
 }
