@@ -318,10 +318,12 @@ pub fn verdict_table(verdicts: &[Verdict]) -> String {
 }
 
 /// Default direction of a metric when a baseline is first written.
+/// A fresh baseline's direction: the metric's own ([`better_of`], also used by the paired
+/// comparisons).
 fn default_direction(metric: &str) -> Direction {
-    match metric {
-        "c_act_ws_pct" | "min_sep_moving_m" => Direction::HigherIsBetter,
-        _ => Direction::LowerIsBetter,
+    match better_of(metric) {
+        Better::Higher => Direction::HigherIsBetter,
+        Better::Lower => Direction::LowerIsBetter,
     }
 }
 

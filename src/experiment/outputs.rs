@@ -12,7 +12,7 @@ use crate::io::write_atomic;
 use crate::report::boxplot::{draw_fig10, draw_fig11};
 use crate::report::csv::{read_runs, RunRow};
 use crate::report::objective;
-use crate::report::paired::{pair_rows, paired_markdown, pairs_csv, PAIRED_SUMMARY};
+use crate::report::paired::{pair_rows, paired_markdown, pairs_csv, PairRow, PAIRED_SUMMARY};
 use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
 use crate::report::sweep_plot::{
     draw_objective, draw_paired, draw_sweep_heatmaps, draw_sweep_lines, Heatmap, ObjectiveLine, ObjectivePanel,
@@ -48,6 +48,11 @@ fn manifest_tau_max(dir: &Path) -> Result<[f64; 7]> {
 
 /// Writes `summary.csv` and `table2.md` of the folder `dir` from its `runs.csv`.
 pub fn write_summary(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
+    Ok(write_summary_and_pairs(dir, title)?.0)
+}
+
+/// [`write_summary`], also returning the approaches' paired comparison it summarised.
+fn write_summary_and_pairs(dir: &Path, title: &str) -> Result<(Vec<RunRow>, Vec<PairRow>)> {
     let rows = read_runs(&dir.join(RUNS), false)?;
     let order = approach_order(&rows);
     let summary = summarize_runs(&rows, &order);
@@ -55,18 +60,17 @@ pub fn write_summary(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
     let pairs = pair_rows(&rows, &order);
     let table = table2_markdown(&summary, &order, title) + &paired_markdown(&pairs);
     write_atomic(&dir.join("table2.md"), table.as_bytes())?;
-    Ok(rows)
+    Ok((rows, pairs))
 }
 
 /// Writes summary, table and plots of the folder `dir` from its `runs.csv`, and with two or
 /// more approaches their paired comparison (`paired.csv`, `paired.png`).
 pub fn write_reports(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
-    let rows = write_summary(dir, title)?;
+    let (rows, pairs) = write_summary_and_pairs(dir, title)?;
     let order = approach_order(&rows);
     draw_fig10(&rows, &order, &dir.join("fig10.png"))?;
     draw_fig11(&rows, &order, &manifest_tau_max(dir)?, &dir.join("fig11.png"))?;
     if order.len() > 1 {
-        let pairs = pair_rows(&rows, &order);
         write_atomic(&dir.join(PAIRED_CSV), pairs_csv(&pairs).as_bytes())?;
         let panels: Vec<PairedPanel> = PAIRED_SUMMARY
             .iter()

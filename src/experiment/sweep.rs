@@ -165,24 +165,25 @@ fn check_objective(
     if o.mean.is_empty() && o.share_not.is_empty() {
         return Err(("mean".into(), "and share_not are both empty; allowed: at least one term".into()));
     }
-    let terms = o.mean.iter().map(|t| (&t.metric, t.target, t.scale)).map(|t| ("mean", t));
-    let shares = o.share_not.iter().map(|t| (&t.metric, t.value, t.scale)).map(|t| ("share_not", t));
-    for (i, (table, (metric, target, scale))) in terms.chain(shares).enumerate() {
-        let i = if table == "mean" { i } else { i - o.mean.len() };
-        let at = |k: &str| format!("{table}[{i}].{k}");
-        if !METRIC_COLUMNS.contains(&metric.as_str()) {
-            return Err((
-                at("metric"),
-                format!("is `{metric}`; allowed: a column of runs.csv ({})", METRIC_COLUMNS.join(", ")),
-            ));
+    // One term at `at` (e.g. mean[0]): its metric, its target (or value) under key `what`, its scale.
+    let term = |at: String, metric: &str, (what, target): (&str, f64), scale: f64| {
+        if !METRIC_COLUMNS.contains(&metric) {
+            let allowed = METRIC_COLUMNS.join(", ");
+            return Err((format!("{at}.metric"), format!("is `{metric}`; allowed: a column of runs.csv ({allowed})")));
         }
-        let what = if table == "mean" { "target" } else { "value" };
         if !target.is_finite() {
-            return Err((at(what), format!("is {target}; allowed: a finite number")));
+            return Err((format!("{at}.{what}"), format!("is {target}; allowed: a finite number")));
         }
         if !(scale.is_finite() && scale > 0.0) {
-            return Err((at("scale"), format!("is {scale}; allowed: a finite number > 0")));
+            return Err((format!("{at}.scale"), format!("is {scale}; allowed: a finite number > 0")));
         }
+        Ok(())
+    };
+    for (i, t) in o.mean.iter().enumerate() {
+        term(format!("mean[{i}]"), &t.metric, ("target", t.target), t.scale)?;
+    }
+    for (i, t) in o.share_not.iter().enumerate() {
+        term(format!("share_not[{i}]"), &t.metric, ("value", t.value), t.scale)?;
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 use super::csv::{RunRow, METRIC_COLUMNS};
 use super::sweep::{csv_cell, PointRows};
 use crate::experiment::spec::ObjectiveSpec;
+use crate::metrics::stats::summarize;
 
 /// The objective at one point.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +38,7 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 .iter()
                 .map(|t| {
                     let v: Vec<f64> = ok.iter().filter_map(|r| r.values[column(&t.metric)]).collect();
-                    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+                    summarize(&v).map(|s| s.mean)
                 })
                 .collect();
             let shares: Vec<f64> = spec
