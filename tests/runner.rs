@@ -59,25 +59,35 @@ contact_at_rest_s,idle_per_stop_s,re_stops";
     assert!(err.contains("missing") && err.contains("sim"), "{err}");
 }
 
-/// Starts a batch into `out` and waits until at least two rows are appended.
+/// Starts a batch into `out`, waits until at least two rows are appended and returns it still
+/// running. On a loaded machine this thread can be scheduled so late that the batch has finished
+/// by then; that attempt proves nothing, so the folder is cleared and the batch started again
+/// (three attempts, then the test fails).
 fn start_and_wait_for_rows(out: &Path) -> std::process::Child {
-    let child = bin()
-        .args(["run", SMOKE, "--simulations", "3", "--threads", "1", "--out"])
-        .arg(out)
-        .stderr(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let partial = out.join("runs.partial.csv");
-    let start = Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(&partial).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0);
-        if rows >= 2 {
+    for _ in 0..3 {
+        let _ = std::fs::remove_dir_all(out);
+        let mut child = bin()
+            .args(["run", SMOKE, "--simulations", "3", "--threads", "1", "--out"])
+            .arg(out)
+            .stderr(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap();
+        let partial = out.join("runs.partial.csv");
+        let start = Instant::now();
+        loop {
+            let rows = std::fs::read_to_string(&partial).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0);
+            if rows >= 2 {
+                break;
+            }
+            assert!(start.elapsed() < Duration::from_secs(120), "no rows appeared");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if child.try_wait().unwrap().is_none() {
             return child;
         }
-        assert!(start.elapsed() < Duration::from_secs(120), "no rows appeared");
-        std::thread::sleep(Duration::from_millis(20));
     }
+    panic!("the batch finished before it could be interrupted, three times");
 }
 
 #[test]
@@ -195,4 +205,17 @@ fn the_main_command_works_twice_and_says_whether_it_reproduced_the_committed_res
     let third = run_here(&[]);
     assert!(third.contains("differs from results/smoke: runs.csv not byte-identical"), "{third}");
     assert!(!dir.join("runs/smoke.previous/runs.partial.csv").exists());
+}
+
+/// The committed Table 2 is the reference of approaches 1–3: its first three simulations, rerun
+/// from the experiment file, give its rows byte for byte (so a change to the strategies'
+/// interface, the supervisor or the plant that moves any result fails here, not in review).
+#[test]
+fn the_first_simulations_of_the_committed_table2_are_reproduced_byte_for_byte() {
+    let dir = temp_dir("table2-head");
+    run(&["experiments/table2.toml", "--simulations", "3"], &dir);
+    let fresh = read(&dir.join("runs.csv"));
+    let committed = read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/results/table2/runs.csv")));
+    let head: Vec<&str> = committed.lines().take(1 + 3 * 3).collect();
+    assert_eq!(fresh.lines().collect::<Vec<_>>(), head);
 }

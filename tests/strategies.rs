@@ -6,7 +6,7 @@ mod common;
 
 use safezones::human::HumanModel;
 use safezones::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
-use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, stop_trajectory};
+use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, stop_trajectory, StopFamily};
 use safezones::safety::strategies::iso_static::IsoStatic;
 use safezones::safety::strategies::optimal::Optimal;
 use safezones::safety::strategies::tentative::Tentative;
@@ -48,8 +48,15 @@ fn with_ctx<R>(
 fn dense_scan(start: &JointState, params: &SupervisorParams) -> Option<f64> {
     let robot = RobotModel::panda();
     let mut rnea = RneaData::default();
-    let feasible =
-        |t: f64| stop_is_feasible(&robot, &mut rnea, start, t, params.feasibility_samples, params.torque_margin);
+    let feasible = |t: f64| {
+        stop_is_feasible(
+            &robot,
+            &mut rnea,
+            &stop_trajectory(start, t),
+            params.feasibility_samples,
+            params.torque_margin,
+        )
+    };
     dense_scan_with(feasible, params.stop_time_min_s, params.stop_time_worst_case_s)
 }
 
@@ -107,7 +114,13 @@ fn tentative_returns_the_first_feasible_candidate() {
         let robot = RobotModel::panda();
         let mut rnea = RneaData::default();
         let brute = (1..=10).map(|j| 0.4 * j as f64 / 10.0).find(|&t| {
-            stop_is_feasible(&robot, &mut rnea, &reaction[2], t, params.feasibility_samples, params.torque_margin)
+            stop_is_feasible(
+                &robot,
+                &mut rnea,
+                &stop_trajectory(&reaction[2], t),
+                params.feasibility_samples,
+                params.torque_margin,
+            )
         });
         assert_eq!(chosen, brute);
     }
@@ -123,7 +136,7 @@ fn both_fall_back_to_the_worst_case_when_nothing_is_feasible() {
     for name in ["optimal", "tentative"] {
         let s = (find_strategy(name).unwrap().build)(&toml::Table::new()).unwrap();
         let d = with_ctx(&reaction, 0.0, &params, |ctx| s.decide(ctx));
-        assert_eq!(d.stop_time_s, 0.4, "{name}");
+        assert_eq!(d.stop_time_s(), 0.4, "{name}");
         assert_eq!(d.feasible, Some(false), "{name}");
     }
 }
@@ -174,7 +187,7 @@ fn zones_of_approach_1_are_never_larger_than_approach_2_and_both_below_approach_
             continue;
         }
         checked += 1;
-        assert!(d[0].stop_time_s <= d[1].stop_time_s + 1e-12);
+        assert!(d[0].stop_time_s() <= d[1].stop_time_s() + 1e-12);
         for k in 0..4 {
             assert!(d[0].radii_m[k] <= d[1].radii_m[k] + 1e-12, "state {i}, capsule {k}: {:?} vs {:?}", d[0], d[1]);
             assert!(d[1].radii_m[k] < d[2].radii_m[k], "state {i}, capsule {k}");
@@ -220,7 +233,7 @@ fn the_joint_limit_set_is_exactly_what_sampling_the_stop_finds() {
     let (t_lo, t_hi, n) = (params.stop_time_min_s, params.stop_time_worst_case_s, params.feasibility_samples);
     let mut capped = 0;
     for start in states_near_limits(600, 11) {
-        let set = joint_limit_intervals(&robot, &start, t_lo, t_hi, n);
+        let set = joint_limit_intervals(&robot, StopFamily::ReturnToStart, &start, t_lo, t_hi, n);
         assert!(set.windows(2).all(|w| w[0].1 < w[1].0), "ascending and disjoint: {set:?}");
         capped += set.last().is_some_and(|l| l.1 < t_hi) as usize;
         for j in 0..=3900 {
@@ -262,8 +275,11 @@ fn optimal_finds_every_feasible_interval_near_the_joint_limits() {
     let mut rng = common::Rng(5);
     for r in sample_states(40, 25) {
         let start = r[2];
-        let Some(t_tau) = dense_scan_with(|t| stop_is_feasible(&unlimited, &mut rnea, &start, t, n, margin), lo, hi)
-        else {
+        let Some(t_tau) = dense_scan_with(
+            |t| stop_is_feasible(&unlimited, &mut rnea, &stop_trajectory(&start, t), n, margin),
+            lo,
+            hi,
+        ) else {
             continue;
         };
         let i = (0..7).max_by(|&a, &b| start.dq[a].abs().total_cmp(&start.dq[b].abs())).unwrap();
@@ -281,20 +297,27 @@ fn optimal_finds_every_feasible_interval_near_the_joint_limits() {
     for start in &states {
         let reaction = [*start; 3];
         let got = with_ctx(&reaction, 0.0, &params, |ctx| optimal.minimise(ctx, hi));
-        let truth = dense_scan_with(|t| stop_is_feasible(&robot, &mut rnea, start, t, n, margin), lo, hi);
-        let set = joint_limit_intervals(&robot, start, lo, hi, n);
+        let truth =
+            dense_scan_with(|t| stop_is_feasible(&robot, &mut rnea, &stop_trajectory(start, t), n, margin), lo, hi);
+        let set = joint_limit_intervals(&robot, StopFamily::ReturnToStart, start, lo, hi, n);
         narrow += set.iter().any(|&(a, b)| b - a < (hi - lo) / 7.0 && b - a > 1e-3) as usize;
         match (got, truth) {
             (_, None) => {}
             (None, Some(b)) => panic!("optimal found nothing, the scan {b} at {start:?} (joint-limit set {set:?})"),
             (Some(a), Some(b)) => {
                 assert!(a <= b + 1.5e-4, "optimal {a} vs dense scan {b} at {start:?}");
-                assert!(stop_is_feasible(&robot, &mut rnea, start, a, n, margin), "optimal's {a} is not feasible");
+                assert!(
+                    stop_is_feasible(&robot, &mut rnea, &stop_trajectory(start, a), n, margin),
+                    "optimal's {a} is not feasible"
+                );
                 found += 1;
             }
         }
         if let Some(a) = got {
-            assert!(stop_is_feasible(&robot, &mut rnea, start, a, n, margin), "optimal's {a} is not feasible");
+            assert!(
+                stop_is_feasible(&robot, &mut rnea, &stop_trajectory(start, a), n, margin),
+                "optimal's {a} is not feasible"
+            );
         }
     }
     assert!(found > 400 && narrow > 300, "{found} states with a feasible stop, {narrow} with a narrow interval");
@@ -344,7 +367,7 @@ fn iso_dynamic_radius_is_the_iso_formula_with_the_robots_speed_now() {
     for (k, r) in d.radii_m.iter().enumerate() {
         assert!((r - (robot.capsules[k].radius + 0.648)).abs() < 1e-12, "capsule {k}: {r}");
     }
-    assert_eq!((d.stop_time_s, d.feasible), (0.4, None));
+    assert_eq!((d.stop_time_s(), d.feasible), (0.4, None));
     // Moving: v_r from central differences of the end caps' positions (a − r u, b + r u), an
     // independent path from the analytic velocities the strategy uses.
     let cap_points = |q: &JointVec| -> Vec<safezones::math::Vec3> {

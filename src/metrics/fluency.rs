@@ -135,7 +135,7 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         r_idle_pct: if n > 0 { 100.0 * idle as f64 / n as f64 } else { 0.0 },
         c_act_ws_pct: (in_ws > 0).then(|| 100.0 * active_in_ws as f64 / in_ws as f64),
         r_stops: trace.stops.len(),
-        ts_rms_s: rms(decisions.iter().map(|d| d.stop_time_s)),
+        ts_rms_s: rms(decisions.iter().map(|d| d.stop_time_s())),
         rsz_rms_m: std::array::from_fn(|k| rms(decisions.iter().map(|d| d.radii_m[k]))),
         tau_stop_max_nm: tau_stop,
         min_sep_moving_m: min_sep,

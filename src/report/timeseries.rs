@@ -22,7 +22,7 @@ fn held_decisions(trace: &Trace) -> Vec<Option<([f64; 4], f64)>> {
     let mut current = None;
     for &t in &trace.t {
         while k < trace.ticks.len() && trace.ticks[k].t <= t + 1e-12 {
-            current = trace.ticks[k].decision.map(|d| (d.radii_m, d.stop_time_s)).or(current);
+            current = trace.ticks[k].decision.map(|d| (d.radii_m, d.stop_time_s())).or(current);
             k += 1;
         }
         out.push(current);

@@ -1,9 +1,12 @@
 //! Stop trajectories (paper Sect. 3) and their feasibility (eq. 7 with eq. 8).
 //!
-//! A stop starts at t0 + t_r from the predicted state (q_i, dq_i, ddq_i) and is the quintic to
-//! q_f = q_i, dq_f = 0, ddq_f = 0 in t_s: the arm brakes, overshoots and returns to where the
-//! stop began. It is feasible when at every sample the eq. (8) torques (friction included)
-//! stay within ±(1 − torque_margin)·tau_max and the positions within the joint limits.
+//! A stop starts at t0 + t_r from the predicted state (q_i, dq_i, ddq_i) and is a quintic to rest
+//! (dq_f = 0, ddq_f = 0) at a final configuration q_f in t_s ([`StopTrajectory`]). The strategy
+//! chooses it; two families are built in ([`StopFamily`]): the paper's, back to q_f = q_i (the
+//! arm brakes, overshoots and returns to where the stop began), and `free-final`'s glide, whose
+//! q_f lets every joint brake monotonically with the least peak acceleration. A stop is feasible
+//! when at every sample the eq. (8) torques (friction included) stay within
+//! ±(1 − torque_margin)·tau_max and the positions within the joint limits.
 //!
 //! Sampling: `samples` points evenly spaced over [0, t_s], both ends included (default 20).
 //! Between samples the torque can exceed its sampled maximum: measured on the stops `optimal`
@@ -18,9 +21,114 @@ use crate::math::{JointVec, N_JOINTS};
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
-/// The stop quintic from `start` (the state at t0 + t_r) back to rest at `start.q` in `t_s` \[s\].
-pub fn stop_trajectory(start: &JointState, t_s: f64) -> Quintic {
-    Quintic::new(start, &JointState::at_rest(start.q), t_s)
+/// A stop: the quintic from the state at t0 + t_r to rest at its final configuration q_f.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopTrajectory {
+    quintic: Quintic,
+    final_q: JointVec,
+    peak: f64,
+}
+
+impl StopTrajectory {
+    /// The stop from `start` to rest at `final_q` in `t_s` \[s\]. `braking_peak` ∈ [0, 1] is the
+    /// share of t_s at which it brakes hardest: the feasibility check looks there first (it
+    /// changes how fast an infeasible stop is rejected, never the verdict).
+    pub fn to_rest_at(start: &JointState, final_q: JointVec, t_s: f64, braking_peak: f64) -> Self {
+        StopTrajectory {
+            quintic: Quintic::new(start, &JointState::at_rest(final_q), t_s),
+            final_q,
+            peak: braking_peak.clamp(0.0, 1.0),
+        }
+    }
+
+    /// The stop of `family` from `start` in `t_s` \[s\].
+    pub fn of(family: StopFamily, start: &JointState, t_s: f64) -> Self {
+        Self::to_rest_at(start, family.final_configuration(start, t_s), t_s, family.braking_peak())
+    }
+
+    /// Stop time t_s \[s\].
+    pub fn duration(&self) -> f64 {
+        self.quintic.duration()
+    }
+
+    /// State `t` \[s\] after the stop was engaged (held at the start before 0, at the end after t_s).
+    pub fn eval(&self, t: f64) -> JointState {
+        self.quintic.eval(t)
+    }
+
+    /// The state it starts from (the predicted state at t0 + t_r).
+    pub fn start(&self) -> JointState {
+        self.quintic.start()
+    }
+
+    /// Where it comes to rest, q_f \[rad\] (exactly as chosen, not re-evaluated).
+    pub fn final_configuration(&self) -> JointVec {
+        self.final_q
+    }
+
+    /// Share of t_s at which it brakes hardest (where the feasibility check starts).
+    pub fn braking_peak(&self) -> f64 {
+        self.peak
+    }
+}
+
+/// The stop trajectories built in, each a quintic to rest whose q_f follows from the start
+/// state and t_s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopFamily {
+    /// The paper's: back to q_f = q_i. Its velocity term dq·t_s·(s − 6s³ + 8s⁴ − 3s⁵) brakes
+    /// hardest at s = (192 − √10944)/360 ≈ 0.243, peaking near 3.94 |dq|/t_s.
+    ReturnToStart,
+    /// `free-final`: q_f = q_i + dq·t_s/2 + ddq·t_s²/20, where every joint glides to rest
+    /// (derivation at [`StopFamily::final_configuration`]).
+    Glide,
+}
+
+impl StopFamily {
+    /// q_f for a stop from `start` in `t_s`.
+    ///
+    /// The glide's choice: with h = q_f − q the quintic's acceleration at s = t/t_s is
+    /// 60 h s(1−s)(1−2s)/t_s² − 12 (dq/t_s) s(1−s)(3−5s) + ddq (1−s)(1−8s+10s²); the h term
+    /// vanishes at s = ½, so no q_f brakes below |1.5 dq/t_s + ddq/4| there. With
+    /// h = dq t_s/2 + ddq t_s²/20 it becomes −6 s(1−s) dq/t_s + ddq (1−s)²(1−4s): the
+    /// velocity dq(1 − 3s² + 2s³) + ddq t_s (s − 3s² + 3s³ − s⁴) falls to zero without
+    /// reversing (for ddq = 0), the peak deceleration is that bound (1.5 |dq|/t_s, against ≈ 3.94
+    /// for the return), and the path is the |h| it glides, not out and back. It is chosen per
+    /// joint in closed form, so the search stays one-dimensional in t_s as the paper's; the
+    /// torques (eq. 7), which couple the joints, are left to that search.
+    pub fn final_configuration(self, start: &JointState, t_s: f64) -> JointVec {
+        match self {
+            StopFamily::ReturnToStart => start.q,
+            StopFamily::Glide => start.q + start.dq * (0.5 * t_s) + start.ddq * (t_s * t_s / 20.0),
+        }
+    }
+
+    /// Share of t_s at which the stop brakes hardest (for dq alone).
+    pub fn braking_peak(self) -> f64 {
+        match self {
+            StopFamily::ReturnToStart => 0.243,
+            StopFamily::Glide => 0.5,
+        }
+    }
+
+    /// The position along the stop at s = t/t_s is q + dq·t_s·p₁(s) + ddq·t_s²·p₂(s): (p₁, p₂).
+    fn position_polynomials(self, s: f64) -> (f64, f64) {
+        match self {
+            // Rest at q: p₁ = s − 6s³ + 8s⁴ − 3s⁵, p₂ = s²(1 − s)³/2.
+            StopFamily::ReturnToStart => {
+                (s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s))), 0.5 * s * s * (1.0 - s).powi(3))
+            }
+            // The glide's velocity integrated: p₁ = s − s³ + s⁴/2, p₂ = s²/2 − s³ + 3s⁴/4 − s⁵/5.
+            StopFamily::Glide => {
+                (s * (1.0 + s * s * (-1.0 + 0.5 * s)), s * s * (0.5 + s * (-1.0 + s * (0.75 - 0.2 * s))))
+            }
+        }
+    }
+}
+
+/// The paper's stop from `start` (the state at t0 + t_r) back to rest at `start.q` in `t_s` \[s\].
+pub fn stop_trajectory(start: &JointState, t_s: f64) -> StopTrajectory {
+    StopTrajectory::of(StopFamily::ReturnToStart, start, t_s)
 }
 
 /// Largest |tau_i| / tau_max,i and the position-limit violation \[rad\] over `samples` samples.
@@ -33,7 +141,7 @@ pub struct StopLoad {
 }
 
 /// Evaluates the stop at every sample (no early exit), for analysis and tests.
-pub fn stop_load(model: &RobotModel, rnea_data: &mut RneaData, stop: &Quintic, samples: usize) -> StopLoad {
+pub fn stop_load(model: &RobotModel, rnea_data: &mut RneaData, stop: &StopTrajectory, samples: usize) -> StopLoad {
     let mut load = StopLoad { torque_ratio: 0.0, position_excess: 0.0 };
     for k in 0..samples {
         let s = stop.eval(stop.duration() * k as f64 / (samples - 1) as f64);
@@ -47,22 +155,21 @@ pub fn stop_load(model: &RobotModel, rnea_data: &mut RneaData, stop: &Quintic, s
     load
 }
 
-/// Whether the stop of duration `t_s` from `start` meets eq. (7) with the limits reduced to
-/// `(1 − torque_margin)·tau_max`, and the joint limits, at every sample. Stops at the first
-/// violation; the samples are visited in [`sample_order`], hardest braking first, so that an
-/// infeasible stop is usually rejected after one dynamics evaluation.
+/// Whether `stop` meets eq. (7) with the limits reduced to `(1 − torque_margin)·tau_max`, and
+/// the joint limits, at every sample. Stops at the first violation; the samples are visited in
+/// [`sample_order`] from the stop's braking peak, so that an infeasible stop is usually rejected
+/// after one dynamics evaluation.
 pub fn stop_is_feasible(
     model: &RobotModel,
     rnea_data: &mut RneaData,
-    start: &JointState,
-    t_s: f64,
+    stop: &StopTrajectory,
     samples: usize,
     torque_margin: f64,
 ) -> bool {
-    let stop = stop_trajectory(start, t_s);
+    let t_s = stop.duration();
     let tau_max = model.limits.tau_max * (1.0 - torque_margin);
     let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
-    sample_order(samples).all(|k| {
+    sample_order(samples, stop.braking_peak()).all(|k| {
         let s = stop.eval(t_s * k as f64 / (samples - 1) as f64);
         if !within(&s.q, lo, hi) {
             return false;
@@ -72,13 +179,11 @@ pub fn stop_is_feasible(
     })
 }
 
-/// Sample indices 0..samples ordered by distance from the braking peak: the velocity term of
-/// the stop quintic, dq_i·T·(s − 6s³ + 8s⁴ − 3s⁵), has its largest deceleration at
-/// s = (192 − √10944)/360 ≈ 0.243, where short stops first exceed the torque limits.
-pub fn sample_order(samples: usize) -> impl Iterator<Item = usize> {
-    const PEAK: f64 = 0.243;
+/// Sample indices 0..samples ordered by distance from `peak` (a share of t_s), where the stop
+/// brakes hardest and short stops first exceed the torque limits ([`StopFamily::braking_peak`]).
+pub fn sample_order(samples: usize, peak: f64) -> impl Iterator<Item = usize> {
     let last = (samples - 1) as f64;
-    let centre = (PEAK * last).round() as isize;
+    let centre = (peak * last).round() as isize;
     let n = samples as isize;
     (0..2 * n).filter_map(move |j| {
         let offset = if j % 2 == 0 { j / 2 } else { -(j / 2 + 1) };
@@ -175,16 +280,17 @@ fn quadratic_at_most_zero(b: f64, a: f64, c: f64) -> Pieces {
     out
 }
 
-/// The stop times in [t_lo, t_hi] whose stop from `start` keeps every joint within its limits
-/// at the `samples` instants the feasibility check uses (s = k/(samples − 1)), computed exactly
-/// without dynamics: along the stop to rest at q_i, joint i is at
-/// q_i + dq_i·T·p₁(s) + ddq_i·T²·p₂(s) with p₁ = s − 6s³ + 8s⁴ − 3s⁵ and
-/// p₂ = s²(1 − s)³/2, a quadratic in T at every sample, so each limit admits at most two
+/// The stop times in [t_lo, t_hi] whose stop of `family` from `start` keeps every joint within
+/// its limits at the `samples` instants the feasibility check uses (s = k/(samples − 1)),
+/// computed exactly without dynamics: along the stop joint i is at
+/// q_i + dq_i·T·p₁(s) + ddq_i·T²·p₂(s) (for the paper's stop p₁ = s − 6s³ + 8s⁴ − 3s⁵ and
+/// p₂ = s²(1 − s)³/2), a quadratic in T at every sample, so each limit admits at most two
 /// intervals of T and their intersection is the set. Joint limits bound the feasible stop
 /// times from above as well as from below (a long stop swings the arm far), and can leave
 /// islands narrower than any search grid; a search inside these intervals misses none.
 pub fn joint_limit_intervals(
     model: &RobotModel,
+    family: StopFamily,
     start: &JointState,
     t_lo: f64,
     t_hi: f64,
@@ -197,8 +303,7 @@ pub fn joint_limit_intervals(
     let mut set = Pieces::one(t_lo, t_hi);
     for k in 1..samples {
         let s = k as f64 / (samples - 1) as f64;
-        let p1 = s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s)));
-        let p2 = 0.5 * s * s * (1.0 - s).powi(3);
+        let (p1, p2) = family.position_polynomials(s);
         for i in 0..N_JOINTS {
             let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
             // The excursion a T + b T² over [t_lo, t_hi] lies between its values at the ends and

@@ -13,7 +13,7 @@ use crate::trajectory::quintic::{acceleration_limited_duration, velocity_limited
 use crate::trajectory::{JointState, Quintic};
 
 use super::params::{RestartRule, StopEngagement, SupervisorParams};
-use super::stop::{stop_is_feasible, stop_trajectory};
+use super::stop::{stop_is_feasible, StopTrajectory};
 use super::strategies::{Decision, DecisionContext, StopStrategy};
 use super::zones::{zones_intersect, zones_intersect_with_margin};
 
@@ -75,7 +75,7 @@ struct Plan {
 #[derive(Debug, Clone, Copy)]
 struct PendingStop {
     engage_at: f64,
-    stop: Quintic,
+    stop: StopTrajectory,
     resume_target: usize,
 }
 
@@ -175,7 +175,7 @@ impl Supervisor {
                     if let Some(p) = self.pending.filter(|p| t >= p.engage_at) {
                         self.pending = None;
                         self.engaged = Some(p);
-                        self.rest_q = p.stop.start().q;
+                        self.rest_q = p.stop.final_configuration();
                         self.mode = Mode::Stopping;
                         continue;
                     }
@@ -229,6 +229,12 @@ impl Supervisor {
         let clock = std::time::Instant::now();
         let (decision, reaction) = self.decide_along(model, strategy, &plan, t0, human);
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
+        assert!(
+            starts_at(&decision.stop.start(), &reaction[2]),
+            "strategy `{}` chose a stop that does not start at the predicted state at t0 + t_r \
+             (build it with DecisionContext::stop or from DecisionContext::stop_start)",
+            strategy.name()
+        );
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
         let mut danger = zones_intersect(&robot, &decision.radii_m, human);
@@ -236,11 +242,8 @@ impl Supervisor {
             danger = !self.restart_stays_clear(model, strategy, p, t0, human);
         }
         let engage_at = t0 + tr;
-        let planned = PendingStop {
-            engage_at,
-            stop: stop_trajectory(&reaction[2], decision.stop_time_s),
-            resume_target: self.preview_plan(&plan, engage_at).1,
-        };
+        let planned =
+            PendingStop { engage_at, stop: decision.stop, resume_target: self.preview_plan(&plan, engage_at).1 };
         if danger {
             if mode != Mode::Stopped {
                 let backup = self.backup.filter(|b| {
@@ -250,14 +253,8 @@ impl Supervisor {
                 self.pending = Some(stop);
                 let window = tr + self.params.stop_time_worst_case_s;
                 let p = &self.params;
-                let feasible = stop_is_feasible(
-                    model,
-                    &mut self.rnea,
-                    &stop.stop.start(),
-                    stop.stop.duration(),
-                    p.feasibility_samples,
-                    p.torque_margin,
-                );
+                let feasible =
+                    stop_is_feasible(model, &mut self.rnea, &stop.stop, p.feasibility_samples, p.torque_margin);
                 self.stops.push(StopEvent {
                     engaged_s: stop.engage_at,
                     stop_time_s: stop.stop.duration(),
@@ -350,4 +347,11 @@ impl Supervisor {
             None => self.mode = Mode::Tracking,
         }
     }
+}
+
+/// Whether a stop starting at `a` starts at the predicted state `b`: equal to the last bit, or
+/// both not a number (a faulty strategy's stop, which the episode reports as diverged).
+fn starts_at(a: &JointState, b: &JointState) -> bool {
+    let same = |x: f64, y: f64| x == y || (x.is_nan() && y.is_nan());
+    (0..crate::math::N_JOINTS).all(|i| same(a.q[i], b.q[i]) && same(a.dq[i], b.dq[i]) && same(a.ddq[i], b.ddq[i]))
 }

@@ -4,7 +4,9 @@ use crate::geometry::{closest_points, segment_distance, Segment};
 use crate::human::{HumanState, N_HUMAN_CAPSULES};
 use crate::math::{JointVec, Vec3};
 use crate::robot::{capsule_endpoint_velocities, capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES};
-use crate::trajectory::{JointState, Quintic};
+use crate::trajectory::JointState;
+
+use super::stop::StopTrajectory;
 
 use super::params::{DeltaMode, SupervisorParams};
 
@@ -178,7 +180,7 @@ fn direction(robot: &Segment, human: &[Segment; N_HUMAN_CAPSULES], shift: &Vec3)
 /// never below; undirected at most 10 % above (median ≈ 8 % with 10 samples, ≈ 2 % with 20).
 pub fn stop_distances(
     model: &RobotModel,
-    stop: &Quintic,
+    stop: &StopTrajectory,
     samples: usize,
     directed: Option<(&HumanState, &SupervisorParams)>,
 ) -> CapsuleValues {

@@ -30,6 +30,6 @@ impl StopStrategy for FaultNan {
 
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let radius = if ctx.previous.is_none() { 0.0 } else { 1e9 };
-        Decision { stop_time_s: f64::NAN, radii_m: [radius; N_ROBOT_CAPSULES], feasible: Some(false) }
+        ctx.paper_decision(f64::NAN, [radius; N_ROBOT_CAPSULES], Some(false))
     }
 }

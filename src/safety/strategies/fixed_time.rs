@@ -50,6 +50,6 @@ impl StopStrategy for FixedTime {
 
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let t_s = self.stop_time_s.unwrap_or(ctx.params.stop_time_worst_case_s);
-        Decision { stop_time_s: t_s, radii_m: ctx.dynamic_radii(t_s, self.directed), feasible: None }
+        ctx.paper_decision(t_s, ctx.dynamic_radii(t_s, self.directed), None)
     }
 }

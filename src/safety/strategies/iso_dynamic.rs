@@ -49,6 +49,6 @@ impl StopStrategy for IsoDynamic {
         let v_r = Self::robot_speed(ctx);
         let s_p = p.human_speed_mps * (t_r + t_wc) + v_r * t_r + v_r * t_wc / 2.0 + p.xi_m;
         let radii: [f64; N_ROBOT_CAPSULES] = std::array::from_fn(|k| ctx.model.capsules[k].radius + s_p);
-        Decision { stop_time_s: t_wc, radii_m: radii, feasible: None }
+        ctx.paper_decision(t_wc, radii, None)
     }
 }

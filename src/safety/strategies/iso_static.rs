@@ -78,6 +78,6 @@ impl StopStrategy for IsoStatic {
         let r = self.radius(ctx.model, ctx.params);
         // Nothing is searched: the stop is always t_s,wc (whether an engaged one meets the torque
         // limits is checked by the supervisor, StopEvent::feasible).
-        Decision { stop_time_s: ctx.params.stop_time_worst_case_s, radii_m: [r; N_ROBOT_CAPSULES], feasible: None }
+        ctx.paper_decision(ctx.params.stop_time_worst_case_s, [r; N_ROBOT_CAPSULES], None)
     }
 }

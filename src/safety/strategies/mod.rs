@@ -10,11 +10,12 @@ use crate::robot::{RneaData, RobotModel};
 use crate::trajectory::JointState;
 
 use super::params::SupervisorParams;
-use super::stop::stop_trajectory;
+use super::stop::{stop_is_feasible, StopFamily, StopTrajectory};
 use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
 
 pub mod fault_nan;
 pub mod fixed_time;
+pub mod free_final;
 pub mod iso_dynamic;
 pub mod iso_static;
 pub mod optimal;
@@ -23,8 +24,9 @@ pub mod tentative;
 /// What a strategy decides at one supervisor tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
-    /// Stop time t_s of the stop that would be engaged at t0 + t_r \[s\].
-    pub stop_time_s: f64,
+    /// The stop that would be engaged at t0 + t_r if the zones meet the human: it must start at
+    /// [`DecisionContext::stop_start`] (the supervisor checks). Its duration is t_s.
+    pub stop: StopTrajectory,
     /// Safety-zone radii r_SZ,k of the four capsules \[m\].
     pub radii_m: CapsuleValues,
     /// Whether the strategy's search found a stop meeting eq. (7) (false: it fell back to the
@@ -33,6 +35,13 @@ pub struct Decision {
     ///
     /// [`StopEvent::feasible`]: crate::safety::supervisor::StopEvent::feasible
     pub feasible: Option<bool>,
+}
+
+impl Decision {
+    /// Stop time t_s of the chosen stop \[s\].
+    pub fn stop_time_s(&self) -> f64 {
+        self.stop.duration()
+    }
 }
 
 /// Everything a strategy may look at. New fields can be added without breaking strategies.
@@ -57,27 +66,45 @@ impl DecisionContext<'_> {
         &self.reaction[2]
     }
 
-    /// Zone radii for a stop of `t_s`: S_r along the reaction interval, S_s along the stop,
-    /// directed at the human (eq. 9) or undirected.
-    pub fn dynamic_radii(&self, t_s: f64, directed: bool) -> CapsuleValues {
-        let p = self.params;
-        let s_r = reaction_distances(self.model, self.reaction, p.reaction_time_s);
-        let stop = stop_trajectory(self.stop_start(), t_s);
-        let s_s = stop_distances(self.model, &stop, p.zone_samples, directed.then_some((self.human, p)));
-        radii(self.model, p, t_s, &s_r, &s_s)
+    /// The stop of `family` of duration `t_s` from [`Self::stop_start`].
+    pub fn stop(&self, family: StopFamily, t_s: f64) -> StopTrajectory {
+        StopTrajectory::of(family, self.stop_start(), t_s)
     }
 
-    /// Whether a stop of `t_s` is feasible (eq. 7 and joint limits at the sampled instants).
+    /// Zone radii for `stop`: S_r along the reaction interval, S_s along the stop, directed at
+    /// the human (eq. 9) or undirected.
+    pub fn zone_radii(&self, stop: &StopTrajectory, directed: bool) -> CapsuleValues {
+        let p = self.params;
+        let s_r = reaction_distances(self.model, self.reaction, p.reaction_time_s);
+        let s_s = stop_distances(self.model, stop, p.zone_samples, directed.then_some((self.human, p)));
+        radii(self.model, p, stop.duration(), &s_r, &s_s)
+    }
+
+    /// Zone radii for the paper's stop of `t_s` (back to where it starts).
+    pub fn dynamic_radii(&self, t_s: f64, directed: bool) -> CapsuleValues {
+        self.zone_radii(&self.stop(StopFamily::ReturnToStart, t_s), directed)
+    }
+
+    /// Whether `stop` is feasible (eq. 7 and joint limits at the sampled instants).
+    pub fn stop_feasible(&mut self, stop: &StopTrajectory) -> bool {
+        let p = self.params;
+        stop_is_feasible(self.model, self.rnea, stop, p.feasibility_samples, p.torque_margin)
+    }
+
+    /// Whether the paper's stop of `t_s` is feasible.
     pub fn feasible(&mut self, t_s: f64) -> bool {
-        let start = self.reaction[2];
-        super::stop::stop_is_feasible(
-            self.model,
-            self.rnea,
-            &start,
-            t_s,
-            self.params.feasibility_samples,
-            self.params.torque_margin,
-        )
+        self.feasible_in(StopFamily::ReturnToStart, t_s)
+    }
+
+    /// Whether the stop of `family` and duration `t_s` is feasible.
+    pub fn feasible_in(&mut self, family: StopFamily, t_s: f64) -> bool {
+        let stop = self.stop(family, t_s);
+        self.stop_feasible(&stop)
+    }
+
+    /// The decision to stop along the paper's stop of `t_s` with zones `radii_m`.
+    pub fn paper_decision(&self, t_s: f64, radii_m: CapsuleValues, feasible: Option<bool>) -> Decision {
+        Decision { stop: self.stop(StopFamily::ReturnToStart, t_s), radii_m, feasible }
     }
 }
 
@@ -102,8 +129,15 @@ pub struct StrategyEntry {
 }
 
 /// All built-in strategies. Add yours here.
-pub const REGISTRY: &[StrategyEntry] =
-    &[optimal::ENTRY, tentative::ENTRY, iso_static::ENTRY, iso_dynamic::ENTRY, fixed_time::ENTRY, fault_nan::ENTRY];
+pub const REGISTRY: &[StrategyEntry] = &[
+    optimal::ENTRY,
+    tentative::ENTRY,
+    iso_static::ENTRY,
+    free_final::ENTRY,
+    iso_dynamic::ENTRY,
+    fixed_time::ENTRY,
+    fault_nan::ENTRY,
+];
 
 /// Looks up a strategy by name.
 pub fn find_strategy(name: &str) -> Option<&'static StrategyEntry> {

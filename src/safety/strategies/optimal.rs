@@ -18,20 +18,27 @@
 use serde::Deserialize;
 
 use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
-use crate::safety::stop::joint_limit_intervals;
+use crate::safety::stop::{joint_limit_intervals, StopFamily};
 
 /// Registry entry.
 pub const ENTRY: StrategyEntry = StrategyEntry {
     name: "optimal",
     description: "approach (1): exact minimiser of eq. (6) subject to eq. (7); directed zones (eq. 9)",
-    parameters: &[
-        ("w0", "weight of t_s in eq. (6) (default 1.0)"),
-        ("w1", "weight of |t_s - t_s,prev| in eq. (6) (default 0.5; any w1 <= w0 gives the smallest feasible t_s)"),
-        ("tolerance_s", "bisection tolerance on t_s in seconds (default 1e-4)"),
-        ("bracket_points", "points of the bracketing grid over [t_s,min, t_s,wc] (default 8)"),
-    ],
+    parameters: PARAMETERS,
     build,
 };
+
+fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
+    build_with(table, StopFamily::ReturnToStart)
+}
+
+/// The parameters `optimal` and `free-final` share.
+pub const PARAMETERS: &[(&str, &str)] = &[
+    ("w0", "weight of t_s in eq. (6) (default 1.0)"),
+    ("w1", "weight of |t_s - t_s,prev| in eq. (6) (default 0.5; any w1 <= w0 gives the smallest feasible t_s)"),
+    ("tolerance_s", "bisection tolerance on t_s in seconds (default 1e-4)"),
+    ("bracket_points", "points of the bracketing grid over [t_s,min, t_s,wc] (default 8)"),
+];
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,7 +66,8 @@ fn default_bracket() -> usize {
     8
 }
 
-fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
+/// Builds the optimiser over the stops of `family` from its parameter table.
+pub fn build_with(table: &toml::Table, family: StopFamily) -> Result<Box<dyn StopStrategy>, String> {
     let p: Params = parse_params(table)?;
     for (key, v) in [("w0", p.w0), ("w1", p.w1)] {
         if !(v.is_finite() && v >= 0.0) {
@@ -72,10 +80,10 @@ fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
     if !(2..=1000).contains(&p.bracket_points) {
         return Err(format!("key `bracket_points`: is {}, allowed: 2..=1000", p.bracket_points));
     }
-    Ok(Box::new(Optimal { w0: p.w0, w1: p.w1, tolerance_s: p.tolerance_s, bracket_points: p.bracket_points }))
+    Ok(Box::new(Optimal { w0: p.w0, w1: p.w1, tolerance_s: p.tolerance_s, bracket_points: p.bracket_points, family }))
 }
 
-/// The optimal-stop-time strategy.
+/// The optimal-stop-time strategy over the stops of one family (approach (1): the paper's).
 #[derive(Debug, Clone)]
 pub struct Optimal {
     /// Weight of t_s.
@@ -86,6 +94,8 @@ pub struct Optimal {
     pub tolerance_s: f64,
     /// Bracketing grid size.
     pub bracket_points: usize,
+    /// The stops searched (t_s is the only unknown: q_f follows from it).
+    pub family: StopFamily,
 }
 
 impl Default for Optimal {
@@ -95,11 +105,16 @@ impl Default for Optimal {
             w1: default_w1(),
             tolerance_s: default_tolerance(),
             bracket_points: default_bracket(),
+            family: StopFamily::ReturnToStart,
         }
     }
 }
 
 impl Optimal {
+    fn feasible(&self, ctx: &mut DecisionContext<'_>, t_s: f64) -> bool {
+        ctx.feasible_in(self.family, t_s)
+    }
+
     fn objective(&self, t: f64, t_prev: f64) -> f64 {
         self.w0 * t + self.w1 * (t - t_prev).abs()
     }
@@ -110,7 +125,7 @@ impl Optimal {
         // Invariant: `a` has the other feasibility than `b`.
         while (b - a).abs() > self.tolerance_s {
             let mid = 0.5 * (a + b);
-            if ctx.feasible(mid) == b_feasible {
+            if self.feasible(ctx, mid) == b_feasible {
                 b = mid;
             } else {
                 a = mid;
@@ -131,7 +146,7 @@ impl Optimal {
         let mut step = 4.0 * self.tolerance_s;
         while hi - lo > step {
             let c = if direction < 0.0 { hi - step } else { lo + step };
-            match (ctx.feasible(c), direction < 0.0) {
+            match (self.feasible(ctx, c), direction < 0.0) {
                 (true, true) => hi = c,
                 (false, true) => return (c, hi),
                 (true, false) => return (lo, c),
@@ -150,6 +165,7 @@ impl Optimal {
         let p = ctx.params;
         let intervals = joint_limit_intervals(
             ctx.model,
+            self.family,
             ctx.stop_start(),
             p.stop_time_min_s,
             p.stop_time_worst_case_s,
@@ -193,19 +209,19 @@ impl Optimal {
         let mut below: Option<f64> = None;
         for t in self.grid(ctx, lo, hi) {
             let Some(lo) = below else {
-                if ctx.feasible(t) {
+                if self.feasible(ctx, t) {
                     return Some(t);
                 }
                 below = Some(t);
                 continue;
             };
             if lo < t_prev && t_prev < t {
-                let (lo, hi) = if ctx.feasible(t_prev) {
+                let (lo, hi) = if self.feasible(ctx, t_prev) {
                     self.gallop(ctx, lo, t_prev, -1.0)
                 } else {
                     match self.gallop(ctx, t_prev, t, 1.0) {
                         (lo, hi) if hi < t => (lo, hi),
-                        (lo, _) if ctx.feasible(t) => (lo, t),
+                        (lo, _) if self.feasible(ctx, t) => (lo, t),
                         (_, _) => {
                             below = Some(t);
                             continue;
@@ -214,7 +230,7 @@ impl Optimal {
                 };
                 return Some(self.bisect(ctx, lo, hi, true));
             }
-            if ctx.feasible(t) {
+            if self.feasible(ctx, t) {
                 return Some(self.bisect(ctx, lo, t, true));
             }
             below = Some(t);
@@ -230,7 +246,7 @@ impl Optimal {
         if let Err(at) = points.binary_search_by(|p| p.total_cmp(&prev)) {
             points.insert(at, prev);
         }
-        let feasible: Vec<bool> = points.iter().map(|&t| ctx.feasible(t)).collect();
+        let feasible: Vec<bool> = points.iter().map(|&t| self.feasible(ctx, t)).collect();
         let mut best: Option<(f64, f64)> = None;
         let mut start = None;
         for i in 0..points.len() {
@@ -255,14 +271,17 @@ impl Optimal {
 
 impl StopStrategy for Optimal {
     fn name(&self) -> &'static str {
-        "optimal"
+        match self.family {
+            StopFamily::ReturnToStart => "optimal",
+            StopFamily::Glide => "free-final",
+        }
     }
 
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let t_wc = ctx.params.stop_time_worst_case_s;
-        let t_prev = ctx.previous.map_or(t_wc, |d| d.stop_time_s);
+        let t_prev = ctx.previous.map_or(t_wc, |d| d.stop_time_s());
         let found = self.minimise(ctx, t_prev);
-        let t_s = found.unwrap_or(t_wc);
-        Decision { stop_time_s: t_s, radii_m: ctx.dynamic_radii(t_s, true), feasible: Some(found.is_some()) }
+        let stop = ctx.stop(self.family, found.unwrap_or(t_wc));
+        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: Some(found.is_some()) }
     }
 }

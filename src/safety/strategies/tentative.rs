@@ -55,6 +55,6 @@ impl StopStrategy for Tentative {
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let found = self.first_feasible(ctx);
         let t_s = found.unwrap_or(ctx.params.stop_time_worst_case_s);
-        Decision { stop_time_s: t_s, radii_m: ctx.dynamic_radii(t_s, false), feasible: Some(found.is_some()) }
+        ctx.paper_decision(t_s, ctx.dynamic_radii(t_s, false), Some(found.is_some()))
     }
 }
