@@ -1,0 +1,198 @@
+//! `free-final` and its glide stop: the closed-form choice of q_f (its braking bound, its
+//! monotone velocity), its search against a dense scan, its exact joint-limit set, and every
+//! stop it chooses tracked through controller and plant within the torque and joint limits,
+//! on random states that include ones where approach (1) can only fall back.
+mod common;
+
+use safezones::human::HumanModel;
+use safezones::robot::{RneaData, RobotModel};
+use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, StopFamily, StopTrajectory};
+use safezones::safety::strategies::{find_strategy, Decision, DecisionContext, StopStrategy};
+use safezones::safety::SupervisorParams;
+use safezones::sim::{build_plant, track_reference, ControllerSpec, PlantEffects, PlantSpec, TrackingController};
+use safezones::trajectory::JointState;
+use safezones::JointVec;
+
+fn strategy(name: &str) -> Box<dyn StopStrategy> {
+    (find_strategy(name).unwrap().build)(&toml::Table::new()).unwrap()
+}
+
+fn decide(s: &dyn StopStrategy, start: &JointState, params: &SupervisorParams, t_human: f64) -> Decision {
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95().state_at(t_human);
+    let reaction = [*start; 3];
+    let mut rnea = RneaData::default();
+    let mut ctx =
+        DecisionContext { model: &robot, params, reaction: &reaction, human: &human, previous: None, rnea: &mut rnea };
+    s.decide(&mut ctx)
+}
+
+/// Random states at least `inset` \[rad\] inside the joint limits, with velocities up to their
+/// limits and accelerations up to half theirs.
+fn random_states(n: usize, seed: u64, inset: f64) -> Vec<JointState> {
+    let robot = RobotModel::panda();
+    let inset = JointVec::repeat(inset);
+    let (lo, hi) = (robot.limits.q_min + inset, robot.limits.q_max - inset);
+    let mut rng = common::Rng(seed);
+    (0..n)
+        .map(|_| {
+            let q = rng.joint_vec(&lo, &hi);
+            let dq = rng.symmetric(&robot.limits.dq_max);
+            let ddq = rng.symmetric(&robot.limits.ddq_max) * 0.5;
+            JointState { q, dq, ddq }
+        })
+        .collect()
+}
+
+/// max over 2,001 instants of |ddq_i| for joint `i`.
+fn peak_acceleration(stop: &StopTrajectory, i: usize) -> f64 {
+    (0..=2000).map(|k| stop.eval(stop.duration() * k as f64 / 2000.0).ddq[i].abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn the_glide_meets_the_braking_bound_every_final_configuration_obeys_and_never_reverses() {
+    let mut rng = common::Rng(41);
+    let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-9 * scale.max(1.0);
+    for start in random_states(200, 3, 0.0) {
+        let t_s = rng.uniform(0.02, 0.4);
+        let glide = StopTrajectory::of(StopFamily::Glide, &start, t_s);
+        let q_f = start.q + start.dq * (t_s / 2.0) + start.ddq * (t_s * t_s / 20.0);
+        assert_eq!(glide.final_configuration(), q_f);
+        assert_eq!(glide.start(), start, "it starts at the predicted state, to the bit");
+        let end = glide.eval(t_s);
+        let half = glide.eval(t_s / 2.0);
+        for i in 0..7 {
+            assert!(close(end.q[i], q_f[i], 1.0) && end.dq[i].abs() < 1e-9 && end.ddq[i].abs() < 1e-7, "{end:?}");
+            // At s = 1/2 every quintic to rest has this acceleration, whatever its q_f.
+            let bound = -1.5 * start.dq[i] / t_s - start.ddq[i] / 4.0;
+            assert!(close(half.ddq[i], bound, bound.abs()), "joint {i}: {} vs {bound}", half.ddq[i]);
+        }
+        // So no other final configuration brakes less hard at its peak: perturb q_f.
+        let other_q = q_f + rng.symmetric(&JointVec::repeat(0.2));
+        let other = StopTrajectory::to_rest_at(&start, other_q, t_s, 0.5);
+        for i in 0..7 {
+            let bound = (1.5 * start.dq[i] / t_s + start.ddq[i] / 4.0).abs();
+            assert!(peak_acceleration(&other, i) >= bound * (1.0 - 1e-9), "joint {i}");
+        }
+        // Without an initial acceleration the glide brakes at most 1.5 |dq|/t_s (the bound
+        // itself) and each joint's velocity keeps its sign to rest; the paper's stop peaks near
+        // 3.94 |dq|/t_s and reverses.
+        let coasting = JointState { ddq: JointVec::zeros(), ..start };
+        let glide = StopTrajectory::of(StopFamily::Glide, &coasting, t_s);
+        let back = StopTrajectory::of(StopFamily::ReturnToStart, &coasting, t_s);
+        for i in 0..7 {
+            let v = coasting.dq[i];
+            let peak = peak_acceleration(&glide, i);
+            assert!(close(peak, 1.5 * v.abs() / t_s, peak), "joint {i}: {peak} vs {}", 1.5 * v.abs() / t_s);
+            assert!((0..=2000).all(|k| glide.eval(t_s * k as f64 / 2000.0).dq[i] * v >= -1e-12));
+            let back_peak = peak_acceleration(&back, i);
+            assert!((back_peak - 3.94 * v.abs() / t_s).abs() <= 0.01 * v.abs() / t_s, "joint {i}: {back_peak}");
+        }
+    }
+}
+
+#[test]
+fn the_glides_joint_limit_set_is_exactly_what_sampling_it_finds() {
+    // joint_limit_intervals uses the glide's position polynomials in closed form; here they meet
+    // the quintic itself, at the samples the feasibility check uses, on states next to a limit.
+    let robot = RobotModel::panda();
+    let params = SupervisorParams::default();
+    let (t_lo, t_hi, n) = (params.stop_time_min_s, params.stop_time_worst_case_s, params.feasibility_samples);
+    let mut rng = common::Rng(77);
+    let (mut capped, mut states) = (0, 0);
+    for mut start in random_states(600, 13, 0.0) {
+        // Put the fastest joint 0–0.1 rad before the limit it is heading to.
+        let i = (0..7).max_by(|&a, &b| start.dq[a].abs().total_cmp(&start.dq[b].abs())).unwrap();
+        let gap = rng.uniform(0.0, 0.1);
+        start.q[i] = if start.dq[i] > 0.0 { robot.limits.q_max[i] - gap } else { robot.limits.q_min[i] + gap };
+        let set = joint_limit_intervals(&robot, StopFamily::Glide, &start, t_lo, t_hi, n);
+        assert!(set.windows(2).all(|w| w[0].1 < w[1].0), "ascending and disjoint: {set:?}");
+        capped += set.last().is_some_and(|l| l.1 < t_hi) as usize;
+        for j in 0..=1950 {
+            let t = t_lo + (t_hi - t_lo) * j as f64 / 1950.0;
+            if set.iter().any(|&(a, b)| (t - a).abs() < 1e-9 || (t - b).abs() < 1e-9) {
+                continue;
+            }
+            let stop = StopTrajectory::of(StopFamily::Glide, &start, t);
+            let within = (0..n).all(|k| {
+                let q = stop.eval(t * k as f64 / (n - 1) as f64).q;
+                (0..7).all(|i| q[i] >= robot.limits.q_min[i] && q[i] <= robot.limits.q_max[i])
+            });
+            assert_eq!(set.iter().any(|&(a, b)| a <= t && t <= b), within, "t = {t} in {set:?} at {start:?}");
+        }
+        states += 1;
+    }
+    assert!(states == 600 && capped > 200, "the glide runs into the limit it heads to: {capped} capped sets");
+}
+
+#[test]
+fn free_final_finds_the_smallest_feasible_glide() {
+    let robot = RobotModel::panda();
+    let params = SupervisorParams::default();
+    let free = strategy("free-final");
+    let mut rnea = RneaData::default();
+    let (lo, hi, n, margin) =
+        (params.stop_time_min_s, params.stop_time_worst_case_s, params.feasibility_samples, params.torque_margin);
+    let mut compared = 0;
+    for (k, start) in random_states(300, 17, 0.05).iter().enumerate() {
+        let d = decide(free.as_ref(), start, &params, 0.1 * k as f64);
+        let mut feasible =
+            |t: f64| stop_is_feasible(&robot, &mut rnea, &StopTrajectory::of(StopFamily::Glide, start, t), n, margin);
+        // Dense scan: 1 ms steps, refined in 0.05 ms steps below the first feasible point.
+        let steps = ((hi - lo) / 1e-3).round() as usize;
+        let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t));
+        let truth =
+            first.map(|f| (0..=20).map(|i| (f - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t)).unwrap_or(f));
+        assert_eq!(d.stop, StopTrajectory::of(StopFamily::Glide, start, d.stop_time_s()), "the glide of its t_s");
+        match truth {
+            Some(b) => {
+                assert_eq!(d.feasible, Some(true), "the scan found {b}");
+                assert!((d.stop_time_s() - b).abs() <= 1.5e-4, "free-final {} vs dense scan {b}", d.stop_time_s());
+                assert!(feasible(d.stop_time_s()));
+                compared += 1;
+            }
+            None => assert_eq!((d.feasible, d.stop_time_s()), (Some(false), hi), "falls back to t_s,wc"),
+        }
+    }
+    assert!(compared >= 295, "{compared} of 300 states have a feasible glide");
+}
+
+#[test]
+fn every_stop_free_final_chooses_is_tracked_within_the_torque_and_joint_limits_even_where_optimal_falls_back() {
+    let robot = RobotModel::panda();
+    let params = SupervisorParams::default();
+    let (free, optimal) = (strategy("free-final"), strategy("optimal"));
+    let (mut tracked, mut optimal_fell_back) = (0, 0);
+    for (k, start) in random_states(400, 23, 0.3).iter().enumerate() {
+        let d1 = decide(optimal.as_ref(), start, &params, 0.1 * k as f64);
+        let d = decide(free.as_ref(), start, &params, 0.1 * k as f64);
+        let fell_back = d1.feasible == Some(false);
+        // All of (1)'s fallbacks, and every eighth state besides.
+        if !(fell_back || k % 8 == 0) {
+            continue;
+        }
+        assert_eq!(d.feasible, Some(true), "free-final found no feasible stop at {start:?}");
+        assert!(d.stop_time_s() < d1.stop_time_s(), "{} vs optimal {}", d.stop_time_s(), d1.stop_time_s());
+        optimal_fell_back += fell_back as usize;
+        // The stop tracked on the rapier plant from the state it starts at, then held at rest.
+        let mut plant = build_plant(&PlantSpec::default(), &robot, PlantEffects::ALL);
+        let mut controller = TrackingController::new(&ControllerSpec::default());
+        let stop = d.stop;
+        let trace = track_reference(&robot, plant.as_mut(), &mut controller, |t| stop.eval(t), stop.duration() + 0.1);
+        assert!(controller.peak_demand_ratio <= 1.0, "demanded {} of tau_max", controller.peak_demand_ratio);
+        assert_eq!(trace.saturated_steps, 0);
+        for q in &trace.q {
+            assert!((0..7).all(|i| q[i] >= robot.limits.q_min[i] && q[i] <= robot.limits.q_max[i]), "{q:?}");
+        }
+        let end = trace.t.iter().position(|&t| t >= stop.duration()).unwrap();
+        let (q_last, dq_last) = (trace.q.last().unwrap(), trace.dq.last().unwrap());
+        assert!(trace.dq[end].amax() < 0.1, "at the end of the stop |dq| = {}", trace.dq[end].amax());
+        assert!(dq_last.amax() < 0.01, "at rest 0.1 s later: |dq| = {}", dq_last.amax());
+        assert!((q_last - stop.final_configuration()).amax() < 1e-3, "came to rest at its q_f");
+        tracked += 1;
+    }
+    assert!(
+        tracked >= 50 && optimal_fell_back >= 10,
+        "{tracked} stops tracked, {optimal_fell_back} where (1) fell back"
+    );
+}
