@@ -398,30 +398,44 @@ pub struct PairedPanel {
 /// A pair's label, its mean difference and the interval (None: no value).
 pub type PairedPoint = (String, Option<f64>, Option<(f64, f64)>);
 
-/// The paired figure: one panel per metric, the pairs along x, each a point at its mean
-/// difference with its interval as an error bar, and the zero line.
+/// The paired figure: one panel per metric side by side, one row per pair (named at the left
+/// of the first panel, the first pair on top), each a point at its mean difference with its
+/// interval as an error bar, and the zero line.
 pub fn draw_paired(path: &Path, title: &str, panels: &[PairedPanel]) -> Result<()> {
-    write_png(path, (420 * panels.len().max(1) as u32, 520), |root| {
+    const PANEL_W: u32 = 360;
+    let n = panels.first().map_or(0, |p| p.pairs.len());
+    let longest = panels.first().map_or(0, |p| p.pairs.iter().map(|q| q.0.chars().count()).max().unwrap_or(0));
+    let label_w = 24 + 8 * longest as u32;
+    let width = label_w + PANEL_W * panels.len().max(1) as u32;
+    let height = 36 + 90 + 34 * n.max(1) as u32;
+    write_png(path, (width, height), |root| {
         let (top, body) = root.split_vertically(36);
         top.draw(&Text::new(title.to_string(), (12, 8), (FONT, 18))).map_err(err)?;
-        for (area, panel) in body.split_evenly((1, panels.len().max(1))).iter().zip(panels) {
-            let ys =
+        let mut rest = body;
+        for (j, panel) in panels.iter().enumerate() {
+            let w = if j == 0 { label_w + PANEL_W } else { PANEL_W };
+            let (area, right) = rest.split_horizontally(w);
+            rest = right;
+            let xs =
                 panel.pairs.iter().flat_map(|(_, m, ci)| m.iter().copied().chain(ci.iter().flat_map(|c| [c.0, c.1])));
-            let (lo, hi) = ys.chain([0.0]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = xs.chain([0.0]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
             let pad = if hi > lo { 0.08 * (hi - lo) } else { 0.5 };
             let labels: Vec<String> = panel.pairs.iter().map(|p| p.0.clone()).collect();
-            let n = labels.len();
-            let mut chart = ChartBuilder::on(area)
+            let m = labels.len();
+            // Row i (from the top) sits at y = m − 1 − i.
+            let row_y = |i: usize| (m - 1 - i) as f64;
+            let mut chart = ChartBuilder::on(&area)
                 .caption(&panel.title, (FONT, 17))
                 .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(60)
-                .build_cartesian_2d(-0.5..(n as f64 - 0.5), (lo - pad)..(hi + pad))
+                .x_label_area_size(44)
+                .y_label_area_size(if j == 0 { label_w } else { 8 })
+                .build_cartesian_2d((lo - pad)..(hi + pad), -0.5..(m as f64 - 0.5))
                 .map_err(err)?;
             let formatter = |v: &f64| {
-                let i = v.round();
-                if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < labels.len() {
-                    labels[i as usize].clone()
+                let y = v.round();
+                let first = j == 0 && (v - y).abs() < 1e-6 && y >= 0.0 && (y as usize) < m;
+                if first {
+                    labels[m - 1 - y as usize].clone()
                 } else {
                     String::new()
                 }
@@ -429,34 +443,35 @@ pub fn draw_paired(path: &Path, title: &str, panels: &[PairedPanel]) -> Result<(
             chart
                 .configure_mesh()
                 .light_line_style(WHITE)
-                .x_labels(2 * n + 1)
-                .x_label_formatter(&formatter)
-                .y_desc("first − second")
+                .y_labels(2 * m + 1)
+                .y_label_formatter(&formatter)
+                .x_labels(6)
+                .x_desc("first − second")
                 .label_style((FONT, 14))
                 .axis_desc_style((FONT, 15))
                 .draw()
                 .map_err(err)?;
             chart
-                .draw_series(LineSeries::new([(-0.5, 0.0), (n as f64 - 0.5, 0.0)], BLACK.stroke_width(1)))
+                .draw_series(LineSeries::new([(0.0, -0.5), (0.0, m as f64 - 0.5)], BLACK.stroke_width(1)))
                 .map_err(err)?;
             for (i, (_, mean, ci)) in panel.pairs.iter().enumerate() {
                 let c = PALETTE[i % PALETTE.len()];
-                let x = i as f64;
+                let y = row_y(i);
                 if let Some((a, b)) = ci {
                     chart
-                        .draw_series(std::iter::once(PathElement::new(vec![(x, *a), (x, *b)], c.stroke_width(3))))
+                        .draw_series(std::iter::once(PathElement::new(vec![(*a, y), (*b, y)], c.stroke_width(3))))
                         .map_err(err)?;
-                    for y in [a, b] {
+                    for x in [a, b] {
                         chart
                             .draw_series(std::iter::once(PathElement::new(
-                                vec![(x - 0.12, *y), (x + 0.12, *y)],
+                                vec![(*x, y - 0.18), (*x, y + 0.18)],
                                 c.stroke_width(2),
                             )))
                             .map_err(err)?;
                     }
                 }
-                if let Some(m) = mean {
-                    chart.draw_series(std::iter::once(Circle::new((x, *m), 6, c.filled()))).map_err(err)?;
+                if let Some(mean) = mean {
+                    chart.draw_series(std::iter::once(Circle::new((*mean, y), 6, c.filled()))).map_err(err)?;
                 }
             }
         }

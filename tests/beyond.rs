@@ -1,0 +1,87 @@
+//! The committed `results/beyond/`: what the README claims of `free-final` against approach (1)
+//! over its 100 tasks, read back from its runs.csv, and every stop free-final engaged there
+//! re-simulated (the runs reproduce the committed rows byte for byte) and found feasible.
+mod common;
+use common::ROOT;
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use rayon::prelude::*;
+use safezones::experiment::runner::task_for;
+use safezones::experiment::Plan;
+use safezones::metrics::run_metrics;
+use safezones::report::csv::RunRow;
+use safezones::rng::run_seed;
+use safezones::sim::run_episode;
+
+fn read(rel: &str) -> String {
+    let path = Path::new(ROOT).join(rel);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The committed rows of one approach by simulation, as (line, field by column name).
+fn rows_of(approach: &str) -> Vec<(String, HashMap<String, String>)> {
+    let text = read("results/beyond/runs.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .map(|l| (l.to_string(), header.iter().map(|h| h.to_string()).zip(l.split(',').map(String::from)).collect()))
+        .filter(|(_, r): &(String, HashMap<String, String>)| r["approach"] == approach)
+        .collect()
+}
+
+fn num(r: &HashMap<String, String>, key: &str) -> f64 {
+    r[key].parse().unwrap_or_else(|_| panic!("{key}: not a number: {:?}", r[key]))
+}
+
+fn mean(rows: &[(String, HashMap<String, String>)], key: &str) -> f64 {
+    rows.iter().map(|(_, r)| num(r, key)).sum::<f64>() / rows.len() as f64
+}
+
+#[test]
+fn free_final_stops_sooner_with_smaller_zones_than_approach_1_and_keeps_its_distance() {
+    let (free, one) = (rows_of("free-final"), rows_of("1"));
+    assert_eq!((free.len(), one.len()), (100, 100));
+    assert!(free.iter().chain(&one).all(|(_, r)| r["status"] == "ok"));
+    let (ts_free, ts_one) = (mean(&free, "ts_rms_s"), mean(&one, "ts_rms_s"));
+    assert!(ts_free <= 0.6 * ts_one, "RMS t_s {ts_free} vs (1)'s {ts_one}");
+    for k in 1..=4 {
+        let key = format!("rsz_rms_m_{k}");
+        let (a, b) = (mean(&free, &key), mean(&one, &key));
+        assert!(a < b, "capsule {k}: r_SZ {a} vs (1)'s {b}");
+    }
+    for (_, r) in &free {
+        assert!(num(r, "min_sep_moving_m") > 0.0, "sim {}: clearance while moving {}", r["sim"], r["min_sep_moving_m"]);
+    }
+}
+
+#[test]
+fn every_stop_free_final_engaged_over_results_beyond_is_feasible_and_never_saturates() {
+    let plan = Plan::load(&Path::new(ROOT).join("experiments/beyond.toml")).unwrap();
+    let a = plan.approaches.iter().position(|a| a.name == "free-final").unwrap();
+    let committed = rows_of("free-final");
+    let setup = plan.setup();
+    let stops: Vec<usize> = (0..plan.spec.experiment.simulations)
+        .into_par_iter()
+        .map(|sim| {
+            let approach = &plan.approaches[a];
+            let trace = run_episode(&setup, &task_for(&plan, sim).unwrap(), approach.strategy.as_ref());
+            let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
+            let seed = run_seed(plan.spec.experiment.seed, sim as u64);
+            let row = RunRow::new(sim, &approach.name, &approach.strategy_name, seed, &metrics).to_line();
+            assert_eq!(row, committed[sim].0, "sim {sim} reproduces its committed row");
+            for s in &trace.stops {
+                assert!(
+                    s.feasible,
+                    "sim {sim}: the stop engaged at {} s (t_s {}) is a fallback",
+                    s.engaged_s, s.stop_time_s
+                );
+            }
+            assert_eq!(trace.saturated_steps, 0, "sim {sim}: torques clipped at tau_max");
+            trace.stops.len()
+        })
+        .collect();
+    let total: usize = stops.iter().sum();
+    assert!(total >= 30, "{total} stops engaged over the 100 runs");
+}
