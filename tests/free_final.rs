@@ -1,16 +1,23 @@
 //! `free-final` and its glide stop: the closed-form choice of q_f (its braking bound, its
 //! monotone velocity), its search against a dense scan, its exact joint-limit set, and every
 //! stop it chooses tracked through controller and plant within the torque and joint limits,
-//! on random states that include ones where approach (1) can only fall back.
+//! on random states that include ones where approach (1) can only fall back; and a user's
+//! strategy with a stop of its own, run end to end.
 mod common;
+use common::TABLE1;
 
 use safezones::human::HumanModel;
+use safezones::metrics::{run_metrics, MetricsSpec};
 use safezones::robot::{RneaData, RobotModel};
 use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, StopFamily, StopTrajectory};
 use safezones::safety::strategies::{find_strategy, Decision, DecisionContext, StopStrategy};
+use safezones::safety::Mode;
 use safezones::safety::SupervisorParams;
-use safezones::sim::{build_plant, track_reference, ControllerSpec, PlantEffects, PlantSpec, TrackingController};
-use safezones::trajectory::JointState;
+use safezones::sim::{
+    build_plant, run_episode, track_reference, ControllerSpec, EpisodeSetup, PlantEffects, PlantSpec, RunStatus,
+    TrackingController,
+};
+use safezones::trajectory::{JointState, Task};
 use safezones::JointVec;
 
 fn strategy(name: &str) -> Box<dyn StopStrategy> {
@@ -195,4 +202,62 @@ fn every_stop_free_final_chooses_is_tracked_within_the_torque_and_joint_limits_e
         tracked >= 50 && optimal_fell_back >= 10,
         "{tracked} stops tracked, {optimal_fell_back} where (1) fell back"
     );
+}
+
+/// A user's strategy with a stop of its own (the README's example): a fixed 0.15 s stop that
+/// coasts to rest at q + dq·t_s/2, feasibility checked, directed zones.
+struct Coast;
+
+impl StopStrategy for Coast {
+    fn name(&self) -> &'static str {
+        "coast"
+    }
+
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        let t_s = 0.15;
+        let start = *ctx.stop_start();
+        let stop = StopTrajectory::to_rest_at(&start, start.q + start.dq * (0.5 * t_s), t_s, 0.5);
+        let feasible = ctx.stop_feasible(&stop);
+        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: Some(feasible) }
+    }
+}
+
+#[test]
+fn a_users_strategy_with_its_own_stop_is_engaged_rested_at_its_final_configuration_and_restarted() {
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95();
+    let setup = EpisodeSetup {
+        robot: &robot,
+        human: &human,
+        plant: PlantSpec::default(),
+        controller: ControllerSpec::default(),
+        supervisor: SupervisorParams::default(),
+        timeout_s: 60.0,
+    };
+    let task = Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 };
+    let trace = run_episode(&setup, &task, &Coast);
+    assert_eq!(trace.status, RunStatus::Ok);
+    assert!(trace.stops.len() >= 2, "{} stops", trace.stops.len());
+    let mut moved_on = 0;
+    for s in &trace.stops {
+        assert_eq!(s.stop_time_s, 0.15);
+        let q_f = JointVec::from(s.final_q);
+        let engaged = trace.t.iter().position(|&t| t >= s.engaged_s - 1e-9).unwrap();
+        // Where the stop began (its reference), and where it rests: q_f, not the start.
+        moved_on += ((q_f - trace.q_d[engaged]).amax() > 1e-3) as usize;
+        let rest: Vec<usize> = (engaged..trace.t.len())
+            .take_while(|&k| trace.mode[k] != Mode::Restarting && trace.mode[k] != Mode::Tracking)
+            .filter(|&k| trace.mode[k] == Mode::Stopped)
+            .collect();
+        assert!(!rest.is_empty(), "the stop at {} s comes to rest", s.engaged_s);
+        for &k in &rest {
+            assert_eq!(trace.q_d[k], q_f, "at rest the reference is the stop's q_f");
+        }
+        let last = *rest.last().unwrap();
+        assert!((trace.q[last] - q_f).amax() < 1e-3, "the arm rests at q_f: {}", (trace.q[last] - q_f).amax());
+        assert!(s.restarted_s.is_some(), "and is restarted from there");
+    }
+    assert!(moved_on >= 2, "the stops end where the strategy chose, away from their start");
+    let m = run_metrics(&trace, &robot, &human, &MetricsSpec::default());
+    assert!(m.min_sep_moving_m.is_some_and(|d| d > 0.0), "clearance while moving {:?}", m.min_sep_moving_m);
 }

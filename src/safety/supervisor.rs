@@ -86,6 +86,8 @@ pub struct StopEvent {
     pub engaged_s: f64,
     /// Its stop time t_s \[s\].
     pub stop_time_s: f64,
+    /// Where the stop comes to rest, q_f \[rad\] (q_i for the paper's stop).
+    pub final_q: [f64; crate::math::N_JOINTS],
     /// Time the robot was released for a restart \[s\] (None if never).
     pub restarted_s: Option<f64>,
     /// Engaged within t_r + t_s,wc of the robot's last release from rest (the start or a
@@ -258,6 +260,7 @@ impl Supervisor {
                 self.stops.push(StopEvent {
                     engaged_s: stop.engage_at,
                     stop_time_s: stop.stop.duration(),
+                    final_q: stop.stop.final_configuration().into(),
                     restarted_s: None,
                     re_stop: self.released_at.is_some_and(|r| stop.engage_at - r <= window + 1e-9),
                     feasible,

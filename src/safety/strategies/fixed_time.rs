@@ -50,6 +50,9 @@ impl StopStrategy for FixedTime {
 
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let t_s = self.stop_time_s.unwrap_or(ctx.params.stop_time_worst_case_s);
+        // The paper's stop (back to q_i) of t_s. Nothing searched: `feasible` is None (a
+        // search reports Some(found), using ctx.feasible(t_s), eq. (7) at the sampled
+        // instants); the supervisor checks every stop it engages itself.
         ctx.paper_decision(t_s, ctx.dynamic_radii(t_s, self.directed), None)
     }
 }
