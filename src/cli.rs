@@ -82,16 +82,23 @@ pub enum Command {
         /// Simulation index.
         #[arg(long)]
         sim: usize,
-        /// Approach name (as in the experiment file).
+        /// Approach name (as in the experiment file), or several separated by commas: each is
+        /// traced into a subfolder named after it, and --html/--gif show them side by side.
         #[arg(long)]
         approach: String,
         /// Sweep point (for an experiment file with a `[sweep]` table).
         #[arg(long)]
         point: Option<usize>,
-        /// Output folder [default: results/NAME/trace-simI-APPROACH, or
-        /// results/NAME/points/K/trace-simI-APPROACH for a sweep point].
+        /// Output folder [default: results/NAME/trace-simI-APPROACH (APPROACH: the names joined
+        /// by +), or results/NAME/points/K/trace-simI-APPROACH for a sweep point].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also write replay.html: a self-contained page that plays the run(s) in a browser.
+        #[arg(long)]
+        html: bool,
+        /// Also write replay.gif: the same views as an animated GIF.
+        #[arg(long)]
+        gif: bool,
     },
     /// Compare a results folder with a regression baseline; exit 1 on a regression.
     Check {
@@ -182,8 +189,8 @@ fn run_other(cli: Cli) -> Result<()> {
             println!("merged {runs} runs from {} shards into {}", shards.len(), out.display());
             Ok(())
         }
-        Command::Trace { experiment, sim, approach, point, out } => {
-            trace_command(&experiment, sim, &approach, point, out)
+        Command::Trace { experiment, sim, approach, point, out, html, gif } => {
+            trace_command(&experiment, sim, &approach, point, out, Replay { html, gif })
         }
         Command::Sbatch { experiment, shards, out, partition, time, cpus_per_task, submit } => {
             let name = Experiment::load(&experiment)?.name().to_string();
@@ -580,12 +587,20 @@ fn strategies_command() {
     }
 }
 
+/// Which replays `trace` writes beside its outputs.
+#[derive(Debug, Clone, Copy)]
+struct Replay {
+    html: bool,
+    gif: bool,
+}
+
 fn trace_command(
     experiment: &Path,
     sim: usize,
     approach: &str,
     point: Option<usize>,
     out: Option<PathBuf>,
+    replay: Replay,
 ) -> Result<()> {
     let plan = match (Experiment::load(experiment)?, point) {
         (Experiment::Single(plan), None) => *plan,
@@ -613,14 +628,22 @@ fn trace_command(
             }
         }
     };
-    let a = plan.approaches.iter().find(|a| a.name == approach).ok_or_else(|| {
-        let names: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
-        Error::invalid(
-            experiment,
-            "--approach",
-            format!("{approach:?} is not an approach of this experiment; known: {}", names.join(", ")),
-        )
-    })?;
+    let names: Vec<&str> = approach.split(',').map(str::trim).collect();
+    let mut chosen = Vec::with_capacity(names.len());
+    for name in &names {
+        let a = plan.approaches.iter().find(|a| a.name == *name).ok_or_else(|| {
+            let known: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+            Error::invalid(
+                experiment,
+                "--approach",
+                format!("{name:?} is not an approach of this experiment; known: {}", known.join(", ")),
+            )
+        })?;
+        if chosen.iter().any(|c: &&crate::experiment::plan::Approach| c.name == a.name) {
+            return Err(Error::invalid(experiment, "--approach", format!("{name:?} is given twice")));
+        }
+        chosen.push(a);
+    }
     if sim >= plan.spec.experiment.simulations {
         return Err(Error::invalid(
             experiment,
@@ -629,25 +652,45 @@ fn trace_command(
         ));
     }
     let task = crate::experiment::runner::task_for(&plan, sim)?;
-    let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
-    let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
     let out = out.unwrap_or_else(|| {
         let base = Path::new(COMMITTED_RESULTS).join(&plan.spec.experiment.name);
         let base = match &plan.point {
             Some(p) => crate::experiment::outputs::point_dir(&base, p.index),
             None => base,
         };
-        base.join(format!("trace-sim{sim}-{approach}"))
+        base.join(format!("trace-sim{sim}-{}", names.join("+")))
     });
-    crate::report::timeseries::write_trace(&out, &trace, &plan.robot, &plan.human)?;
-    println!(
-        "sim {sim}, approach {approach} ({}): status {}, T-TIME {}, R-STOPS {}, min clearance while moving {}",
-        a.strategy_name,
-        m.status.as_str(),
-        m.t_time_s.map_or("-".into(), |t| format!("{t:.3} s")),
-        m.r_stops,
-        m.min_sep_moving_m.map_or("-".into(), |c| format!("{c:.3} m"))
-    );
-    println!("wrote {}/trace.csv, fig7.png, fig8.png, frames.png", out.display());
+    let several = chosen.len() > 1;
+    let mut traces = Vec::with_capacity(chosen.len());
+    for a in &chosen {
+        let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
+        let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
+        let dir = if several { out.join(&a.name) } else { out.clone() };
+        crate::report::timeseries::write_trace(&dir, &trace, &plan.robot, &plan.human)?;
+        println!(
+            "sim {sim}, approach {} ({}): status {}, T-TIME {}, R-STOPS {}, min clearance while moving {}",
+            a.name,
+            a.strategy_name,
+            m.status.as_str(),
+            m.t_time_s.map_or("-".into(), |t| format!("{t:.3} s")),
+            m.r_stops,
+            m.min_sep_moving_m.map_or("-".into(), |c| format!("{c:.3} m"))
+        );
+        println!("wrote {}/trace.csv, fig7.png, fig8.png, frames.png", dir.display());
+        traces.push((format!("({}) {}", a.name, a.strategy_name), trace));
+    }
+    let runs: Vec<(String, &crate::sim::Trace)> = traces.iter().map(|(l, t)| (l.clone(), t)).collect();
+    let title = format!("{}: simulation {sim}, approach {}", plan.spec.experiment.name, names.join(", "));
+    if replay.html {
+        let page = crate::report::replay::replay_html(&runs, &plan.robot, &plan.human, &title);
+        crate::io::write_atomic(&out.join("replay.html"), page.as_bytes())?;
+        println!("wrote {}/replay.html ({:.1} MB)", out.display(), page.len() as f64 / 1e6);
+    }
+    if replay.gif {
+        let path = out.join("replay.gif");
+        crate::report::replay::draw_replay_gif(&path, &runs, &plan.robot, &plan.human)?;
+        let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        println!("wrote {} ({:.1} MB)", path.display(), bytes as f64 / 1e6);
+    }
     Ok(())
 }

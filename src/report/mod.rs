@@ -7,6 +7,7 @@ pub mod human_plot;
 pub mod objective;
 pub mod paired;
 pub mod plot;
+pub mod replay;
 pub mod sweep;
 pub mod sweep_plot;
 pub mod table;

@@ -16,7 +16,7 @@ use crate::robot::{capsule_segments, forward_kinematics, RobotModel};
 use crate::sim::Trace;
 
 /// Zone radii and stop time of the latest decision at every step (held between ticks).
-fn held_decisions(trace: &Trace) -> Vec<Option<([f64; 4], f64)>> {
+pub(crate) fn held_decisions(trace: &Trace) -> Vec<Option<([f64; 4], f64)>> {
     let mut out = Vec::with_capacity(trace.t.len());
     let mut k = 0;
     let mut current = None;

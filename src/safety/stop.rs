@@ -25,6 +25,7 @@ use crate::trajectory::{JointState, Quintic};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopTrajectory {
     quintic: Quintic,
+    start: JointState,
     final_q: JointVec,
     peak: f64,
 }
@@ -36,6 +37,7 @@ impl StopTrajectory {
     pub fn to_rest_at(start: &JointState, final_q: JointVec, t_s: f64, braking_peak: f64) -> Self {
         StopTrajectory {
             quintic: Quintic::new(start, &JointState::at_rest(final_q), t_s),
+            start: *start,
             final_q,
             peak: braking_peak.clamp(0.0, 1.0),
         }
@@ -56,9 +58,10 @@ impl StopTrajectory {
         self.quintic.eval(t)
     }
 
-    /// The state it starts from (the predicted state at t0 + t_r).
+    /// The state it starts from (the predicted state at t0 + t_r), exactly as given (a faulty
+    /// t_s makes `eval(0.0)` not a number, never this).
     pub fn start(&self) -> JointState {
-        self.quintic.start()
+        self.start
     }
 
     /// Where it comes to rest, q_f \[rad\] (exactly as chosen, not re-evaluated).

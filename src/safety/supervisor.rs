@@ -199,7 +199,11 @@ impl Supervisor {
                 }
                 Mode::Stopping => {
                     let p = self.engaged.expect("an engaged stop while stopping");
-                    if t < p.engage_at + p.stop.duration() {
+                    // Written so that a stop time that is not a number (a faulty strategy) keeps
+                    // the stop engaged: its reference is not a number either, and the episode
+                    // records the run as diverged.
+                    let end = p.engage_at + p.stop.duration();
+                    if t < end || end.is_nan() {
                         return p.stop.eval(t - p.engage_at);
                     }
                     self.mode = Mode::Stopped;
