@@ -261,3 +261,35 @@ fn a_users_strategy_with_its_own_stop_is_engaged_rested_at_its_final_configurati
     let m = run_metrics(&trace, &robot, &human, &MetricsSpec::default());
     assert!(m.min_sep_moving_m.is_some_and(|d| d > 0.0), "clearance while moving {:?}", m.min_sep_moving_m);
 }
+
+/// A strategy whose stop starts at t0 instead of t0 + t_r: a programming error the supervisor
+/// refuses, naming the strategy.
+struct Elsewhere;
+
+impl StopStrategy for Elsewhere {
+    fn name(&self) -> &'static str {
+        "elsewhere"
+    }
+
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        let stop = StopTrajectory::of(StopFamily::ReturnToStart, &ctx.reaction[0], 0.2);
+        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: None }
+    }
+}
+
+#[test]
+#[should_panic(expected = "strategy `elsewhere` chose a stop that does not start at the predicted state")]
+fn a_stop_that_does_not_start_at_the_predicted_state_is_refused() {
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95();
+    let setup = EpisodeSetup {
+        robot: &robot,
+        human: &human,
+        plant: PlantSpec::default(),
+        controller: ControllerSpec::default(),
+        supervisor: SupervisorParams::default(),
+        timeout_s: 5.0,
+    };
+    let task = Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 };
+    run_episode(&setup, &task, &Elsewhere);
+}
