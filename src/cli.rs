@@ -1,6 +1,7 @@
 //! The `safezones` command line. `main.rs` only parses and maps errors to exit codes:
 //! 0 success, 1 a check failed, 2 a usage or input error.
 
+use crate::report::replay::ReplayRun;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -100,6 +101,18 @@ pub enum Command {
         #[arg(long)]
         gif: bool,
     },
+    /// Write the replay of a folder written by `trace` (replay.html by default) from its
+    /// trace.csv files, without simulating again.
+    View {
+        /// Trace folder (with trace.toml and trace.csv).
+        dir: PathBuf,
+        /// Write replay.html (the default when neither is given).
+        #[arg(long)]
+        html: bool,
+        /// Write replay.gif.
+        #[arg(long)]
+        gif: bool,
+    },
     /// Compare a results folder with a regression baseline; exit 1 on a regression.
     Check {
         /// Results folder (with runs.csv).
@@ -189,6 +202,7 @@ fn run_other(cli: Cli) -> Result<()> {
             println!("merged {runs} runs from {} shards into {}", shards.len(), out.display());
             Ok(())
         }
+        Command::View { dir, html, gif } => view_command(&dir, Replay { html, gif }),
         Command::Trace { experiment, sim, approach, point, out, html, gif } => {
             trace_command(&experiment, sim, &approach, point, out, Replay { html, gif })
         }
@@ -587,21 +601,8 @@ fn strategies_command() {
     }
 }
 
-/// Which replays `trace` writes beside its outputs.
-#[derive(Debug, Clone, Copy)]
-struct Replay {
-    html: bool,
-    gif: bool,
-}
-
-fn trace_command(
-    experiment: &Path,
-    sim: usize,
-    approach: &str,
-    point: Option<usize>,
-    out: Option<PathBuf>,
-    replay: Replay,
-) -> Result<()> {
+/// The plan of `experiment`, or of its sweep point `point`.
+fn plan_for_trace(experiment: &Path, point: Option<usize>) -> Result<crate::experiment::Plan> {
     let plan = match (Experiment::load(experiment)?, point) {
         (Experiment::Single(plan), None) => *plan,
         (Experiment::Single(_), Some(_)) => {
@@ -628,6 +629,25 @@ fn trace_command(
             }
         }
     };
+    Ok(plan)
+}
+
+/// Which replays `trace` writes beside its outputs.
+#[derive(Debug, Clone, Copy)]
+struct Replay {
+    html: bool,
+    gif: bool,
+}
+
+fn trace_command(
+    experiment: &Path,
+    sim: usize,
+    approach: &str,
+    point: Option<usize>,
+    out: Option<PathBuf>,
+    replay: Replay,
+) -> Result<()> {
+    let plan = plan_for_trace(experiment, point)?;
     let names: Vec<&str> = approach.split(',').map(str::trim).collect();
     let mut chosen = Vec::with_capacity(names.len());
     for name in &names {
@@ -679,18 +699,116 @@ fn trace_command(
         println!("wrote {}/trace.csv, fig7.png, fig8.png, frames.png", dir.display());
         traces.push((format!("({}) {}", a.name, a.strategy_name), trace));
     }
-    let runs: Vec<(String, &crate::sim::Trace)> = traces.iter().map(|(l, t)| (l.clone(), t)).collect();
-    let title = format!("{}: simulation {sim}, approach {}", plan.spec.experiment.name, names.join(", "));
+    let runs: Vec<ReplayRun> = traces.iter().map(|(l, t)| ReplayRun::from_trace(l, t)).collect();
+    write_trace_toml(&out, experiment, sim, point, &names)?;
+    write_replays(&out, &runs, &plan, &replay_title(&plan, sim, &names), replay)
+}
+
+fn replay_title(plan: &crate::experiment::Plan, sim: usize, names: &[&str]) -> String {
+    format!("{}: simulation {sim}, approach {}", plan.spec.experiment.name, names.join(", "))
+}
+
+fn write_replays(
+    out: &Path,
+    runs: &[ReplayRun],
+    plan: &crate::experiment::Plan,
+    title: &str,
+    replay: Replay,
+) -> Result<()> {
     if replay.html {
-        let page = crate::report::replay::replay_html(&runs, &plan.robot, &plan.human, &title);
+        let page = crate::report::replay::replay_html(runs, &plan.robot, &plan.human, title);
         crate::io::write_atomic(&out.join("replay.html"), page.as_bytes())?;
         println!("wrote {}/replay.html ({:.1} MB)", out.display(), page.len() as f64 / 1e6);
     }
     if replay.gif {
         let path = out.join("replay.gif");
-        crate::report::replay::draw_replay_gif(&path, &runs, &plan.robot, &plan.human)?;
+        crate::report::replay::draw_replay_gif(&path, runs, &plan.robot, &plan.human)?;
         let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
         println!("wrote {} ({:.1} MB)", path.display(), bytes as f64 / 1e6);
     }
     Ok(())
+}
+
+/// What a trace folder was traced from: `trace.toml`, read back by `view`.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TraceRecord {
+    /// The experiment file, relative to the trace folder.
+    experiment: String,
+    sim: usize,
+    point: Option<usize>,
+    approaches: Vec<String>,
+}
+
+const TRACE_RECORD: &str = "trace.toml";
+
+fn write_trace_toml(out: &Path, experiment: &Path, sim: usize, point: Option<usize>, names: &[&str]) -> Result<()> {
+    let record = TraceRecord {
+        experiment: relative_path(out, experiment),
+        sim,
+        point,
+        approaches: names.iter().map(|n| n.to_string()).collect(),
+    };
+    let text = format!(
+        "# Written by `safezones trace`; `safezones view` on this folder rebuilds its replay from the\n\
+         # trace.csv files here. `experiment` is relative to this folder.\n{}",
+        toml::to_string(&record).expect("a trace record serialises")
+    );
+    crate::io::write_atomic(&out.join(TRACE_RECORD), text.as_bytes())
+}
+
+/// `to` relative to the folder `from` (both made absolute first), with `/` separators.
+fn relative_path(from: &Path, to: &Path) -> String {
+    let abs = |p: &Path| p.canonicalize().unwrap_or_else(|_| std::env::current_dir().unwrap_or_default().join(p));
+    let (from, to) = (abs(from), abs(to));
+    let (a, b): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut parts: Vec<String> = vec!["..".to_string(); a.len() - common];
+    parts.extend(b[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
+    parts.join("/")
+}
+
+/// `view DIR`: the replay of a trace folder, from its trace.toml and trace.csv files.
+fn view_command(dir: &Path, replay: Replay) -> Result<()> {
+    let record_path = dir.join(TRACE_RECORD);
+    if !dir.is_dir() {
+        return Err(Error::invalid(dir, "DIR", "is not a folder; allowed: a folder written by `safezones trace`"));
+    }
+    let text = std::fs::read_to_string(&record_path).map_err(|_| {
+        Error::invalid(
+            dir,
+            TRACE_RECORD,
+            "missing; allowed: a folder written by `safezones trace` (it writes trace.toml)",
+        )
+    })?;
+    let record: TraceRecord = toml::from_str(&text)
+        .map_err(|e| Error::invalid(&record_path, "trace", e.to_string().trim_end().to_string()))?;
+    let experiment = dir.join(&record.experiment);
+    let plan = plan_for_trace(&experiment, record.point)?;
+    let mut chosen = Vec::with_capacity(record.approaches.len());
+    for name in &record.approaches {
+        chosen.push(plan.approaches.iter().find(|a| &a.name == name).ok_or_else(|| {
+            let known: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+            Error::invalid(
+                &record_path,
+                "approaches",
+                format!("{name:?} is not an approach of {}; known: {}", experiment.display(), known.join(", ")),
+            )
+        })?);
+    }
+    let mut runs = Vec::with_capacity(chosen.len());
+    for a in &chosen {
+        let csv = if chosen.len() > 1 { dir.join(&a.name).join("trace.csv") } else { dir.join("trace.csv") };
+        if !csv.is_file() {
+            return Err(Error::invalid(
+                dir,
+                "trace.csv",
+                format!("{} is missing; allowed: a folder written by `safezones trace`", csv.display()),
+            ));
+        }
+        runs.push(ReplayRun::from_csv(&format!("({}) {}", a.name, a.strategy_name), &csv)?);
+    }
+    let names: Vec<&str> = record.approaches.iter().map(String::as_str).collect();
+    let replay = if replay.html || replay.gif { replay } else { Replay { html: true, gif: false } };
+    write_replays(dir, &runs, &plan, &replay_title(&plan, record.sim, &names), replay)
 }

@@ -93,6 +93,43 @@ fn the_gif_decodes_to_one_frame_per_fifth_of_a_second_of_the_longest_run() {
 }
 
 #[test]
+fn view_rebuilds_the_same_replay_from_the_trace_folder() {
+    let dir = temp_dir("replay-view");
+    for (approach, folder) in [("1", "one"), ("1,2,3", "three")] {
+        let out = dir.join(folder);
+        trace(&["--approach", approach, "--html"], &out);
+        let traced = bytes(&out.join("replay.html"));
+        std::fs::remove_file(out.join("replay.html")).unwrap();
+        let o = bin().arg("view").arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(bytes(&out.join("replay.html")), traced, "{approach}: from trace.csv, to the byte");
+    }
+    // Bad trace folders: not a folder, no trace.toml, a trace.csv missing, an unknown approach.
+    let three = dir.join("three");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let no_csv = dir.join("no-csv");
+    std::fs::create_dir_all(&no_csv).unwrap();
+    std::fs::copy(three.join("trace.toml"), no_csv.join("trace.toml")).unwrap();
+    let unknown = dir.join("unknown");
+    std::fs::create_dir_all(&unknown).unwrap();
+    let record = String::from_utf8(bytes(&three.join("trace.toml"))).unwrap();
+    std::fs::write(unknown.join("trace.toml"), record.replace("\"2\"", "\"7\"")).unwrap();
+    for (folder, expect) in [
+        (dir.join("nothing"), "is not a folder"),
+        (empty, "key `trace.toml`: missing"),
+        (no_csv, "key `trace.csv`"),
+        (unknown, "key `approaches`: \"7\" is not an approach"),
+    ] {
+        let o = bin().arg("view").arg(&folder).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", folder.display());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(expect) && !err.contains("panicked"), "{err}");
+        assert!(!folder.join("replay.html").exists());
+    }
+}
+
+#[test]
 fn bad_input_exits_2_naming_the_key() {
     let dir = temp_dir("replay-bad");
     for (approach, expect) in [("1,7", "\"7\" is not an approach"), ("1,1", "\"1\" is given twice")] {

@@ -66,11 +66,106 @@ struct Sampled {
     human: Vec<[[f64; 7]; 6]>,
 }
 
-fn sample(label: &str, trace: &Trace, robot: &RobotModel, human: &HumanModel, every_s: f64) -> Sampled {
-    let stride = ((every_s / trace.dt).round() as usize).max(1);
-    let held = super::timeseries::held_decisions(trace);
+/// What a replay shows of one run, per plant step: from a [`Trace`] or read back from the
+/// `trace.csv` that `trace` wrote (the two give the same replay to the byte).
+#[derive(Debug, Clone)]
+pub struct ReplayRun {
+    /// Shown above the run's views.
+    pub label: String,
+    /// Plant step \[s\].
+    pub dt: f64,
+    /// Time \[s\].
+    pub t: Vec<f64>,
+    /// Measured joint positions \[rad\].
+    pub q: Vec<crate::JointVec>,
+    /// Supervisor mode.
+    pub mode: Vec<Mode>,
+    /// Radii and t_s of the latest decision (None before the first).
+    pub zones: Vec<Option<([f64; 4], f64)>>,
+}
+
+impl ReplayRun {
+    /// The run of `trace`.
+    pub fn from_trace(label: &str, trace: &Trace) -> Self {
+        ReplayRun {
+            label: label.to_string(),
+            dt: trace.dt,
+            t: trace.t.clone(),
+            q: trace.q.clone(),
+            mode: trace.mode.clone(),
+            zones: super::timeseries::held_decisions(trace),
+        }
+    }
+
+    /// The run recorded in the `trace.csv` at `path` (as `trace` writes it).
+    pub fn from_csv(label: &str, path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(crate::Error::io(path, "cannot read"))?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| {
+            header.iter().position(|h| *h == name).ok_or_else(|| {
+                crate::Error::invalid(path, name, "column missing; allowed: a trace.csv written by `safezones trace`")
+            })
+        };
+        let t_col = col("t_s")?;
+        let q_cols: Vec<usize> = (1..=7).map(|i| col(&format!("q_rad_{i}"))).collect::<Result<_>>()?;
+        let r_cols: Vec<usize> = (1..=4).map(|k| col(&format!("rsz_m_{k}"))).collect::<Result<_>>()?;
+        let (ts_col, mode_col) = (col("ts_s")?, col("mode")?);
+        let mut run = ReplayRun {
+            label: label.to_string(),
+            dt: 0.0,
+            t: Vec::new(),
+            q: Vec::new(),
+            mode: Vec::new(),
+            zones: Vec::new(),
+        };
+        for (n, line) in lines.enumerate() {
+            let cells: Vec<&str> = line.split(',').collect();
+            let bad = |key: &str, what: &str| {
+                crate::Error::invalid(
+                    path,
+                    key,
+                    format!("line {}: {what}; allowed: a trace.csv written by `safezones trace`", n + 2),
+                )
+            };
+            let number = |c: usize| -> Result<f64> {
+                cells.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(header[c], "not a number"))
+            };
+            run.t.push(number(t_col)?);
+            run.q.push(crate::JointVec::from_iterator(q_cols.iter().map(|&c| number(c)).collect::<Result<Vec<_>>>()?));
+            let mode = match cells.get(mode_col).copied() {
+                Some("tracking") => Mode::Tracking,
+                Some("stopping") => Mode::Stopping,
+                Some("stopped") => Mode::Stopped,
+                Some("restarting") => Mode::Restarting,
+                Some("done") => Mode::Done,
+                _ => return Err(bad("mode", "not a mode (tracking, stopping, stopped, restarting, done)")),
+            };
+            run.mode.push(mode);
+            let zone = if cells.get(ts_col).is_some_and(|v| v.is_empty()) {
+                None
+            } else {
+                let radii: Vec<f64> = r_cols.iter().map(|&c| number(c)).collect::<Result<_>>()?;
+                Some(([radii[0], radii[1], radii[2], radii[3]], number(ts_col)?))
+            };
+            run.zones.push(zone);
+        }
+        if run.t.len() < 2 {
+            return Err(crate::Error::invalid(
+                path,
+                "t_s",
+                "fewer than two rows; allowed: a trace.csv written by `safezones trace`",
+            ));
+        }
+        run.dt = run.t[1] - run.t[0];
+        Ok(run)
+    }
+}
+
+fn sample(run: &ReplayRun, robot: &RobotModel, human: &HumanModel, every_s: f64) -> Sampled {
+    let stride = ((every_s / run.dt).round() as usize).max(1);
     let mut s = Sampled {
-        label: label.to_string(),
+        label: run.label.clone(),
         t: Vec::new(),
         mode: Vec::new(),
         zones: Vec::new(),
@@ -78,12 +173,12 @@ fn sample(label: &str, trace: &Trace, robot: &RobotModel, human: &HumanModel, ev
         robot: Vec::new(),
         human: Vec::new(),
     };
-    for i in (0..trace.t.len()).step_by(stride) {
-        let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
-        let h = human.state_at(trace.t[i]);
-        s.t.push(trace.t[i]);
-        s.mode.push(mode_index(trace.mode[i]));
-        s.zones.push(held[i]);
+    for i in (0..run.t.len()).step_by(stride) {
+        let segs = capsule_segments(robot, &forward_kinematics(robot, &run.q[i]));
+        let h = human.state_at(run.t[i]);
+        s.t.push(run.t[i]);
+        s.mode.push(mode_index(run.mode[i]));
+        s.zones.push(run.zones[i]);
         s.clearance.push(min_clearance(robot, &segs, &h));
         s.robot.push(segs.map(|g| [g.a.x, g.a.y, g.a.z, g.b.x, g.b.y, g.b.z]));
         s.human.push(h.capsules.map(|c| {
@@ -167,9 +262,9 @@ fn scene_json(runs: &[Sampled], robot: &RobotModel, human: &HumanModel) -> Strin
     j
 }
 
-/// The self-contained replay page of `runs` (label, trace), all of one simulation.
-pub fn replay_html(runs: &[(String, &Trace)], robot: &RobotModel, human: &HumanModel, title: &str) -> String {
-    let sampled: Vec<Sampled> = runs.iter().map(|(l, t)| sample(l, t, robot, human, FRAME_S)).collect();
+/// The self-contained replay page of `runs`, all of one simulation.
+pub fn replay_html(runs: &[ReplayRun], robot: &RobotModel, human: &HumanModel, title: &str) -> String {
+    let sampled: Vec<Sampled> = runs.iter().map(|r| sample(r, robot, human, FRAME_S)).collect();
     let data = scene_json(&sampled, robot, human);
     let title = title.replace('&', "&amp;").replace('<', "&lt;");
     format!(
@@ -340,11 +435,11 @@ state.dataset.ready = 'true';
 
 /// The animated GIF of `runs` side by side (top view above the side view per run), one frame
 /// every [`GIF_FRAME_S`] of simulated time, played in real time.
-pub fn draw_replay_gif(path: &Path, runs: &[(String, &Trace)], robot: &RobotModel, human: &HumanModel) -> Result<()> {
+pub fn draw_replay_gif(path: &Path, runs: &[ReplayRun], robot: &RobotModel, human: &HumanModel) -> Result<()> {
     const W: u32 = 240;
     const TOP_H: u32 = 240;
     const SIDE_H: u32 = 170;
-    let sampled: Vec<Sampled> = runs.iter().map(|(l, t)| sample(l, t, robot, human, GIF_FRAME_S)).collect();
+    let sampled: Vec<Sampled> = runs.iter().map(|r| sample(r, robot, human, GIF_FRAME_S)).collect();
     let n = sampled.iter().map(|s| s.t.len()).max().unwrap_or(0);
     let path_xy: Vec<(f64, f64)> = {
         let longest = sampled.iter().map(|r| r.t.last().copied().unwrap_or(0.0)).fold(0.0, f64::max);
