@@ -204,6 +204,21 @@ fn every_stop_free_final_chooses_is_tracked_within_the_torque_and_joint_limits_e
     );
 }
 
+/// The paper's Table 1 task with the default walking human, on the default set-up.
+fn table1_episode(strategy: &dyn StopStrategy, timeout_s: f64) -> safezones::sim::Trace {
+    let (robot, human) = (RobotModel::panda(), HumanModel::operator_p95());
+    let setup = EpisodeSetup {
+        robot: &robot,
+        human: &human,
+        plant: PlantSpec::default(),
+        controller: ControllerSpec::default(),
+        supervisor: SupervisorParams::default(),
+        timeout_s,
+    };
+    let task = Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 };
+    run_episode(&setup, &task, strategy)
+}
+
 /// A user's strategy with a stop of its own (the README's example): a fixed 0.15 s stop that
 /// coasts to rest at q + dq·t_s/2, feasibility checked, directed zones.
 struct Coast;
@@ -224,18 +239,8 @@ impl StopStrategy for Coast {
 
 #[test]
 fn a_users_strategy_with_its_own_stop_is_engaged_rested_at_its_final_configuration_and_restarted() {
-    let robot = RobotModel::panda();
-    let human = HumanModel::operator_p95();
-    let setup = EpisodeSetup {
-        robot: &robot,
-        human: &human,
-        plant: PlantSpec::default(),
-        controller: ControllerSpec::default(),
-        supervisor: SupervisorParams::default(),
-        timeout_s: 60.0,
-    };
-    let task = Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 };
-    let trace = run_episode(&setup, &task, &Coast);
+    let (robot, human) = (RobotModel::panda(), HumanModel::operator_p95());
+    let trace = table1_episode(&Coast, 60.0);
     assert_eq!(trace.status, RunStatus::Ok);
     assert!(trace.stops.len() >= 2, "{} stops", trace.stops.len());
     let mut moved_on = 0;
@@ -280,16 +285,5 @@ impl StopStrategy for Elsewhere {
 #[test]
 #[should_panic(expected = "strategy `elsewhere` chose a stop that does not start at the predicted state")]
 fn a_stop_that_does_not_start_at_the_predicted_state_is_refused() {
-    let robot = RobotModel::panda();
-    let human = HumanModel::operator_p95();
-    let setup = EpisodeSetup {
-        robot: &robot,
-        human: &human,
-        plant: PlantSpec::default(),
-        controller: ControllerSpec::default(),
-        supervisor: SupervisorParams::default(),
-        timeout_s: 5.0,
-    };
-    let task = Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 };
-    run_episode(&setup, &task, &Elsewhere);
+    table1_episode(&Elsewhere, 5.0);
 }
