@@ -493,6 +493,24 @@ fn run_command(
         }
         _ => {}
     }
+    let lost: Vec<String> = timings
+        .iter()
+        .filter_map(|t| {
+            let point = t.point.map_or(String::new(), |p| format!("point {p} "));
+            t.lost_tracking.map(|(err, at)| {
+                format!("{point}sim {} approach {} ({err:.3} rad at t = {at:.3} s)", t.sim, t.approach)
+            })
+        })
+        .collect();
+    if !lost.is_empty() {
+        eprintln!(
+            "warning: {} run(s) lost tracking (|q - q_d| above {} rad: a stop the torque limits cannot follow; \
+             their rows are in runs.csv like the others): {}",
+            lost.len(),
+            crate::experiment::runner::TRACKING_LOST_RAD,
+            lost.join("; ")
+        );
+    }
     let diverged: Vec<String> = timings
         .iter()
         .filter_map(|t| {

@@ -85,3 +85,32 @@ fn every_stop_free_final_engaged_over_results_beyond_is_feasible_and_never_satur
     let total: usize = stops.iter().sum();
     assert!(total >= 30, "{total} stops engaged over the 100 runs");
 }
+
+/// iso-dynamic's simulation 67 of results/beyond loses tracking in an infeasible stop (README):
+/// `run` names it in a warning, and names nothing for a run that tracks (approach 1, same task).
+/// `--shard 340/340` of 68 simulations × 5 approaches runs exactly (sim 67, iso-dynamic).
+#[test]
+fn run_warns_of_a_run_that_lost_tracking() {
+    for (shard, approach, lost) in [("340/340", "iso-dynamic", true), ("336/340", "1", false)] {
+        let out = common::temp_dir(&format!("lost-tracking-{approach}"));
+        let o = common::bin()
+            .args(["run", "experiments/beyond.toml", "--simulations", "68", "--shard", shard, "--out"])
+            .arg(&out)
+            .arg("--force")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let err = String::from_utf8_lossy(&o.stderr);
+        let warned = err.contains("warning: 1 run(s) lost tracking");
+        assert_eq!(warned, lost, "{approach}: {err}");
+        if lost {
+            assert!(err.contains(&format!("sim 67 approach {approach} (")), "{err}");
+        }
+        let row = read_at(&out.join("runs.csv")).lines().nth(1).unwrap().to_string();
+        assert!(row.starts_with(&format!("67,{approach},")), "{row}");
+    }
+}
+
+fn read_at(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}

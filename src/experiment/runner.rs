@@ -66,6 +66,26 @@ pub struct RunTiming {
     pub metrics_ns: u64,
     /// Time \[s\] at which the run diverged, if it did.
     pub diverged_at: Option<f64>,
+    /// The largest tracking error max_i |q_i − q_d,i| \[rad\] and when \[s\], where it exceeds
+    /// [`TRACKING_LOST_RAD`].
+    pub lost_tracking: Option<(f64, f64)>,
+}
+
+/// A tracking error above which a run is reported as having lost tracking \[rad\]: the
+/// controller follows feasible references to ~1e-4 rad, so only a stop that the torque limits
+/// cannot follow (the clipped torques let the arm run away from its reference) gets there.
+pub const TRACKING_LOST_RAD: f64 = 0.1;
+
+/// The largest tracking error of `trace` and when, if above [`TRACKING_LOST_RAD`].
+pub fn lost_tracking(trace: &crate::sim::Trace) -> Option<(f64, f64)> {
+    let (err, k) = trace
+        .q
+        .iter()
+        .zip(&trace.q_d)
+        .enumerate()
+        .map(|(k, (q, d))| ((q - d).amax(), k))
+        .fold((0.0, 0), |best, x| if x.0 > best.0 { x } else { best });
+    (err > TRACKING_LOST_RAD).then(|| (err, trace.t[k]))
 }
 
 /// What a batch produced.
@@ -302,6 +322,7 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
                     stages: trace.stage_ns,
                     metrics_ns,
                     diverged_at: trace.diverged_at,
+                    lost_tracking: lost_tracking(&trace),
                 };
                 let partial = jobs[j].out.join(PARTIAL);
                 {
