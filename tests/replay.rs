@@ -197,6 +197,10 @@ fn check_state(state: &HashMap<String, String>, r: usize, rows: &[HashMap<String
     }
     assert_eq!(get("ts").parse::<f64>().unwrap(), row["ts_s"].parse::<f64>().unwrap(), "t_s at {t} s");
     assert_eq!(get("mode"), &row["mode"], "mode at {t} s");
+    // The human is drawn: the upright torso, seen end on from above, is a green disc (tinted by
+    // any zone over it), not the white or zone colour around it.
+    let rgb: Vec<i32> = get("torso-top").split(',').map(|c| c.parse().unwrap()).collect();
+    assert!(rgb[1] > rgb[2] + 10, "run {r} at {t} s: the torso in the top view is {rgb:?}");
     let colour = get("zone-colour");
     let expected = safezones::report::replay::MODE_COLOURS.iter().find(|m| m.0 == row["mode"]).unwrap().1;
     assert_eq!(colour, expected);

@@ -7,8 +7,8 @@
 //! The page samples each run every [`FRAME_S`]: positions to 0.1 mm, the zone radii, t_s and
 //! the clearance exactly as computed (the radii and t_s as in `trace.csv`). Its state at the
 //! cursor is mirrored in data attributes of `#state` (time, and per run mode, radii, t_s,
-//! clearance, zone colour), and `replay.html#t=3.2` opens it at 3.2 s, which is how the
-//! browser test reads it back.
+//! clearance, zone colour), and `replay.html#t=3.2` opens it at 3.2 s (`#t=3.2&zoom=2` also
+//! zoomed in twofold), which is how the browser test reads it back.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -289,6 +289,7 @@ const BODY: &str = r#"<div id="controls">
 <button id="play">play</button>
 <input id="slider" type="range" min="0" max="0" value="0" step="1">
 <label>speed <select id="speed"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option><option>4</option></select>×</label>
+<label>zoom <select id="zoom"><option selected>1</option><option>1.5</option><option>2</option><option>3</option></select>×</label>
 <span id="clock">t = 0.00 s</span>
 </div>
 <div id="legend"></div>
@@ -311,13 +312,22 @@ for (const [name, colour] of DATA.modes.slice(0, 4)) {
 }
 legend.insertAdjacentHTML('beforeend', '<span><i style="background:#2ca02c"></i>human</span><span>zones: translucent; robot capsules: dark</span>');
 // The top view spans the workspace and the human's path; the side view x against z.
-let ext = DATA.reach + 0.3;
-for (const [x, y] of DATA.path) ext = Math.max(ext, Math.abs(x) + 0.5, Math.abs(y) + 0.5);
-const zLo = DATA.floor_z - 0.1, zHi = 2.0;
+// Zoom (about the robot's base) narrows both views alike.
+let full = DATA.reach + 0.3;
+for (const [x, y] of DATA.path) full = Math.max(full, Math.abs(x) + 0.5, Math.abs(y) + 0.5);
+let ext = full, sideScale = VIEW / (2 * ext);
+const zLo = DATA.floor_z - 0.1;
 const topMap = (x, y) => [VIEW / 2 + x / ext * VIEW / 2, VIEW / 2 - y / ext * VIEW / 2];
-const sideScale = VIEW / (2 * ext);
 const sideMap = (x, z) => [VIEW / 2 + x * sideScale, SIDE_H - (z - zLo) * sideScale];
+const zoom = document.getElementById('zoom');
+zoom.addEventListener('change', () => { ext = full / +zoom.value; sideScale = VIEW / (2 * ext); show(+slider.value); });
+// A capsule seen along an axis: a stroke with round caps, or, where its axis is seen end on
+// (the upright torso and head from above), the disc a zero-length stroke would not draw.
 function capsule(ctx, p, q, r, colour, scale) {
+  if (Math.hypot(q[0] - p[0], q[1] - p[1]) < 0.5) {
+    ctx.fillStyle = colour; ctx.beginPath(); ctx.arc(p[0], p[1], Math.max(0.5, r * scale), 0, 2 * Math.PI); ctx.fill();
+    return;
+  }
   ctx.strokeStyle = colour; ctx.lineCap = 'round'; ctx.lineWidth = Math.max(1, 2 * r * scale);
   ctx.beginPath(); ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); ctx.stroke();
 }
@@ -411,6 +421,11 @@ function show(i) {
     for (let k = 1; k <= 4; k++) d[p + 'R' + k] = fmt(v.run['r' + k][f]);
     d[p + 'Ts'] = fmt(v.run.ts[f]);
     d[p + 'Clearance'] = fmt(v.run.clear[f]);
+    // The colour drawn at the centre of the torso (capsule 1) in the top view, as "r,g,b".
+    const torso = v.run.human.slice(f * 42, f * 42 + 6);
+    const [tx, ty] = topMap(0.5 * (torso[0] + torso[3]), 0.5 * (torso[1] + torso[4]));
+    const inside = tx >= 0 && ty >= 0 && tx < VIEW && ty < VIEW;
+    d[p + 'TorsoTop'] = inside ? Array.from(v.top.getImageData(Math.floor(tx), Math.floor(ty), 1, 1).data.slice(0, 3)).join(',') : '';
   });
 }
 slider.addEventListener('input', () => show(+slider.value));
@@ -428,6 +443,8 @@ playButton.addEventListener('click', () => {
   playing = !playing; playButton.textContent = playing ? 'pause' : 'play'; last = null;
   if (playing) { if (+slider.value >= n - 1) slider.value = 0; requestAnimationFrame(tick); }
 });
+const zoomed = /zoom=([0-9.]+)/.exec(location.hash);
+if (zoomed) { zoom.value = zoomed[1]; ext = full / +zoom.value; sideScale = VIEW / (2 * ext); }
 const hash = /t=([0-9.]+)/.exec(location.hash);
 if (hash) { slider.value = Math.round(parseFloat(hash[1]) / DATA.frame_s); slider.dispatchEvent(new Event('input')); } else { show(0); }
 state.dataset.ready = 'true';
