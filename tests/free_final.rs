@@ -25,13 +25,7 @@ fn strategy(name: &str) -> Box<dyn StopStrategy> {
 }
 
 fn decide(s: &dyn StopStrategy, start: &JointState, params: &SupervisorParams, t_human: f64) -> Decision {
-    let robot = RobotModel::panda();
-    let human = HumanModel::operator_p95().state_at(t_human);
-    let reaction = [*start; 3];
-    let mut rnea = RneaData::default();
-    let mut ctx =
-        DecisionContext { model: &robot, params, reaction: &reaction, human: &human, previous: None, rnea: &mut rnea };
-    s.decide(&mut ctx)
+    common::with_ctx(&[*start; 3], t_human, params, |ctx| s.decide(ctx))
 }
 
 /// Random states at least `inset` \[rad\] inside the joint limits, with velocities up to their
@@ -65,7 +59,7 @@ fn the_glide_meets_the_braking_bound_every_final_configuration_obeys_and_never_r
         let glide = StopTrajectory::of(StopFamily::Glide, &start, t_s);
         let q_f = start.q + start.dq * (t_s / 2.0) + start.ddq * (t_s * t_s / 20.0);
         assert_eq!(glide.final_configuration(), q_f);
-        assert_eq!(glide.start(), start, "it starts at the predicted state, to the bit");
+        assert_eq!(glide.eval(0.0), start, "the quintic starts at the predicted state, to the bit");
         let end = glide.eval(t_s);
         let half = glide.eval(t_s / 2.0);
         for i in 0..7 {
@@ -145,11 +139,7 @@ fn free_final_finds_the_smallest_feasible_glide() {
         let d = decide(free.as_ref(), start, &params, 0.1 * k as f64);
         let mut feasible =
             |t: f64| stop_is_feasible(&robot, &mut rnea, &StopTrajectory::of(StopFamily::Glide, start, t), n, margin);
-        // Dense scan: 1 ms steps, refined in 0.05 ms steps below the first feasible point.
-        let steps = ((hi - lo) / 1e-3).round() as usize;
-        let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t));
-        let truth =
-            first.map(|f| (0..=20).map(|i| (f - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t)).unwrap_or(f));
+        let truth = common::dense_scan_with(&mut feasible, lo, hi);
         assert_eq!(d.stop, StopTrajectory::of(StopFamily::Glide, start, d.stop_time_s()), "the glide of its t_s");
         match truth {
             Some(b) => {

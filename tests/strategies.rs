@@ -3,6 +3,7 @@
 //! joint-limit set vs sampling, `tentative` vs its candidates, fallbacks, and the ordering of
 //! the zones of approaches 1–3 at identical states.
 mod common;
+use common::{dense_scan_with, with_ctx};
 
 use safezones::human::HumanModel;
 use safezones::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
@@ -10,7 +11,7 @@ use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, stop_traj
 use safezones::safety::strategies::iso_static::IsoStatic;
 use safezones::safety::strategies::optimal::Optimal;
 use safezones::safety::strategies::tentative::Tentative;
-use safezones::safety::strategies::{find_strategy, DecisionContext, StopStrategy};
+use safezones::safety::strategies::{find_strategy, StopStrategy};
 use safezones::safety::zones::stop_distances;
 use safezones::safety::SupervisorParams;
 use safezones::trajectory::{random_task, JointState, TaskSpec};
@@ -28,19 +29,6 @@ fn sample_states(n_tasks: u64, per_task: usize) -> Vec<[JointState; 3]> {
         }
     }
     out
-}
-
-fn with_ctx<R>(
-    reaction: &[JointState; 3],
-    t_human: f64,
-    params: &SupervisorParams,
-    f: impl FnOnce(&mut DecisionContext<'_>) -> R,
-) -> R {
-    let robot = RobotModel::panda();
-    let human = HumanModel::operator_p95().state_at(t_human);
-    let mut rnea = RneaData::default();
-    let mut ctx = DecisionContext { model: &robot, params, reaction, human: &human, previous: None, rnea: &mut rnea };
-    f(&mut ctx)
 }
 
 /// The smallest feasible stop time by scanning [t_min, t_wc] in 1 ms steps, refined in 0.05 ms
@@ -247,14 +235,6 @@ fn the_joint_limit_set_is_exactly_what_sampling_the_stop_finds() {
         }
     }
     assert!(capped > 50, "the set is often capped from above ({capped} states)");
-}
-
-/// The smallest t_s at which `feasible` holds, on a 1 ms grid refined to 0.05 ms below it.
-fn dense_scan_with(mut feasible: impl FnMut(f64) -> bool, lo: f64, hi: f64) -> Option<f64> {
-    let steps = ((hi - lo) / 1e-3).round() as usize;
-    let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t))?;
-    let fine = (0..=20).map(|i| (first - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t));
-    fine.or(Some(first))
 }
 
 #[test]

@@ -92,3 +92,35 @@ pub fn smoke_text() -> String {
         .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
         .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
 }
+
+/// The smallest t_s in [lo, hi] at which `feasible` holds, on a 1 ms grid refined in 0.05 ms
+/// steps below its first feasible point (the brute force the stop-time searches are tested
+/// against).
+pub fn dense_scan_with(mut feasible: impl FnMut(f64) -> bool, lo: f64, hi: f64) -> Option<f64> {
+    let steps = ((hi - lo) / 1e-3).round() as usize;
+    let first = (0..=steps).map(|i| lo + (hi - lo) * i as f64 / steps as f64).find(|&t| feasible(t))?;
+    let fine = (0..=20).map(|i| (first - 1e-3 + 5e-5 * i as f64).max(lo)).find(|&t| feasible(t));
+    fine.or(Some(first))
+}
+
+/// Runs `f` on a decision context for the Panda at the reaction states `reaction`, with the
+/// default human at `t_human`.
+pub fn with_ctx<R>(
+    reaction: &[safezones::trajectory::JointState; 3],
+    t_human: f64,
+    params: &safezones::safety::SupervisorParams,
+    f: impl FnOnce(&mut safezones::safety::DecisionContext<'_>) -> R,
+) -> R {
+    let robot = safezones::robot::RobotModel::panda();
+    let human = safezones::human::HumanModel::operator_p95().state_at(t_human);
+    let mut rnea = safezones::robot::RneaData::default();
+    let mut ctx = safezones::safety::DecisionContext {
+        model: &robot,
+        params,
+        reaction,
+        human: &human,
+        previous: None,
+        rnea: &mut rnea,
+    };
+    f(&mut ctx)
+}
