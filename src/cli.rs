@@ -667,21 +667,7 @@ fn trace_command(
 ) -> Result<()> {
     let plan = plan_for_trace(experiment, point)?;
     let names: Vec<&str> = approach.split(',').map(str::trim).collect();
-    let mut chosen = Vec::with_capacity(names.len());
-    for name in &names {
-        let a = plan.approaches.iter().find(|a| a.name == *name).ok_or_else(|| {
-            let known: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
-            Error::invalid(
-                experiment,
-                "--approach",
-                format!("{name:?} is not an approach of this experiment; known: {}", known.join(", ")),
-            )
-        })?;
-        if chosen.iter().any(|c: &&crate::experiment::plan::Approach| c.name == a.name) {
-            return Err(Error::invalid(experiment, "--approach", format!("{name:?} is given twice")));
-        }
-        chosen.push(a);
-    }
+    let chosen = approaches_named(&plan, &names, experiment, "--approach")?;
     if sim >= plan.spec.experiment.simulations {
         return Err(Error::invalid(
             experiment,
@@ -699,7 +685,7 @@ fn trace_command(
         base.join(format!("trace-sim{sim}-{}", names.join("+")))
     });
     let several = chosen.len() > 1;
-    let mut traces = Vec::with_capacity(chosen.len());
+    let mut runs = Vec::with_capacity(chosen.len());
     for a in &chosen {
         let trace = crate::sim::run_episode(&plan.setup(), &task, a.strategy.as_ref());
         let m = crate::metrics::run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
@@ -715,11 +701,41 @@ fn trace_command(
             m.min_sep_moving_m.map_or("-".into(), |c| format!("{c:.3} m"))
         );
         println!("wrote {}/trace.csv, fig7.png, fig8.png, frames.png", dir.display());
-        traces.push((format!("({}) {}", a.name, a.strategy_name), trace));
+        runs.push(ReplayRun::from_trace(&replay_label(a), trace));
     }
-    let runs: Vec<ReplayRun> = traces.iter().map(|(l, t)| ReplayRun::from_trace(l, t)).collect();
     write_trace_toml(&out, experiment, sim, point, &names)?;
     write_replays(&out, &runs, &plan, &replay_title(&plan, sim, &names), replay)
+}
+
+/// The approaches of `plan` named in `names`, in that order; an unknown or repeated name is an
+/// error of `key` in `file`.
+fn approaches_named<'p>(
+    plan: &'p crate::experiment::Plan,
+    names: &[&str],
+    file: &Path,
+    key: &str,
+) -> Result<Vec<&'p crate::experiment::plan::Approach>> {
+    let mut chosen: Vec<&crate::experiment::plan::Approach> = Vec::with_capacity(names.len());
+    for name in names {
+        let a = plan.approaches.iter().find(|a| a.name == *name).ok_or_else(|| {
+            let known: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+            Error::invalid(
+                file,
+                key,
+                format!("{name:?} is not an approach of {}; known: {}", plan.file.display(), known.join(", ")),
+            )
+        })?;
+        if chosen.iter().any(|c| c.name == a.name) {
+            return Err(Error::invalid(file, key, format!("{name:?} is given twice")));
+        }
+        chosen.push(a);
+    }
+    Ok(chosen)
+}
+
+/// How a run is named above its views in a replay.
+fn replay_label(a: &crate::experiment::plan::Approach) -> String {
+    format!("({}) {}", a.name, a.strategy_name)
 }
 
 fn replay_title(plan: &crate::experiment::Plan, sim: usize, names: &[&str]) -> String {
@@ -803,17 +819,8 @@ fn view_command(dir: &Path, replay: Replay) -> Result<()> {
         .map_err(|e| Error::invalid(&record_path, "trace", e.to_string().trim_end().to_string()))?;
     let experiment = dir.join(&record.experiment);
     let plan = plan_for_trace(&experiment, record.point)?;
-    let mut chosen = Vec::with_capacity(record.approaches.len());
-    for name in &record.approaches {
-        chosen.push(plan.approaches.iter().find(|a| &a.name == name).ok_or_else(|| {
-            let known: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
-            Error::invalid(
-                &record_path,
-                "approaches",
-                format!("{name:?} is not an approach of {}; known: {}", experiment.display(), known.join(", ")),
-            )
-        })?);
-    }
+    let names: Vec<&str> = record.approaches.iter().map(String::as_str).collect();
+    let chosen = approaches_named(&plan, &names, &record_path, "approaches")?;
     let mut runs = Vec::with_capacity(chosen.len());
     for a in &chosen {
         let csv = if chosen.len() > 1 { dir.join(&a.name).join("trace.csv") } else { dir.join("trace.csv") };
@@ -824,9 +831,8 @@ fn view_command(dir: &Path, replay: Replay) -> Result<()> {
                 format!("{} is missing; allowed: a folder written by `safezones trace`", csv.display()),
             ));
         }
-        runs.push(ReplayRun::from_csv(&format!("({}) {}", a.name, a.strategy_name), &csv)?);
+        runs.push(ReplayRun::from_csv(&replay_label(a), &csv)?);
     }
-    let names: Vec<&str> = record.approaches.iter().map(String::as_str).collect();
     let replay = if replay.html || replay.gif { replay } else { Replay { html: true, gif: false } };
     write_replays(dir, &runs, &plan, &replay_title(&plan, record.sim, &names), replay)
 }

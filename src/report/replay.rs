@@ -85,16 +85,10 @@ pub struct ReplayRun {
 }
 
 impl ReplayRun {
-    /// The run of `trace`.
-    pub fn from_trace(label: &str, trace: &Trace) -> Self {
-        ReplayRun {
-            label: label.to_string(),
-            dt: trace.dt,
-            t: trace.t.clone(),
-            q: trace.q.clone(),
-            mode: trace.mode.clone(),
-            zones: super::timeseries::held_decisions(trace),
-        }
+    /// The run of `trace` (its time series moved, not copied).
+    pub fn from_trace(label: &str, trace: Trace) -> Self {
+        let zones = super::timeseries::held_decisions(&trace);
+        ReplayRun { label: label.to_string(), dt: trace.dt, t: trace.t, q: trace.q, mode: trace.mode, zones }
     }
 
     /// The run recorded in the `trace.csv` at `path` (as `trace` writes it).
@@ -215,20 +209,24 @@ fn list(out: &mut String, values: impl IntoIterator<Item = f64>, decimals: Optio
     out.push(']');
 }
 
+/// Where the human walks over the longest of `runs`: his body's (x, y) every ~0.1 s.
+fn human_path(runs: &[Sampled], human: &HumanModel) -> Vec<(f64, f64)> {
+    let longest = runs.iter().map(|r| r.t.last().copied().unwrap_or(0.0)).fold(0.0, f64::max);
+    let n = ((longest / 0.1).ceil() as usize).max(1);
+    (0..=n).map(|k| human.state_at(longest * k as f64 / n as f64).body).map(|b| (b.x, b.y)).collect()
+}
+
 /// The scene shared by every run: the workspace circle, the human's path, the capsules' radii.
 fn scene_json(runs: &[Sampled], robot: &RobotModel, human: &HumanModel) -> String {
     let mut j = String::new();
-    let longest = runs.iter().map(|r| r.t.last().copied().unwrap_or(0.0)).fold(0.0, f64::max);
     let _ = write!(j, "{{\"frame_s\":{FRAME_S},\"reach\":{},\"floor_z\":{},\"robot_r\":", robot.reach, human.floor_z);
     list(&mut j, robot.capsules.iter().map(|c| c.radius), None);
     j.push_str(",\"path\":[");
-    let n = ((longest / 0.1).ceil() as usize).max(1);
-    for k in 0..=n {
-        let b = human.state_at(longest * k as f64 / n as f64).body;
+    for (k, (x, y)) in human_path(runs, human).into_iter().enumerate() {
         if k > 0 {
             j.push(',');
         }
-        list(&mut j, [b.x, b.y], Some(4));
+        list(&mut j, [x, y], Some(4));
     }
     j.push_str("],\"modes\":[");
     for (k, (name, colour)) in MODE_COLOURS.iter().enumerate() {
@@ -458,10 +456,7 @@ pub fn draw_replay_gif(path: &Path, runs: &[ReplayRun], robot: &RobotModel, huma
     const SIDE_H: u32 = 170;
     let sampled: Vec<Sampled> = runs.iter().map(|r| sample(r, robot, human, GIF_FRAME_S)).collect();
     let n = sampled.iter().map(|s| s.t.len()).max().unwrap_or(0);
-    let path_xy: Vec<(f64, f64)> = {
-        let longest = sampled.iter().map(|r| r.t.last().copied().unwrap_or(0.0)).fold(0.0, f64::max);
-        (0..=300).map(|k| human.state_at(longest * k as f64 / 300.0).body).map(|b| (b.x, b.y)).collect()
-    };
+    let path_xy = human_path(&sampled, human);
     let ext = path_xy.iter().fold(robot.reach + 0.3, |e, p| e.max(p.0.abs() + 0.5).max(p.1.abs() + 0.5));
     let z_lo = human.floor_z - 0.1;
     let size = (W * sampled.len().max(1) as u32, 22 + TOP_H + SIDE_H);

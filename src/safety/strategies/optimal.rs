@@ -272,8 +272,8 @@ impl Optimal {
 impl StopStrategy for Optimal {
     fn name(&self) -> &'static str {
         match self.family {
-            StopFamily::ReturnToStart => "optimal",
-            StopFamily::Glide => "free-final",
+            StopFamily::ReturnToStart => ENTRY.name,
+            StopFamily::Glide => super::free_final::ENTRY.name,
         }
     }
 
