@@ -1,5 +1,6 @@
 //! Human model: lap timing, speed bound, turns, hand-computed positions, workspace predicate,
-//! anthropometric dimensions, posture presets and the path offset (on the literal file), the
+//! anthropometric dimensions, posture presets (per arm, with added angles), the path, heading
+//! and lateral offsets (on the literal file), the
 //! default file as the literal one with the identified values, and rejection of bad files.
 
 use std::f64::consts::PI;
@@ -266,13 +267,100 @@ fn posture_presets_place_the_arms_as_named() {
     let (carrying, reaching) = (fastest(&with_preset("carrying")), fastest(&with_preset("reaching")));
     assert!(reaching > carrying && carrying > 1.6 + 1e-3, "carrying {carrying} m/s, reaching {reaching} m/s");
     println!("fastest point over one lap: carrying {carrying:.3} m/s, reaching {reaching:.3} m/s");
-    let err = load_err(
-        &P95.replace("preset = \"custom\"", "preset = \"carrying\"")
-            .replace("left = { shoulder_flexion = 0.0,", "left = { shoulder_flexion = 0.3,"),
-    );
-    assert!(err.contains("pose.preset") && err.contains("\"carrying\"") && err.contains("custom"), "{err}");
     let err = load_err(&P95.replace("preset = \"custom\"", "preset = \"waving\""));
     assert!(err.contains("waving") && err.contains("reaching"), "{err}");
+    let err = load_err(
+        &P95.replace("left = { shoulder_flexion = 0.0,", "left = { preset = \"waving\", shoulder_flexion = 0.0,"),
+    );
+    assert!(err.contains("waving") && err.contains("same"), "{err}");
+}
+
+/// A human from the literal file with `edits` (pairs of text to replace) applied.
+fn edited(edits: &[(&str, &str)]) -> HumanModel {
+    let mut text = P95.to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "the literal file holds {from:?}");
+        text = text.replace(from, to);
+    }
+    HumanModel::from_toml_str(Path::new("humans/edited.toml"), &text).unwrap()
+}
+
+#[test]
+fn an_arm_adds_its_own_angles_to_its_preset_and_may_take_a_preset_of_its_own() {
+    let carrying = edited(&[("preset = \"custom\"", "preset = \"carrying\"")]);
+    // Carrying, the left (robot-side) forearm turned 0.4 rad outward about the upper arm.
+    let turned = edited(&[
+        ("preset = \"custom\"", "preset = \"carrying\""),
+        (
+            "left = { shoulder_flexion = 0.0, shoulder_abduction = 0.0, shoulder_rotation = 0.0,",
+            "left = { shoulder_flexion = 0.0, shoulder_abduction = 0.0, shoulder_rotation = 0.4,",
+        ),
+    ]);
+    // Left arm reaching, the right one carrying (the pose's preset).
+    let mixed = edited(&[
+        ("preset = \"custom\"", "preset = \"carrying\""),
+        ("left = { shoulder_flexion = 0.0,", "left = { preset = \"reaching\", shoulder_flexion = 0.0,"),
+    ]);
+    let reaching = edited(&[("preset = \"custom\"", "preset = \"reaching\"")]);
+    for t in [0.0, 1.7, 4.2] {
+        let (c, u, m, r) = (carrying.state_at(t), turned.state_at(t), mixed.state_at(t), reaching.state_at(t));
+        // Body frame: forward and left unit vectors.
+        let (cos, sin) = (c.body.heading.cos(), c.body.heading.sin());
+        let (fwd, left) = (|v: safezones::Vec3| v.x * cos + v.y * sin, |v: safezones::Vec3| -v.x * sin + v.y * cos);
+        let forearm = |s: &safezones::human::HumanState, k: usize| s.capsules[k].segment.b - s.capsules[k].segment.a;
+        let f = forearm(&u, 4);
+        assert!(
+            (fwd(f) - 0.4325 * 0.4f64.cos()).abs() < 1e-9 && (left(f) - 0.4325 * 0.4f64.sin()).abs() < 1e-9,
+            "{f:?}"
+        );
+        // The upper arm and the right arm stay as carried.
+        assert_eq!(u.capsules[2], c.capsules[2]);
+        assert_eq!((u.capsules[3], u.capsules[5]), (c.capsules[3], c.capsules[5]));
+        assert_eq!((m.capsules[2], m.capsules[4]), (r.capsules[2], r.capsules[4]), "left as reaching");
+        assert_eq!((m.capsules[3], m.capsules[5]), (c.capsules[3], c.capsules[5]), "right as carrying");
+    }
+}
+
+#[test]
+fn the_heading_offset_turns_the_body_and_the_lateral_offset_moves_it_towards_the_inside() {
+    let base = literal();
+    let turned = edited(&[("offset_m = [0.0, 0.0]", "offset_m = [0.0, 0.0]\nheading_offset_rad = 0.5")]);
+    let inside = edited(&[("offset_m = [0.0, 0.0]", "offset_m = [0.0, 0.0]\nlateral_offset_m = 0.1")]);
+    for i in 0..2000 {
+        let t = i as f64 * 0.01;
+        let (a, h, l) = (base.motion.body_at(t), turned.motion.body_at(t), inside.motion.body_at(t));
+        assert_eq!((h.x, h.y), (a.x, a.y), "t = {t}: the heading offset moves nothing");
+        assert!((h.heading - a.heading - 0.5).abs() < 1e-12, "t = {t}");
+        // 0.1 m to the walker's left of the path point, whatever the heading (turns included).
+        let (dx, dy) = (l.x - a.x, l.y - a.y);
+        assert!((dx + 0.1 * a.heading.sin()).abs() < 1e-12 && (dy - 0.1 * a.heading.cos()).abs() < 1e-12, "t = {t}");
+        // Its velocity is the derivative of its position (one-sided: the turn rate jumps where
+        // a turn begins or ends, and the rate there is that of one side).
+        let h = 1e-7;
+        let (b, c) = (inside.motion.body_at(t - h), inside.motion.body_at(t + h));
+        let matches = |p: &safezones::human::BodyState, s: f64| {
+            (l.vx - s * (p.x - l.x) / h).abs() < 1e-4 && (l.vy - s * (p.y - l.y) / h).abs() < 1e-4
+        };
+        assert!(matches(&c, 1.0) || matches(&b, -1.0), "t = {t}: v = ({}, {})", l.vx, l.vy);
+    }
+    // On the counter-clockwise lap the walker's left is the inside: between the turns the torso
+    // axis runs on the rectangle inset by 0.1 m (long sides at |y| = r_ws − 0.1, the near side
+    // at x = −r_ws + 0.1); in a turn it swings about the path point.
+    let (x0, x1, y1) = (-R_WS + 0.1, 3.145 - 0.1, R_WS - 0.1);
+    let mut straight = 0;
+    for i in 0..1000 {
+        let b = inside.motion.body_at(i as f64 * 0.01);
+        if b.heading_rate == 0.0 {
+            straight += 1;
+            let off = (b.x - x0).abs().min((b.x - x1).abs()).min((b.y.abs() - y1).abs());
+            assert!(off < 1e-9 && b.x >= x0 - 1e-9 && b.x <= x1 + 1e-9 && b.y.abs() <= y1 + 1e-9, "{b:?}");
+        }
+    }
+    assert!(straight > 700, "{straight} instants between turns");
+    for key in ["heading_offset_rad", "lateral_offset_m"] {
+        let err = load_err(&P95.replace("offset_m = [0.0, 0.0]", &format!("offset_m = [0.0, 0.0]\n{key} = nan")));
+        assert!(err.contains(&format!("motion.{key}")) && err.contains("finite"), "{err}");
+    }
 }
 
 #[test]

@@ -189,7 +189,7 @@ fn write_objective(
         let x = r.values[xi].as_float().or_else(|| r.values[xi].as_integer().map(|i| i as f64));
         let x = x.unwrap_or_else(|| grid.axis[xi].values.iter().position(|v| *v == r.values[xi]).unwrap_or(0) as f64);
         let mut values: Vec<Option<f64>> = r.means.clone();
-        values.extend(r.shares.iter().map(|s| Some(*s)));
+        values.extend(r.shares.iter().chain(&r.shares_eq).map(|s| Some(*s)));
         values.push(r.j);
         match lines.iter_mut().find(|l| l.label == label && l.column == column) {
             Some(l) => l.points.push((x, values)),
@@ -199,21 +199,32 @@ fn write_objective(
     for l in &mut lines {
         l.points.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
-    let a = &spec.approach;
+    // "(approach)" or "(approach, sims a-b)": the runs a term is taken over.
+    let over = |r: crate::experiment::spec::TermRuns| match r.sims {
+        None => format!("({})", r.approach(spec)),
+        Some([a, b]) if a == b => format!("({}, sim {a})", r.approach(spec)),
+        Some([a, b]) => format!("({}, sims {a}-{b})", r.approach(spec)),
+    };
     let mut panels: Vec<ObjectivePanel> = spec
         .mean
         .iter()
         .map(|t| ObjectivePanel {
-            title: format!("({a}) mean {}", t.metric),
+            title: format!("{} mean {}", over(t.runs()), t.metric),
             y_label: t.metric.clone(),
             band: Some((t.target - t.scale, t.target + t.scale)),
             log: false,
         })
         .collect();
     panels.extend(spec.share_not.iter().map(|t| ObjectivePanel {
-        title: format!("({a}) share {} ≠ {}", t.metric, t.value),
+        title: format!("{} share {} ≠ {}", over(t.runs()), t.metric, t.value),
         y_label: "share".into(),
         band: Some((0.0, t.scale)),
+        log: false,
+    }));
+    panels.extend(spec.share.iter().map(|t| ObjectivePanel {
+        title: format!("{} share {} = {}", over(t.runs()), t.metric, t.value),
+        y_label: "share".into(),
+        band: Some((t.target - t.scale, t.target + t.scale)),
         log: false,
     }));
     let best = objective::chosen(&rows);
@@ -267,7 +278,10 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
     if let Some(spec) = read_objective(dir)? {
         written.extend(write_objective(dir, &name, &spec, &grid, &keys, &points)?);
     }
-    if grid.zip || grid.axis.len() == 1 {
+    if grid.listed {
+        // Points listed from an earlier sweep form no product to draw: sweep.csv (and the
+        // objective's figure) hold them.
+    } else if grid.zip || grid.axis.len() == 1 {
         let first: Vec<&toml::Value> = grid.point.iter().map(|p| &p.values[0]).collect();
         let numbers: Option<Vec<f64>> =
             first.iter().map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect();

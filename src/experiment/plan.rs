@@ -165,21 +165,39 @@ impl Plan {
             ));
         }
         let t = &spec.task;
-        match &t.explicit_rad {
-            Some(w) if w.len() < 2 || w.len() > MAX_WAYPOINTS + 1 => {
+        let lists = t.explicit_rad.iter().map(|w| ("task.explicit_rad".to_string(), w));
+        let pinned =
+            t.pinned.iter().enumerate().map(|(i, p)| (format!("task.pinned[{i}].explicit_rad"), &p.explicit_rad));
+        let explicit: Vec<(String, &Vec<[f64; crate::math::N_JOINTS]>)> = lists.chain(pinned).collect();
+        for (i, p) in t.pinned.iter().enumerate() {
+            let sims = spec.experiment.simulations;
+            if p.sim >= sims {
                 return Err(bad(
-                    "task.explicit_rad",
+                    &format!("task.pinned[{i}].sim"),
+                    format!("is {}; allowed: a simulation index below experiment.simulations = {sims}", p.sim),
+                ));
+            }
+            if t.pinned[..i].iter().any(|q| q.sim == p.sim) {
+                return Err(bad(
+                    &format!("task.pinned[{i}].sim"),
+                    format!("pins simulation {} twice; allowed: once", p.sim),
+                ));
+            }
+        }
+        for (key, w) in &explicit {
+            if w.len() < 2 || w.len() > MAX_WAYPOINTS + 1 {
+                return Err(bad(
+                    key,
                     format!(
                         "has {} configurations, allowed: 2..={} (q_d,0 and up to {MAX_WAYPOINTS} waypoints)",
                         w.len(),
                         MAX_WAYPOINTS + 1
                     ),
-                ))
+                ));
             }
-            _ if t.explicit_rad.is_none() && !(1..=MAX_WAYPOINTS).contains(&t.waypoints) => {
-                return Err(bad("task.waypoints", format!("is {}, allowed: 1..={MAX_WAYPOINTS}", t.waypoints)))
-            }
-            _ => {}
+        }
+        if t.explicit_rad.is_none() && !(1..=MAX_WAYPOINTS).contains(&t.waypoints) {
+            return Err(bad("task.waypoints", format!("is {}, allowed: 1..={MAX_WAYPOINTS}", t.waypoints)));
         }
         if !(t.segment_time_s.is_finite() && t.segment_time_s > 0.0) {
             return Err(bad("task.segment_time_s", format!("is {}, allowed: a finite value > 0", t.segment_time_s)));
@@ -226,11 +244,11 @@ impl Plan {
             Some(h) => HumanModel::from_spec(&human_file, h)?,
             None => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
         };
-        if let Some(w) = &t.explicit_rad {
+        for (key, w) in &explicit {
             for (i, q) in w.iter().enumerate() {
                 if !robot.within_position_limits(&crate::JointVec::from(*q)) {
                     return Err(bad(
-                        &format!("task.explicit_rad[{i}]"),
+                        &format!("{key}[{i}]"),
                         format!("{q:?} lies outside the joint limits of {}", robot_file.display()),
                     ));
                 }

@@ -98,10 +98,11 @@ pub struct Outcome {
     pub wall_s: f64,
 }
 
-/// The task of simulation `sim`: explicit, or random from (master seed, sim).
+/// The task of simulation `sim`: pinned to it, explicit, or random from (master seed, sim).
 pub fn task_for(plan: &Plan, sim: usize) -> Result<Task> {
     let t = &plan.spec.task;
-    match &t.explicit_rad {
+    let pinned = t.pinned.iter().find(|p| p.sim == sim).map(|p| &p.explicit_rad);
+    match pinned.or(t.explicit_rad.as_ref()) {
         Some(w) => {
             Ok(Task { waypoints: w.iter().map(|q| crate::JointVec::from(*q)).collect(), segment_s: t.segment_time_s })
         }

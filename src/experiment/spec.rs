@@ -86,6 +86,26 @@ pub struct SweepSpec {
     /// `[sweep.objective]`: a criterion, fixed before the sweep runs, that picks one point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub objective: Option<ObjectiveSpec>,
+    /// `[sweep.from]`: points taken from an earlier sweep's objective (a staged protocol),
+    /// crossed with this file's own axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<FromSpec>,
+}
+
+/// `[sweep.from]`: the points of an earlier sweep with an objective, selected by their J; each
+/// brings the values of every axis of that sweep (a list of points, not a product).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FromSpec {
+    /// The earlier sweep's results folder (with `manifest.toml` and `objective.csv`), relative
+    /// to this file.
+    pub folder: String,
+    /// Keep the points whose J is at most this.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_j: Option<f64>,
+    /// Keep the points its objective chose (one, or one per value of its `per` key).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub chosen: bool,
 }
 
 /// `[sweep.objective]`: J = Σ ((mean − target) / scale)² over the `[[sweep.objective.mean]]`
@@ -106,6 +126,80 @@ pub struct ObjectiveSpec {
     /// Share terms.
     #[serde(default)]
     pub share_not: Vec<ShareTerm>,
+    /// `[[sweep.objective.share]]`: ((share of runs whose metric = value − target) / scale)².
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub share: Vec<ShareEqTerm>,
+    /// A key of the sweep: one point is chosen per value of it (e.g. per restart rule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub per: Option<String>,
+}
+
+/// Which runs of a point a term is taken over: an approach (the objective's unless named) and
+/// optionally the simulations `sims = [first, last]` (inclusive).
+#[derive(Debug, Clone, Copy)]
+pub struct TermRuns<'a> {
+    /// The approach, if the term names one.
+    pub approach: Option<&'a str>,
+    /// First and last simulation, if the term names them.
+    pub sims: Option<[usize; 2]>,
+}
+
+impl TermRuns<'_> {
+    /// The approach the term is taken over.
+    pub fn approach<'b>(&'b self, objective: &'b ObjectiveSpec) -> &'b str {
+        self.approach.unwrap_or(&objective.approach)
+    }
+
+    /// Whether simulation `sim` is among the term's.
+    pub fn has_sim(&self, sim: usize) -> bool {
+        self.sims.is_none_or(|[a, b]| (a..=b).contains(&sim))
+    }
+
+    /// Suffix of the term's column names: empty for the objective's approach over every run.
+    pub fn suffix(&self) -> String {
+        let mut s = String::new();
+        if let Some(a) = self.approach {
+            s.push_str(&format!("_approach{a}"));
+        }
+        if let Some([a, b]) = self.sims {
+            s.push_str(&format!("_sims{a}-{b}"));
+        }
+        s
+    }
+}
+
+/// The runs of each kind of term.
+macro_rules! term_runs {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// The runs this term is taken over.
+            pub fn runs(&self) -> TermRuns<'_> {
+                TermRuns { approach: self.approach.as_deref(), sims: self.sims }
+            }
+        }
+    )*};
+}
+term_runs!(MeanTerm, ShareTerm, ShareEqTerm);
+
+/// `((share of runs whose metric = value − target) / scale)²`.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShareEqTerm {
+    /// A column of `runs.csv`.
+    pub metric: String,
+    /// The value counted.
+    pub value: f64,
+    /// Target share (0..1).
+    #[serde(default)]
+    pub target: f64,
+    /// Scale of the share (0..1).
+    pub scale: f64,
+    /// The approach it is taken over; the objective's if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<String>,
+    /// First and last simulation index (inclusive) it is taken over; every one if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sims: Option<[usize; 2]>,
 }
 
 /// `((mean of metric − target) / scale)²`.
@@ -118,6 +212,12 @@ pub struct MeanTerm {
     pub target: f64,
     /// Scale (e.g. the target's standard deviation).
     pub scale: f64,
+    /// The approach it is taken over; the objective's if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<String>,
+    /// First and last simulation index (inclusive) it is taken over; every one if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sims: Option<[usize; 2]>,
 }
 
 /// `(share of runs whose metric ≠ value / scale)²`.
@@ -130,6 +230,12 @@ pub struct ShareTerm {
     pub value: f64,
     /// Scale of the share (0..1).
     pub scale: f64,
+    /// The approach it is taken over; the objective's if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<String>,
+    /// First and last simulation index (inclusive) it is taken over; every one if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sims: Option<[usize; 2]>,
 }
 
 /// `[[sweep.axis]]`: one key and its values (`values` or `range`).

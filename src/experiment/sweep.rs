@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::plan::{referenced_files, Plan, PointRecord, Provenance};
-use super::spec::{AxisSpec, ExperimentFile, ObjectiveSpec, SweepSpec};
+use super::spec::{AxisSpec, ExperimentFile, FromSpec, ObjectiveSpec, SweepSpec, TermRuns};
 use crate::error::{read_toml, Error, Result};
 use crate::human::model::spec::HumanFile;
 use crate::report::csv::METRIC_COLUMNS;
@@ -78,6 +78,10 @@ pub struct Axis {
     /// Its values, in order (ranges expanded).
     pub values: Vec<toml::Value>,
     target: Target,
+    /// Axes of one group are paired element-wise; groups form their cartesian product.
+    group: usize,
+    /// Where it was written, for messages (`sweep.axis[2]`, `sweep.from`).
+    at: String,
 }
 
 /// One grid point: an ordinary plan and the values that made it.
@@ -100,6 +104,8 @@ pub struct Sweep {
     pub axes: Vec<Axis>,
     /// Axes paired element-wise (else their cartesian product).
     pub zip: bool,
+    /// Whether the first axes are a list of points taken from an earlier sweep (`[sweep.from]`).
+    pub listed: bool,
     /// The points: the first axis varies slowest.
     pub points: Vec<Point>,
 }
@@ -112,6 +118,9 @@ pub struct Grid {
     pub axis: Vec<GridAxis>,
     /// Whether the axes were zipped.
     pub zip: bool,
+    /// Whether the first axes list points taken from an earlier sweep (no product to draw).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub listed: bool,
     /// Every point's values, one per key.
     pub point: Vec<GridPoint>,
 }
@@ -162,11 +171,28 @@ fn check_objective(
     if !keys.contains(&o.x.as_str()) {
         return Err(("x".into(), format!("is `{}`; allowed: the key of an axis ({})", o.x, keys.join(", "))));
     }
-    if o.mean.is_empty() && o.share_not.is_empty() {
-        return Err(("mean".into(), "and share_not are both empty; allowed: at least one term".into()));
+    if let Some(per) = o.per.as_deref().filter(|p| !keys.contains(p)) {
+        return Err(("per".into(), format!("is `{per}`; allowed: the key of an axis ({})", keys.join(", "))));
     }
-    // One term at `at` (e.g. mean[0]): its metric, its target (or value) under key `what`, its scale.
-    let term = |at: String, metric: &str, (what, target): (&str, f64), scale: f64| {
+    if o.mean.is_empty() && o.share_not.is_empty() && o.share.is_empty() {
+        return Err(("mean".into(), "share_not and share are all empty; allowed: at least one term".into()));
+    }
+    let sims = base.experiment.simulations;
+    // One term at `at` (e.g. mean[0]): its runs, its metric, its target (or value) under key
+    // `what`, its scale.
+    let term = |at: String, runs: TermRuns, metric: &str, (what, target): (&str, f64), scale: f64| {
+        if let Some(a) = runs.approach.filter(|a| !names.contains(a)) {
+            return Err((
+                format!("{at}.approach"),
+                format!("is `{a}`; allowed: an approach of the experiment ({})", names.join(", ")),
+            ));
+        }
+        if let Some([a, b]) = runs.sims.filter(|[a, b]| a > b || *b >= sims) {
+            return Err((
+                format!("{at}.sims"),
+                format!("is [{a}, {b}]; allowed: [first, last] with first <= last < experiment.simulations = {sims}"),
+            ));
+        }
         if !METRIC_COLUMNS.contains(&metric) {
             let allowed = METRIC_COLUMNS.join(", ");
             return Err((format!("{at}.metric"), format!("is `{metric}`; allowed: a column of runs.csv ({allowed})")));
@@ -180,10 +206,14 @@ fn check_objective(
         Ok(())
     };
     for (i, t) in o.mean.iter().enumerate() {
-        term(format!("mean[{i}]"), &t.metric, ("target", t.target), t.scale)?;
+        term(format!("mean[{i}]"), t.runs(), &t.metric, ("target", t.target), t.scale)?;
     }
     for (i, t) in o.share_not.iter().enumerate() {
-        term(format!("share_not[{i}]"), &t.metric, ("value", t.value), t.scale)?;
+        term(format!("share_not[{i}]"), t.runs(), &t.metric, ("value", t.value), t.scale)?;
+    }
+    for (i, t) in o.share.iter().enumerate() {
+        term(format!("share[{i}]"), t.runs(), &t.metric, ("value", t.value), t.scale)?;
+        term(format!("share[{i}]"), t.runs(), &t.metric, ("target", t.target), t.scale)?;
     }
     Ok(())
 }
@@ -203,14 +233,33 @@ impl Sweep {
         base.sweep = None;
         let base_plan = Plan::from_spec(file, base.clone(), None, None)?;
         base.sweep = Some(sweep.clone());
-        if sweep.axis.is_empty() {
-            return Err(bad("sweep.axis".into(), "is empty; allowed: at least one [[sweep.axis]] with a key".into()));
+        if sweep.axis.is_empty() && sweep.from.is_none() {
+            return Err(bad(
+                "sweep.axis".into(),
+                "is empty; allowed: at least one [[sweep.axis]] with a key, or [sweep.from]".into(),
+            ));
         }
         let docs = Documents::new(&base_plan)?;
         let mut axes = Vec::with_capacity(sweep.axis.len());
+        if let Some(from) = &sweep.from {
+            let (keys, kept) = points_from(file, from).map_err(|(k, m)| bad(format!("sweep.from.{k}"), m))?;
+            for (k, key) in keys.iter().enumerate() {
+                let target = resolve_key(&base_plan, key).map_err(|m| bad("sweep.from.folder".into(), m))?;
+                docs.check_key(&target).map_err(|m| bad("sweep.from.folder".into(), format!("`{key}`: {m}")))?;
+                let mut values = Vec::with_capacity(kept.len());
+                for p in &kept {
+                    let v = docs
+                        .check_value(&target, p[k].clone())
+                        .map_err(|m| bad("sweep.from.folder".into(), format!("for `{key}`: {m}")))?;
+                    values.push(v);
+                }
+                axes.push(Axis { key: key.clone(), values, target, group: 0, at: "sweep.from".into() });
+            }
+        }
+        let listed = axes.len();
         for (i, a) in sweep.axis.iter().enumerate() {
             let at = format!("sweep.axis[{i}]");
-            if sweep.axis[..i].iter().any(|b| b.key == a.key) {
+            if axes.iter().any(|b| b.key == a.key) {
                 return Err(bad(format!("{at}.key"), format!("`{}` has two axes; allowed: one axis per key", a.key)));
             }
             let target = resolve_key(&base_plan, &a.key).map_err(|m| bad(format!("{at}.key"), m))?;
@@ -228,12 +277,14 @@ impl Sweep {
                     .map_err(|m| bad(format!("{at}.values[{j}]"), format!("for `{}`: {m}", a.key)))?;
                 checked.push(v);
             }
-            axes.push(Axis { key: a.key.clone(), values: checked, target });
+            // The listed points are group 0; own axes follow, zipped into one group or each its own.
+            let group = (listed > 0) as usize + if sweep.zip { 0 } else { i };
+            axes.push(Axis { key: a.key.clone(), values: checked, target, group, at });
         }
         if let Some(o) = &sweep.objective {
             check_objective(o, &base, &axes).map_err(|(k, m)| bad(format!("sweep.objective.{k}"), m))?;
         }
-        let combos = grid_indices(&axes, sweep.zip).map_err(|(k, m)| bad(k, m))?;
+        let combos = grid_indices(&axes).map_err(|(k, m)| bad(k, m))?;
         let mut points = Vec::with_capacity(combos.len());
         for (index, combo) in combos.into_iter().enumerate() {
             let values: Vec<toml::Value> = combo.iter().zip(&axes).map(|(&j, a)| a.values[j].clone()).collect();
@@ -248,7 +299,8 @@ impl Sweep {
             });
             points.push(Point { index, values, plan });
         }
-        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, points })
+        let listed = sweep.from.is_some();
+        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, listed, points })
     }
 
     /// The grid as recorded in the manifest.
@@ -256,6 +308,7 @@ impl Sweep {
         Grid {
             axis: self.axes.iter().map(|a| GridAxis { key: a.key.clone(), values: a.values.clone() }).collect(),
             zip: self.zip,
+            listed: self.listed,
             point: self.points.iter().map(|p| GridPoint { index: p.index, values: p.values.clone() }).collect(),
         }
     }
@@ -403,21 +456,31 @@ pub fn range_values([start, stop, step]: [f64; 3]) -> std::result::Result<Vec<f6
         .collect())
 }
 
-/// The axis value indices of every point, first axis slowest (or element-wise with `zip`).
-fn grid_indices(axes: &[Axis], zip: bool) -> std::result::Result<Vec<Vec<usize>>, (String, String)> {
-    let lens: Vec<usize> = axes.iter().map(|a| a.values.len()).collect();
-    if zip {
-        if let Some(i) = lens.iter().position(|&l| l != lens[0]) {
+/// The axis value indices of every point: the groups' cartesian product, the first group
+/// slowest, the axes of one group paired element-wise.
+fn grid_indices(axes: &[Axis]) -> std::result::Result<Vec<Vec<usize>>, (String, String)> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, a) in axes.iter().enumerate() {
+        match groups.last_mut() {
+            Some(g) if axes[g[0]].group == a.group => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    for g in &groups {
+        let first = &axes[g[0]];
+        if let Some(&i) = g.iter().find(|&&i| axes[i].values.len() != first.values.len()) {
             return Err((
-                format!("sweep.axis[{i}]"),
+                axes[i].at.clone(),
                 format!(
-                    "has {} values and sweep.axis[0] has {}; allowed: zip = true needs axes of equal length",
-                    lens[i], lens[0]
+                    "has {} values and {} has {}; allowed: zip = true needs axes of equal length",
+                    axes[i].values.len(),
+                    first.at,
+                    first.values.len()
                 ),
             ));
         }
-        return Ok((0..lens[0]).map(|j| vec![j; axes.len()]).collect());
     }
+    let lens: Vec<usize> = groups.iter().map(|g| axes[g[0]].values.len()).collect();
     let total = lens.iter().try_fold(1usize, |acc, &l| acc.checked_mul(l)).filter(|&t| t <= MAX_POINTS);
     let Some(total) = total else {
         let shown: Vec<String> = lens.iter().map(|l| l.to_string()).collect();
@@ -428,14 +491,91 @@ fn grid_indices(axes: &[Axis], zip: bool) -> std::result::Result<Vec<Vec<usize>>
     };
     Ok((0..total)
         .map(|mut p| {
-            let mut idx = vec![0; lens.len()];
-            for (k, &l) in lens.iter().enumerate().rev() {
-                idx[k] = p % l;
+            let mut idx = vec![0; axes.len()];
+            for (g, &l) in groups.iter().zip(&lens).rev() {
+                for &i in g {
+                    idx[i] = p % l;
+                }
                 p /= l;
             }
             idx
         })
         .collect())
+}
+
+/// The keys and the kept points' values of the earlier sweep a `[sweep.from]` names (its
+/// manifest's grid, its `objective.csv`'s J and chosen flags); errors name the key of `from`.
+fn points_from(
+    file: &Path,
+    from: &FromSpec,
+) -> std::result::Result<(Vec<String>, Vec<Vec<toml::Value>>), (String, String)> {
+    let keep = |j: Option<f64>, chosen: bool| -> bool {
+        match from.max_j {
+            Some(max) => j.is_some_and(|j| j <= max),
+            None => chosen,
+        }
+    };
+    match (from.max_j, from.chosen) {
+        (Some(_), true) | (None, false) => {
+            return Err(("max_j".into(), "and chosen: give exactly one (max_j = J, or chosen = true)".into()))
+        }
+        (Some(m), _) if !m.is_finite() => return Err(("max_j".into(), format!("is {m}; allowed: a finite number"))),
+        _ => {}
+    }
+    let dir = file.parent().unwrap_or(Path::new(".")).join(&from.folder);
+    let missing = |what: &str, e: String| {
+        (
+            "folder".to_string(),
+            format!(
+                "`{}`: {what} ({e}); allowed: the results folder of a sweep with an objective, run first",
+                dir.display()
+            ),
+        )
+    };
+    let grid = super::outputs::read_grid(&dir)
+        .map_err(|e| missing("has no readable manifest", e.to_string()))?
+        .ok_or_else(|| missing("holds one experiment, not a sweep", "no grid".into()))?;
+    let csv_path = dir.join(super::outputs::OBJECTIVE_CSV);
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(&csv_path)
+        .map_err(|e| missing("has no objective.csv", e.to_string()))?;
+    let header = reader.headers().map_err(|e| missing("has an unreadable objective.csv", e.to_string()))?.clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| missing("has an objective.csv without a column", name.into()))
+    };
+    let (cp, cj, cc) = (col("point")?, col("j")?, col("chosen")?);
+    let mut kept = Vec::new();
+    for record in reader.records() {
+        let r = record.map_err(|e| missing("has an unreadable objective.csv", e.to_string()))?;
+        let point: usize = r[cp].parse().map_err(|_| missing("has a bad point index", r[cp].to_string()))?;
+        let j = r[cj].parse::<f64>().ok();
+        if keep(j, &r[cc] == "true") {
+            let p = grid
+                .point
+                .iter()
+                .find(|p| p.index == point)
+                .ok_or_else(|| missing("lists a point its manifest does not have", point.to_string()))?;
+            kept.push(p.values.clone());
+        }
+    }
+    if kept.is_empty() {
+        return Err((
+            "folder".into(),
+            format!(
+                "`{}`: no point is kept by {}",
+                dir.display(),
+                match from.max_j {
+                    Some(m) => format!("max_j = {m}"),
+                    None => "chosen = true".into(),
+                }
+            ),
+        ));
+    }
+    Ok((grid.axis.iter().map(|a| a.key.clone()).collect(), kept))
 }
 
 /// The documents a sweep edits, as TOML values with every default written out.

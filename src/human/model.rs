@@ -113,10 +113,14 @@ pub mod spec {
         }
     }
 
-    /// The four joint angles of one arm (all zero: hanging straight at the side).
+    /// One arm: its posture preset and four joint angles, added to the preset's (all zero
+    /// under `custom`: hanging straight at the side).
     #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Arm {
+        /// This arm's preset; `same` (the default) takes `[pose] preset`.
+        #[serde(default)]
+        pub preset: ArmPreset,
         /// Rotation about the body's lateral axis; positive swings the arm forward.
         #[serde(default)]
         pub shoulder_flexion: Angle,
@@ -129,6 +133,36 @@ pub mod spec {
         /// Elbow flexion; positive bends the forearm forward.
         #[serde(default)]
         pub elbow_flexion: Angle,
+    }
+
+    /// The preset of one arm: the pose's, or one of its own.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum ArmPreset {
+        /// `[pose] preset`.
+        #[default]
+        Same,
+        /// See [`PosePreset::Custom`]: the arm's angles alone.
+        Custom,
+        /// See [`PosePreset::Hanging`].
+        Hanging,
+        /// See [`PosePreset::Carrying`].
+        Carrying,
+        /// See [`PosePreset::Reaching`].
+        Reaching,
+    }
+
+    impl ArmPreset {
+        /// The preset this arm takes when the pose's is `pose`.
+        pub fn resolve(self, pose: PosePreset) -> PosePreset {
+            match self {
+                ArmPreset::Same => pose,
+                ArmPreset::Custom => PosePreset::Custom,
+                ArmPreset::Hanging => PosePreset::Hanging,
+                ArmPreset::Carrying => PosePreset::Carrying,
+                ArmPreset::Reaching => PosePreset::Reaching,
+            }
+        }
     }
 
     /// `[pose]`: joint angles \[rad\] of both arms.
@@ -146,7 +180,7 @@ pub mod spec {
         pub right: Arm,
     }
 
-    /// Named arm postures (both arms alike).
+    /// Named arm postures (both arms alike unless an arm names its own).
     #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
     #[serde(rename_all = "kebab-case")]
     pub enum PosePreset {
@@ -172,19 +206,15 @@ pub mod spec {
             }
         }
 
-        /// The preset's angles for one arm; None for `custom`.
-        pub fn arm(self) -> Option<Arm> {
+        /// The preset's four angles (flexion, abduction, rotation, elbow) \[rad\]; all zero
+        /// for `custom` and `hanging`.
+        pub fn angles(self) -> [f64; 4] {
             let (flexion, elbow) = match self {
-                PosePreset::Custom => return None,
-                PosePreset::Hanging => (0.0, 0.0),
+                PosePreset::Custom | PosePreset::Hanging => (0.0, 0.0),
                 PosePreset::Carrying => (0.0, std::f64::consts::FRAC_PI_2),
                 PosePreset::Reaching => (std::f64::consts::FRAC_PI_2, 0.0),
             };
-            Some(Arm {
-                shoulder_flexion: Angle::Constant(flexion),
-                elbow_flexion: Angle::Constant(elbow),
-                ..Arm::default()
-            })
+            [flexion, 0.0, 0.0, elbow]
         }
     }
 
@@ -209,6 +239,15 @@ pub mod spec {
             /// rectangle along its long axis without editing its corners.
             #[serde(default)]
             offset_m: [f64; 2],
+            /// Where the body faces: this angle to the walker's left of the direction of
+            /// travel (counter-clockwise seen from above) \[rad\].
+            #[serde(default)]
+            heading_offset_rad: f64,
+            /// Which point of the body walks the path: the torso axis walks this far to the
+            /// walker's left of the path line \[m\] (the path is walked by the point that far to
+            /// the right of the torso axis); on a counter-clockwise lap, towards its inside.
+            #[serde(default)]
+            lateral_offset_m: f64,
         },
         /// Stand still.
         Stationary {
@@ -245,6 +284,16 @@ impl AngleFn {
         match *self {
             AngleFn::Constant(a) => a,
             AngleFn::Sine { offset, amplitude, omega, phase } => offset + amplitude * (omega * t + phase).sin(),
+        }
+    }
+
+    /// This function plus a constant `c` \[rad\].
+    pub fn plus(self, c: f64) -> AngleFn {
+        match self {
+            AngleFn::Constant(a) => AngleFn::Constant(a + c),
+            AngleFn::Sine { offset, amplitude, omega, phase } => {
+                AngleFn::Sine { offset: offset + c, amplitude, omega, phase }
+            }
         }
     }
 
@@ -361,32 +410,18 @@ impl HumanModel {
                 }),
             }
         };
+        // Each arm: its preset's angles (its own preset, or the pose's), plus its own angles.
         let arm = |side: &str, a: &spec::Arm| -> Result<ArmFns> {
-            Ok([
-                angle(format!("pose.{side}.shoulder_flexion"), &a.shoulder_flexion)?,
-                angle(format!("pose.{side}.shoulder_abduction"), &a.shoulder_abduction)?,
-                angle(format!("pose.{side}.shoulder_rotation"), &a.shoulder_rotation)?,
-                angle(format!("pose.{side}.elbow_flexion"), &a.elbow_flexion)?,
-            ])
-        };
-        let (left, right) = match s.pose.preset.arm() {
-            None => (s.pose.left, s.pose.right),
-            Some(preset) => {
-                let default = spec::Arm::default();
-                if s.pose.left != default || s.pose.right != default {
-                    return Err(bad(
-                        "pose.preset",
-                        format!(
-                            "is {:?} but pose.left or pose.right sets joint angles too; allowed: a preset \
-                             (hanging, carrying, reaching) or the angles with preset = \"custom\"",
-                            s.pose.preset.name()
-                        ),
-                    ));
-                }
-                (preset, preset)
+            let base = a.preset.resolve(s.pose.preset).angles();
+            let own = [a.shoulder_flexion, a.shoulder_abduction, a.shoulder_rotation, a.elbow_flexion];
+            let names = ["shoulder_flexion", "shoulder_abduction", "shoulder_rotation", "elbow_flexion"];
+            let mut fns = [AngleFn::Constant(0.0); 4];
+            for k in 0..4 {
+                fns[k] = angle(format!("pose.{side}.{}", names[k]), &own[k])?.plus(base[k]);
             }
+            Ok(fns)
         };
-        let arms = [arm("left", &left)?, arm("right", &right)?];
+        let arms = [arm("left", &s.pose.left)?, arm("right", &s.pose.right)?];
 
         let motion = match &s.motion {
             spec::Motion::Stationary { position_m, heading_rad } => Motion::Stationary {
@@ -394,11 +429,23 @@ impl HumanModel {
                 y: finite("motion.position_m[1]", position_m[1])?,
                 heading: finite("motion.heading_rad", *heading_rad)?,
             },
-            spec::Motion::Path { corners_m, speed_mps, lap_time_s, turn_time_s, start_time_s, offset_m } => {
+            spec::Motion::Path {
+                corners_m,
+                speed_mps,
+                lap_time_s,
+                turn_time_s,
+                start_time_s,
+                offset_m,
+                heading_offset_rad,
+                lateral_offset_m,
+            } => {
                 let dx = finite("motion.offset_m[0]", offset_m[0])?;
                 let dy = finite("motion.offset_m[1]", offset_m[1])?;
                 let corners: Vec<[f64; 2]> = corners_m.iter().map(|c| [c[0] + dx, c[1] + dy]).collect();
-                Motion::Path(PathMotion::new(path, &corners, *speed_mps, *lap_time_s, *turn_time_s, *start_time_s)?)
+                let mut p = PathMotion::new(path, &corners, *speed_mps, *lap_time_s, *turn_time_s, *start_time_s)?;
+                p.heading_offset = finite("motion.heading_offset_rad", *heading_offset_rad)?;
+                p.lateral_offset = finite("motion.lateral_offset_m", *lateral_offset_m)?;
+                Motion::Path(p)
             }
         };
         let mut model = HumanModel {

@@ -86,6 +86,10 @@ pub struct PathMotion {
     pub heading_per_lap: f64,
     /// Time offset into the lap at t = 0 \[s\].
     pub start_time: f64,
+    /// Angle of the body's facing direction to the left of the direction of travel \[rad\].
+    pub heading_offset: f64,
+    /// Distance of the torso axis to the walker's left of the path line \[m\].
+    pub lateral_offset: f64,
 }
 
 fn wrap_angle(a: f64) -> f64 {
@@ -211,7 +215,17 @@ impl PathMotion {
             side.t_start = t;
             t += side.duration;
         }
-        Ok(PathMotion { sides, speed, acceleration, lap_time, turn_time, heading_per_lap, start_time })
+        Ok(PathMotion {
+            sides,
+            speed,
+            acceleration,
+            lap_time,
+            turn_time,
+            heading_per_lap,
+            start_time,
+            heading_offset: 0.0,
+            lateral_offset: 0.0,
+        })
     }
 
     /// Arc length and speed along a side at time `tau` into its profile.
@@ -260,6 +274,17 @@ impl PathMotion {
         } else {
             (here, 0.0)
         };
-        BodyState { x, y, heading, vx: side.dir[0] * v, vy: side.dir[1] * v, heading_rate }
+        // The torso axis walks `lateral_offset` to the left of the path point (normal to the
+        // direction of travel, which turns with the heading at the corners).
+        let (sin, cos) = heading.sin_cos();
+        let d = self.lateral_offset;
+        BodyState {
+            x: x - d * sin,
+            y: y + d * cos,
+            heading: heading + self.heading_offset,
+            vx: side.dir[0] * v - d * cos * heading_rate,
+            vy: side.dir[1] * v - d * sin * heading_rate,
+            heading_rate,
+        }
     }
 }

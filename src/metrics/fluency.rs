@@ -22,12 +22,41 @@ pub enum RmsTicks {
     All,
 }
 
+/// What R-STOPS counts. The paper: "the total number of times the robot is stopped by the
+/// supervisory controller" (Sect. 4.2), which either reading below fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopCount {
+    /// Stop trajectories engaged (a robot at rest that the zones keep at rest is not
+    /// stopped again).
+    #[default]
+    Engaged,
+    /// Falling edges of β (Fig. 5: the intersection test's verdict, 1 follow the trajectory,
+    /// 0 stop) over the ticks that run the test, β taken as 1 before the first: a tick that
+    /// finds danger after one that found none counts, at rest too (a robot held at rest by a
+    /// dwell or hold rule, whose zones clear and are entered again, counts again).
+    BetaEdges,
+}
+
 /// `[metrics]` of an experiment: choices in how the per-run metrics are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsSpec {
     /// Ticks the RMS of t_s and r_SZ is taken over.
     pub rms_over: RmsTicks,
+    /// What R-STOPS counts.
+    pub stop_count: StopCount,
+}
+
+/// Falling edges of β over the ticks that ran the intersection test, β = 1 before the first.
+pub fn beta_falling_edges(ticks: &[crate::safety::TickRecord]) -> usize {
+    let mut previous_danger = false;
+    let mut edges = 0;
+    for t in ticks.iter().filter(|t| t.decision.is_some()) {
+        edges += (t.danger && !previous_danger) as usize;
+        previous_danger = t.danger;
+    }
+    edges
 }
 
 /// The metrics of one run. `None` where a value does not exist.
@@ -42,7 +71,7 @@ pub struct RunMetrics {
     /// C-ACT-WS [%]: share of the time the human is (partly) in the workspace during which the
     /// robot is active; None if the human never entered.
     pub c_act_ws_pct: Option<f64>,
-    /// R-STOPS: stops engaged.
+    /// R-STOPS: stops engaged, or β's falling edges ([`MetricsSpec::stop_count`]).
     pub r_stops: usize,
     /// RMS of t_s over the ticks of [`MetricsSpec::rms_over`] \[s\].
     pub ts_rms_s: Option<f64>,
@@ -129,19 +158,23 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
             }
         }
     }
+    let r_stops = match spec.stop_count {
+        StopCount::Engaged => trace.stops.len(),
+        StopCount::BetaEdges => beta_falling_edges(&trace.ticks),
+    };
     RunMetrics {
         status: trace.status,
         t_time_s: trace.t_time,
         r_idle_pct: if n > 0 { 100.0 * idle as f64 / n as f64 } else { 0.0 },
         c_act_ws_pct: (in_ws > 0).then(|| 100.0 * active_in_ws as f64 / in_ws as f64),
-        r_stops: trace.stops.len(),
+        r_stops,
         ts_rms_s: rms(decisions.iter().map(|d| d.stop_time_s())),
         rsz_rms_m: std::array::from_fn(|k| rms(decisions.iter().map(|d| d.radii_m[k]))),
         tau_stop_max_nm: tau_stop,
         min_sep_moving_m: min_sep,
         min_sep_m: min_sep_all,
         contact_at_rest_s: contact_at_rest as f64 * trace.dt,
-        idle_per_stop_s: (!trace.stops.is_empty()).then(|| idle as f64 * trace.dt / trace.stops.len() as f64),
+        idle_per_stop_s: (r_stops > 0).then(|| idle as f64 * trace.dt / r_stops as f64),
         re_stops: trace.stops.iter().filter(|s| s.re_stop).count(),
     }
 }

@@ -4,4 +4,4 @@ pub mod fluency;
 pub mod paired;
 pub mod stats;
 
-pub use fluency::{run_metrics, MetricsSpec, RmsTicks, RunMetrics, IDLE_SPEED_RADPS};
+pub use fluency::{beta_falling_edges, run_metrics, MetricsSpec, RmsTicks, RunMetrics, StopCount, IDLE_SPEED_RADPS};

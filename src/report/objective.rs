@@ -3,7 +3,7 @@
 
 use super::csv::{RunRow, METRIC_COLUMNS};
 use super::sweep::{csv_cell, PointRows};
-use crate::experiment::spec::ObjectiveSpec;
+use crate::experiment::spec::{ObjectiveSpec, TermRuns};
 use crate::metrics::stats::summarize;
 
 /// The objective at one point.
@@ -13,55 +13,92 @@ pub struct ObjectiveRow {
     pub point: usize,
     /// Its value on each axis.
     pub values: Vec<toml::Value>,
-    /// Runs of the objective's approach at this point.
+    /// Runs at this point that some term is taken over.
     pub runs: usize,
     /// Of them, finished (`ok`).
     pub ok: usize,
-    /// Per mean term: the mean over the ok runs that have the metric (None: no such run).
+    /// Per mean term: the mean over its ok runs that have the metric (None: no such run).
     pub means: Vec<Option<f64>>,
-    /// Per share term: the share of the runs (any status) whose metric is not the value.
+    /// Per `share_not` term: the share of its runs (any status) whose metric is not the value.
     pub shares: Vec<f64>,
-    /// J; None unless every run finished and every mean exists.
+    /// Per `share` term: the share of its runs that finished with the metric at the value.
+    pub shares_eq: Vec<f64>,
+    /// J; None unless every run of every term finished and every mean exists.
     pub j: Option<f64>,
 }
 
 /// J at every point, in point order.
 pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow> {
     let column = |metric: &str| METRIC_COLUMNS.iter().position(|c| *c == metric).expect("checked when loaded");
+    let mut all: Vec<TermRuns> = spec.mean.iter().map(|t| t.runs()).collect();
+    all.extend(spec.share_not.iter().map(|t| t.runs()));
+    all.extend(spec.share.iter().map(|t| t.runs()));
     points
         .iter()
         .map(|p| {
-            let runs: Vec<&RunRow> = p.rows.iter().filter(|r| r.approach == spec.approach).collect();
-            let ok: Vec<&RunRow> = runs.iter().copied().filter(|r| r.status == "ok").collect();
+            let of = |t: TermRuns| -> Vec<&RunRow> {
+                p.rows.iter().filter(|r| r.approach == t.approach(spec) && t.has_sim(r.sim)).collect()
+            };
+            let union: Vec<&RunRow> = p
+                .rows
+                .iter()
+                .filter(|r| all.iter().any(|t| r.approach == t.approach(spec) && t.has_sim(r.sim)))
+                .collect();
+            let ok = union.iter().filter(|r| r.status == "ok").count();
             let means: Vec<Option<f64>> = spec
                 .mean
                 .iter()
                 .map(|t| {
-                    let v: Vec<f64> = ok.iter().filter_map(|r| r.values[column(&t.metric)]).collect();
+                    let c = column(&t.metric);
+                    let v: Vec<f64> =
+                        of(t.runs()).iter().filter(|r| r.status == "ok").filter_map(|r| r.values[c]).collect();
                     summarize(&v).map(|s| s.mean)
                 })
                 .collect();
+            let share = |runs: Vec<&RunRow>, hit: &dyn Fn(&RunRow) -> bool, empty: f64| {
+                if runs.is_empty() {
+                    empty
+                } else {
+                    runs.iter().filter(|r| hit(r)).count() as f64 / runs.len() as f64
+                }
+            };
             let shares: Vec<f64> = spec
                 .share_not
                 .iter()
                 .map(|t| {
                     let c = column(&t.metric);
-                    let off = runs.iter().filter(|r| r.status != "ok" || r.values[c] != Some(t.value)).count();
-                    if runs.is_empty() {
-                        1.0
-                    } else {
-                        off as f64 / runs.len() as f64
-                    }
+                    share(of(t.runs()), &|r| r.status != "ok" || r.values[c] != Some(t.value), 1.0)
                 })
                 .collect();
-            let complete = !runs.is_empty() && ok.len() == runs.len() && means.iter().all(Option::is_some);
+            let shares_eq: Vec<f64> = spec
+                .share
+                .iter()
+                .map(|t| {
+                    let c = column(&t.metric);
+                    share(of(t.runs()), &|r| r.status == "ok" && r.values[c] == Some(t.value), 0.0)
+                })
+                .collect();
+            let complete = !union.is_empty()
+                && ok == union.len()
+                && all.iter().all(|t| !of(*t).is_empty())
+                && means.iter().all(Option::is_some);
             let j = complete.then(|| {
                 let m: f64 =
                     spec.mean.iter().zip(&means).map(|(t, m)| ((m.unwrap() - t.target) / t.scale).powi(2)).sum();
                 let s: f64 = spec.share_not.iter().zip(&shares).map(|(t, s)| (s / t.scale).powi(2)).sum();
-                m + s
+                let e: f64 = spec.share.iter().zip(&shares_eq).map(|(t, s)| ((s - t.target) / t.scale).powi(2)).sum();
+                m + s + e
             });
-            ObjectiveRow { point: p.index, values: p.values.to_vec(), runs: runs.len(), ok: ok.len(), means, shares, j }
+            ObjectiveRow {
+                point: p.index,
+                values: p.values.to_vec(),
+                runs: union.len(),
+                ok,
+                means,
+                shares,
+                shares_eq,
+                j,
+            }
         })
         .collect()
 }
@@ -75,23 +112,53 @@ pub fn chosen(rows: &[ObjectiveRow]) -> Option<&ObjectiveRow> {
     })
 }
 
-/// `objective.csv`: one row per point with the axis values, the terms, J and whether it is the
+/// The chosen points: [`chosen`] among all rows, or with `per` (the index of an axis) among
+/// the rows of each of its values, in the order the values first appear.
+pub fn chosen_points(rows: &[ObjectiveRow], per: Option<usize>) -> Vec<usize> {
+    let Some(k) = per else {
+        return chosen(rows).map(|r| r.point).into_iter().collect();
+    };
+    let mut groups: Vec<(&toml::Value, Vec<ObjectiveRow>)> = Vec::new();
+    for r in rows {
+        match groups.iter_mut().find(|(v, _)| **v == r.values[k]) {
+            Some((_, g)) => g.push(r.clone()),
+            None => groups.push((&r.values[k], vec![r.clone()])),
+        }
+    }
+    groups.iter().filter_map(|(_, g)| chosen(g).map(|r| r.point)).collect()
+}
+
+/// The column name of each term, in the order means, share_not, share.
+pub fn term_columns(spec: &ObjectiveSpec) -> Vec<String> {
+    let mut c: Vec<String> = spec.mean.iter().map(|t| format!("{}_mean{}", t.metric, t.runs().suffix())).collect();
+    c.extend(spec.share_not.iter().map(|t| format!("{}_share_not_{}{}", t.metric, t.value, t.runs().suffix())));
+    c.extend(spec.share.iter().map(|t| format!("{}_share_{}{}", t.metric, t.value, t.runs().suffix())));
+    c
+}
+
+/// `objective.csv`: one row per point with the axis values, the terms, J and whether it is a
 /// chosen point; a comment line states the objective.
 pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow]) -> String {
-    let pick = chosen(rows).map(|r| r.point);
+    let per = spec.per.as_ref().and_then(|p| keys.iter().position(|k| k == p));
+    let picks = chosen_points(rows, per);
+    let columns = term_columns(spec);
+    let (nm, nn) = (spec.mean.len(), spec.share_not.len());
     let mut terms: Vec<String> =
-        spec.mean.iter().map(|t| format!("(({}_mean - {}) / {})^2", t.metric, t.target, t.scale)).collect();
-    terms.extend(spec.share_not.iter().map(|t| format!("({}_share_not_{} / {})^2", t.metric, t.value, t.scale)));
-    let mut out = format!(
-        "# approach {}: J = {}; no J where a run did not finish; chosen: smallest J, ties to the lowest point\n",
-        spec.approach,
-        terms.join(" + ")
+        spec.mean.iter().zip(&columns).map(|(t, c)| format!("(({c} - {}) / {})^2", t.target, t.scale)).collect();
+    terms.extend(spec.share_not.iter().zip(&columns[nm..]).map(|(t, c)| format!("({c} / {})^2", t.scale)));
+    terms.extend(
+        spec.share.iter().zip(&columns[nm + nn..]).map(|(t, c)| format!("(({c} - {}) / {})^2", t.target, t.scale)),
     );
+    let choice = match &spec.per {
+        Some(p) => format!("chosen: smallest J per value of {p}, ties to the lowest point"),
+        None => "chosen: smallest J, ties to the lowest point".into(),
+    };
+    let mut out =
+        format!("# approach {}: J = {}; no J where a run did not finish; {choice}\n", spec.approach, terms.join(" + "));
     let mut header = vec!["point".to_string()];
     header.extend(keys.iter().cloned());
     header.extend(["runs".into(), "ok".into()]);
-    header.extend(spec.mean.iter().map(|t| format!("{}_mean", t.metric)));
-    header.extend(spec.share_not.iter().map(|t| format!("{}_share_not_{}", t.metric, t.value)));
+    header.extend(columns);
     header.extend(["j".into(), "chosen".into()]);
     out.push_str(&header.join(","));
     out.push('\n');
@@ -101,8 +168,8 @@ pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow
         cells.extend(r.values.iter().map(csv_cell));
         cells.extend([r.runs.to_string(), r.ok.to_string()]);
         cells.extend(r.means.iter().map(|m| num(*m)));
-        cells.extend(r.shares.iter().map(|s| s.to_string()));
-        cells.extend([num(r.j), (pick == Some(r.point)).to_string()]);
+        cells.extend(r.shares.iter().chain(&r.shares_eq).map(|s| s.to_string()));
+        cells.extend([num(r.j), picks.contains(&r.point).to_string()]);
         out.push_str(&cells.join(","));
         out.push('\n');
     }
@@ -118,8 +185,16 @@ mod tests {
         ObjectiveSpec {
             approach: "3".into(),
             x: "k".into(),
-            mean: vec![MeanTerm { metric: "t_time_s".into(), target: 29.0, scale: 0.5 }],
-            share_not: vec![ShareTerm { metric: "r_stops".into(), value: 3.0, scale: 0.05 }],
+            mean: vec![MeanTerm { metric: "t_time_s".into(), target: 29.0, scale: 0.5, approach: None, sims: None }],
+            share_not: vec![ShareTerm {
+                metric: "r_stops".into(),
+                value: 3.0,
+                scale: 0.05,
+                approach: None,
+                sims: None,
+            }],
+            share: vec![],
+            per: None,
         }
     }
 

@@ -35,6 +35,21 @@ pub enum RestartRule {
     /// strategy's zones around the robot at its pose then stay clear of the human moved
     /// towards it at v_h meanwhile.
     Lookahead,
+    /// Once the zones of the restart, evaluated at rest at every tick, have stayed clear of the
+    /// human as he is for `restart_hold_s` (a restart delay after the protective field clears;
+    /// the time before t = 0 counts as clear, so an unobstructed start is not delayed).
+    Hold,
+}
+
+impl RestartRule {
+    /// The name used in experiment files.
+    pub fn name(self) -> &'static str {
+        match self {
+            RestartRule::Receding => "receding",
+            RestartRule::Lookahead => "lookahead",
+            RestartRule::Hold => "hold",
+        }
+    }
 }
 
 /// `[supervisor]` of an experiment (keys left out take the defaults of SPEC §8).
@@ -71,6 +86,10 @@ pub struct SupervisorParams {
     pub restart_samples: usize,
     /// Shortest restart trajectory \[s\] (a robot stopped at its waypoint needs no motion).
     pub restart_min_s: f64,
+    /// `hold`: how long the restart's zones must have stayed clear before it is released \[s\].
+    pub restart_hold_s: f64,
+    /// Time the robot rests after a stop before any release check, under every rule \[s\].
+    pub restart_dwell_s: f64,
 }
 
 impl Default for SupervisorParams {
@@ -90,6 +109,8 @@ impl Default for SupervisorParams {
             restart_horizon_s: 0.5,
             restart_samples: 10,
             restart_min_s: 0.01,
+            restart_hold_s: 0.0,
+            restart_dwell_s: 0.0,
         }
     }
 }
@@ -127,6 +148,11 @@ impl SupervisorParams {
             ));
         }
         positive("restart_horizon_s", self.restart_horizon_s)?;
+        for (key, v) in [("restart_hold_s", self.restart_hold_s), ("restart_dwell_s", self.restart_dwell_s)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((key.into(), format!("is {v}, allowed: a finite value >= 0")));
+            }
+        }
         positive("restart_min_s", self.restart_min_s)?;
         for (key, n) in [
             ("feasibility_samples", self.feasibility_samples),

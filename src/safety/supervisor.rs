@@ -120,6 +120,8 @@ pub struct Supervisor {
     pub arrivals: Vec<f64>,
     /// Time \[s\] the robot was last released from rest (the start, then each restart).
     released_at: Option<f64>,
+    /// Since when \[s\] every tick has found the motion clear (`hold`); −∞ before any danger.
+    clear_since: Option<f64>,
 }
 
 impl Supervisor {
@@ -145,6 +147,7 @@ impl Supervisor {
             stops: Vec::new(),
             arrivals: Vec::new(),
             released_at: None,
+            clear_since: Some(f64::NEG_INFINITY),
         }
     }
 
@@ -251,6 +254,7 @@ impl Supervisor {
         let planned =
             PendingStop { engage_at, stop: decision.stop, resume_target: self.preview_plan(&plan, engage_at).1 };
         if danger {
+            self.clear_since = None;
             if mode != Mode::Stopped {
                 let backup = self.backup.filter(|b| {
                     self.params.engagement == StopEngagement::CertifiedBackup && (b.engage_at - t0).abs() < 1e-9
@@ -272,7 +276,8 @@ impl Supervisor {
             }
             self.backup = None;
         } else {
-            if let Some(p) = restart {
+            let clear_since = *self.clear_since.get_or_insert(t0);
+            if let Some(p) = restart.filter(|_| self.may_release(t0, clear_since)) {
                 self.start_restart(p, t0);
             }
             self.backup = Some(planned);
@@ -340,6 +345,16 @@ impl Supervisor {
             let robot = capsule_segments(model, &forward_kinematics(model, &reaction[0].q));
             !zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau)
         })
+    }
+
+    /// Whether a robot at rest whose motion is clear at `t0` (and has been since `clear_since`)
+    /// may be released: it has rested `restart_dwell_s` since its stop ended, and under `hold`
+    /// the motion has been clear for `restart_hold_s`.
+    fn may_release(&self, t0: f64, clear_since: f64) -> bool {
+        let p = &self.params;
+        let rested_since = self.engaged.map_or(f64::NEG_INFINITY, |e| e.engage_at + e.stop.duration());
+        let held = p.restart != RestartRule::Hold || t0 - clear_since >= p.restart_hold_s - 1e-9;
+        held && t0 - rested_since >= p.restart_dwell_s - 1e-9
     }
 
     fn start_restart(&mut self, plan: Plan, t0: f64) {

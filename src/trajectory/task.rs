@@ -53,6 +53,20 @@ pub struct TaskSpec {
     /// Explicit configurations (q_d,0 first), instead of random ones \[rad\].
     #[serde(default)]
     pub explicit_rad: Option<Vec<[f64; N_JOINTS]>>,
+    /// `[[task.pinned]]`: given tasks at given simulation indices, the others unchanged
+    /// (e.g. the paper's Table 1 task beside Table 2's random ones).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pinned: Vec<PinnedTask>,
+}
+
+/// `[[task.pinned]]`: simulation `sim` runs the task through `explicit_rad` (q_d,0 first).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PinnedTask {
+    /// The simulation index it takes.
+    pub sim: usize,
+    /// Its configurations, q_d,0 first \[rad\].
+    pub explicit_rad: Vec<[f64; N_JOINTS]>,
 }
 
 fn default_waypoints() -> usize {
@@ -80,6 +94,7 @@ impl Default for TaskSpec {
             limit_margin: default_margin(),
             max_attempts: default_attempts(),
             explicit_rad: None,
+            pinned: Vec::new(),
         }
     }
 }
