@@ -1,5 +1,6 @@
 //! Complete simulations: scenarios with a stationary human (far, overlapping the start pose,
-//! just outside the rest zones under either restart rule), a human walking past, the paper's
+//! just outside the rest zones under every restart rule, dwell and stop count), a human
+//! walking past (lookahead, hold's clear window), the paper's
 //! Table 1 task, and random tasks under every strategy and restart rule (safety guarantee, no
 //! divergence, stops on the trace).
 mod common;
@@ -36,19 +37,136 @@ fn run(human: &HumanModel, task: &Task, strategy: &str, timeout_s: f64) -> (Trac
 }
 
 fn run_with(human: &HumanModel, task: &Task, strategy: &str, timeout_s: f64, rule: RestartRule) -> (Trace, RunMetrics) {
+    let params = SupervisorParams { restart: rule, ..SupervisorParams::default() };
+    run_params(human, task, strategy, timeout_s, params, &MetricsSpec::default())
+}
+
+fn run_params(
+    human: &HumanModel,
+    task: &Task,
+    strategy: &str,
+    timeout_s: f64,
+    supervisor: SupervisorParams,
+    metrics: &MetricsSpec,
+) -> (Trace, RunMetrics) {
     let robot = RobotModel::panda();
     let setup = EpisodeSetup {
         robot: &robot,
         human,
         plant: PlantSpec::default(),
         controller: ControllerSpec::default(),
-        supervisor: SupervisorParams { restart: rule, ..SupervisorParams::default() },
+        supervisor,
         timeout_s,
     };
     let s = (find_strategy(strategy).unwrap().build)(&toml::Table::new()).unwrap();
     let trace = run_episode(&setup, task, s.as_ref());
-    let m = run_metrics(&trace, &robot, human, &MetricsSpec::default());
+    let m = run_metrics(&trace, &robot, human, metrics);
     (trace, m)
+}
+
+/// How long after reaching rest each released stop was released \[s\].
+fn waits_at_rest(trace: &Trace) -> Vec<f64> {
+    trace.stops.iter().filter_map(|s| s.restarted_s.map(|r| r - (s.engaged_s + s.stop_time_s))).collect()
+}
+
+#[test]
+fn hold_and_dwell_release_a_rested_robot_only_after_their_time() {
+    // The chattering scenario: a human standing 6 cm from the start pose, outside (1)'s zones at
+    // rest, inside them as soon as the robot moves, so each release runs into him again.
+    let human = stationary_human(human_at_clearance(0.06), 0.0);
+    let metrics = MetricsSpec::default();
+    let base = SupervisorParams::default();
+    let (receding, m_receding) = run_params(&human, &table1(), "optimal", 5.0, base, &metrics);
+    let hold = |s: f64| SupervisorParams { restart: RestartRule::Hold, restart_hold_s: s, ..base };
+    // A hold of 0 is today's rule, step for step.
+    let (hold0, _) = run_params(&human, &table1(), "optimal", 5.0, hold(0.0), &metrics);
+    assert_eq!((&hold0.q, &hold0.stops), (&receding.q, &receding.stops));
+    let tr = base.reaction_time_s;
+    // Receding releases at the first tick at rest.
+    // A tick sees the stop ended at the first tick after the plant step that ended it: within
+    // t_r + dt of its end.
+    let next_tick = tr + PlantSpec::default().dt_s + 1e-9;
+    let w = waits_at_rest(&receding);
+    assert!(m_receding.r_stops > 2 && w.iter().all(|w| *w < next_tick), "{m_receding:?}: waits {w:?}");
+    let dwell = SupervisorParams { restart_dwell_s: 0.2, ..base };
+    for (label, params) in [("hold 0.2 s", hold(0.2)), ("dwell 0.2 s", dwell)] {
+        let (trace, m) = run_params(&human, &table1(), "optimal", 5.0, params, &metrics);
+        let waits = waits_at_rest(&trace);
+        assert!(waits.len() >= 2, "{label}: still released, and stopped again: {m:?}");
+        // The human stands clear of the rest zones: released at the first tick 0.2 s into the rest.
+        for w in &waits {
+            assert!(*w >= 0.2 - 1e-9 && *w < 0.2 + next_tick, "{label}: released {w} s after reaching rest");
+        }
+        assert!(
+            m.r_stops < m_receding.r_stops,
+            "{label}: {} stops against receding's {}",
+            m.r_stops,
+            m_receding.r_stops
+        );
+        assert!(m.r_idle_pct > m_receding.r_idle_pct + 5.0, "{label}: idle {} %", m.r_idle_pct);
+        assert!(m.min_sep_moving_m.unwrap() > 0.0, "{label}");
+    }
+}
+
+#[test]
+fn hold_releases_only_after_its_window_was_clear_at_every_tick() {
+    // The walking human on random tasks: before every release under `hold`, each tick of the
+    // last restart_hold_s found the restart clear, with the robot at rest throughout.
+    let robot = RobotModel::panda();
+    let human = HumanModel::operator_p95();
+    let tau = 0.15;
+    let params = SupervisorParams { restart: RestartRule::Hold, restart_hold_s: tau, ..SupervisorParams::default() };
+    let mut releases = 0;
+    for sim in 0..6u64 {
+        let task = random_task(&robot, &TaskSpec::default(), 9100 + sim).unwrap();
+        let (trace, m) = run_params(&human, &task, "optimal", 120.0, params, &MetricsSpec::default());
+        assert_eq!(m.status, RunStatus::Ok, "sim {sim}");
+        assert!(m.min_sep_moving_m.unwrap() > 0.0, "sim {sim}");
+        for release in trace.stops.iter().filter_map(|s| s.restarted_s) {
+            let window: Vec<_> =
+                trace.ticks.iter().filter(|t| t.t >= release - tau - 1e-9 && t.t <= release + 1e-9).collect();
+            assert!(window.len() as f64 >= tau / params.reaction_time_s, "sim {sim}: {} ticks", window.len());
+            for t in window {
+                assert!(
+                    t.mode == Mode::Stopped && t.decision.is_some() && !t.danger,
+                    "sim {sim}: release at {release}, tick {t:?}"
+                );
+            }
+            releases += 1;
+        }
+    }
+    assert!(releases >= 3, "only {releases} releases: the test sees too few stops");
+}
+
+#[test]
+fn r_stops_counts_engaged_stops_or_the_falling_edges_of_beta() {
+    use safezones::metrics::StopCount;
+    let edges = MetricsSpec { stop_count: StopCount::BetaEdges, ..MetricsSpec::default() };
+    let engaged = MetricsSpec::default();
+    let base = SupervisorParams::default();
+    let lookahead = SupervisorParams { restart: RestartRule::Lookahead, ..base };
+    // (human, supervisor, engaged stops, β's falling edges or None where equal to the stops)
+    let far = stationary_human(5.0, 0.0);
+    let overlapping = stationary_human(human_at_clearance(-0.02), 0.0);
+    let chatter = stationary_human(human_at_clearance(0.06), 0.0);
+    for (label, human, params, expect) in [
+        ("far", &far, base, Some((0, 0))),
+        // Danger at the first tick: β falls from 1 once, no stop is engaged (never started).
+        ("overlapping", &overlapping, base, Some((0, 1))),
+        // Lookahead keeps the robot at rest by a danger at every tick.
+        ("chatter, lookahead", &chatter, lookahead, Some((0, 1))),
+        // Receding: every stop follows a tick that released the robot, so each is one edge.
+        ("chatter, receding", &chatter, base, None),
+    ] {
+        let (trace, a) = run_params(human, &table1(), "optimal", 5.0, params, &engaged);
+        let b = run_metrics(&trace, &RobotModel::panda(), human, &edges);
+        assert_eq!(a.r_stops, trace.stops.len(), "{label}");
+        match expect {
+            Some(e) => assert_eq!((a.r_stops, b.r_stops), e, "{label}"),
+            None => assert!(a.r_stops > 2 && b.r_stops == a.r_stops, "{label}: {} and {}", a.r_stops, b.r_stops),
+        }
+        assert_eq!(b.idle_per_stop_s.is_some(), b.r_stops > 0, "{label}: idle per stop follows the count");
+    }
 }
 
 /// The clearance between the robot at the Table 1 start pose and a stationary human at (x, 0).

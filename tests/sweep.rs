@@ -322,3 +322,107 @@ fn a_second_run_into_a_locked_folder_exits_2_at_once_and_the_first_finishes_inta
     // Free again: a --force run now takes the folder.
     run_ok(&[smoke, "--simulations", "1", "--force"], &out);
 }
+
+/// The values column of `objective.csv` (J, empty where none) and the chosen flags, per point.
+fn objective_rows(dir: &Path) -> Vec<(Option<f64>, bool)> {
+    let text = read(&dir.join("objective.csv"));
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (j, c) = (header.len() - 2, header.len() - 1);
+    assert_eq!((header[j], header[c]), ("j", "chosen"));
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            (cells[j].parse().ok(), cells[c] == "true")
+        })
+        .collect()
+}
+
+/// The point rows `validate` prints for a sweep: one value list per point.
+fn validated_points(file: &Path) -> Vec<String> {
+    let o = bin().arg("validate").arg(file).output().unwrap();
+    assert!(o.status.success(), "validate: {}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    text.lines()
+        .skip_while(|l| !l.starts_with("point,"))
+        .skip(1)
+        .take_while(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| l.split_once(',').unwrap().1.to_string())
+        .collect()
+}
+
+#[test]
+fn a_staged_sweep_takes_the_points_an_earlier_objective_kept_and_crosses_them_with_its_axes() {
+    let dir = temp_dir("sweep-staged");
+    // Stage A: four start phases, an objective over approach 3's T-TIME.
+    let objective = "\n[sweep.objective]\napproach = \"3\"\nx = \"human.motion.start_time_s\"\n\
+        [[sweep.objective.mean]]\nmetric = \"t_time_s\"\ntarget = 4.5\nscale = 0.5\n";
+    let axis = "\n[[sweep.axis]]\nkey = \"human.motion.start_time_s\"\nvalues = [0.0, 2.0, 4.0, 6.0]\n";
+    let a = write(&dir, "a.toml", &(short_base() + axis + objective));
+    let a_out = dir.join("a-out");
+    run_ok(&[a.to_str().unwrap()], &a_out);
+    let rows = objective_rows(&a_out);
+    let js: Vec<f64> = rows.iter().map(|r| r.0.expect("every run finishes")).collect();
+    let mut sorted = js.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert!(sorted[0] < sorted[3], "the start phase changes J: {js:?}");
+    // Stage B: the points with J at most the second smallest, crossed with two reaction times.
+    let max_j = sorted[1];
+    let from = format!("\n[sweep.from]\nfolder = \"a-out\"\nmax_j = {max_j:?}\n");
+    let own = "\n[[sweep.axis]]\nkey = \"supervisor.reaction_time_s\"\nvalues = [0.005, 0.01]\n";
+    let b = write(&dir, "b.toml", &(short_base() + &from + own));
+    let starts = ["0", "2", "4", "6"];
+    let kept: Vec<&str> = starts.iter().zip(&js).filter(|(_, j)| **j <= max_j).map(|(s, _)| *s).collect();
+    assert!(!kept.is_empty() && kept.len() < 4, "{js:?}");
+    let expected: Vec<String> = kept.iter().flat_map(|s| ["0.005", "0.01"].map(|t| format!("{s},{t}"))).collect();
+    assert_eq!(validated_points(&b), expected, "kept points slowest, own axis crossed");
+    // Stage C: the chosen point alone (the smallest J, ties to the lowest index).
+    let c = write(&dir, "c.toml", &(short_base() + "\n[sweep.from]\nfolder = \"a-out\"\nchosen = true\n"));
+    let best = rows.iter().position(|r| r.1).unwrap();
+    assert_eq!(js.iter().position(|j| *j == sorted[0]), Some(best));
+    assert_eq!(validated_points(&c), vec![starts[best].to_string()]);
+    // A folder without results, and neither or both of max_j and chosen, are refused.
+    for (name, from, says) in [
+        ("d.toml", "folder = \"nowhere\"\nchosen = true", "run first"),
+        ("e.toml", "folder = \"a-out\"", "exactly one"),
+        ("f.toml", "folder = \"a-out\"\nchosen = true\nmax_j = 1.0", "exactly one"),
+        ("g.toml", "folder = \"a-out\"\nmax_j = -1.0", "no point is kept"),
+    ] {
+        let f = write(&dir, name, &(short_base() + "\n[sweep.from]\n" + from + "\n"));
+        let o = bin().arg("validate").arg(&f).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}");
+        assert!(err.contains("sweep.from") && err.contains(says), "{name}: {err}");
+    }
+}
+
+#[test]
+fn a_pinned_task_takes_its_simulation_and_leaves_the_others_as_they_were() {
+    use safezones::experiment::runner::task_for;
+    use safezones::experiment::sweep::Experiment;
+    let dir = temp_dir("pinned");
+    let plain = write(&dir, "plain.toml", &smoke_text());
+    let pin = "\n[[task.pinned]]\nsim = 2\nexplicit_rad = [[0.469, -0.619, -2.637, -2.721, 1.101, 3.440, -2.208], \
+               [2.788, 1.602, -2.541, -2.080, 0.014, 0.817, 0.103]]\n";
+    let pinned =
+        write(&dir, "pinned.toml", &(smoke_text().replacen("\n[[approach]]", &format!("{pin}\n[[approach]]"), 1)));
+    let load = |f: &Path| match Experiment::load(f).unwrap() {
+        Experiment::Single(p) => p,
+        Experiment::Sweep(_) => panic!("not a sweep"),
+    };
+    let (a, b) = (load(&plain), load(&pinned));
+    assert!(!b.spec.task.pinned.is_empty(), "the pin was read");
+    for sim in [0, 1, 3] {
+        assert_eq!(task_for(&a, sim).unwrap().waypoints, task_for(&b, sim).unwrap().waypoints, "sim {sim}");
+    }
+    let t = task_for(&b, 2).unwrap();
+    assert_eq!(t.waypoints.len(), 2);
+    assert_eq!(t.waypoints[1][0], 2.788);
+    let bad = write(
+        &dir,
+        "bad.toml",
+        &(smoke_text().replacen("\n[[approach]]", &format!("{}\n[[approach]]", pin.replace("sim = 2", "sim = 4")), 1)),
+    );
+    let err = Experiment::load(&bad).err().expect("sim 4 of 4 simulations is refused").to_string();
+    assert!(err.contains("task.pinned[0].sim") && err.contains("below experiment.simulations"), "{err}");
+}

@@ -179,7 +179,7 @@ pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::spec::{MeanTerm, ShareTerm};
+    use crate::experiment::spec::{MeanTerm, ShareEqTerm, ShareTerm};
 
     fn spec() -> ObjectiveSpec {
         ObjectiveSpec {
@@ -221,6 +221,65 @@ mod tests {
         assert_eq!(r[0].shares, vec![0.5]);
         // ((28.5 − 29) / 0.5)² + (0.5 / 0.05)² = 1 + 100.
         assert!((r[0].j.unwrap() - 101.0).abs() < 1e-9, "{:?}", r[0].j);
+    }
+
+    #[test]
+    fn terms_take_their_own_approach_and_simulations_and_share_terms_count_equal_values() {
+        let mut o = spec();
+        o.mean = vec![MeanTerm {
+            metric: "t_time_s".into(),
+            target: 12.0,
+            scale: 1.0,
+            approach: Some("1".into()),
+            sims: Some([2, 2]),
+        }];
+        o.share_not = vec![];
+        o.share = vec![ShareEqTerm {
+            metric: "r_stops".into(),
+            value: 0.0,
+            target: 0.25,
+            scale: 0.5,
+            approach: None,
+            sims: Some([0, 1]),
+        }];
+        let mut rows = vec![
+            row("3", "ok", Some(30.0), 0.0),
+            row("3", "ok", Some(31.0), 2.0),
+            row("3", "ok", Some(99.0), 0.0), // sim 2: outside the share's simulations
+            row("1", "ok", Some(10.0), 5.0), // sim 0: outside the mean's
+            row("1", "ok", Some(14.0), 5.0), // sim 2: the mean's only run
+        ];
+        for (r, sim) in rows.iter_mut().zip([0, 1, 2, 0, 2]) {
+            r.sim = sim;
+        }
+        let v = [toml::Value::Float(0.0)];
+        let r = &evaluate(&o, &[PointRows { index: 0, values: &v, rows: &rows }])[0];
+        assert_eq!(r.means, vec![Some(14.0)]);
+        assert_eq!(r.shares_eq, vec![0.5]);
+        assert_eq!((r.runs, r.ok), (3, 3), "the runs some term is taken over");
+        // ((14 − 12) / 1)² + ((0.5 − 0.25) / 0.5)² = 4 + 0.25.
+        assert!((r.j.unwrap() - 4.25).abs() < 1e-12, "{:?}", r.j);
+        assert_eq!(term_columns(&o), ["t_time_s_mean_approach1_sims2-2", "r_stops_share_0_sims0-1"]);
+        // A term whose runs are missing leaves the point without J.
+        let r = &evaluate(&o, &[PointRows { index: 0, values: &v, rows: &rows[..3] }])[0];
+        assert_eq!(r.j, None);
+    }
+
+    #[test]
+    fn per_chooses_the_smallest_j_within_each_value_of_its_key() {
+        let j = |point: usize, rule: &str, j: f64| ObjectiveRow {
+            point,
+            values: vec![toml::Value::String(rule.into()), toml::Value::Float(point as f64)],
+            runs: 1,
+            ok: 1,
+            means: vec![],
+            shares: vec![],
+            shares_eq: vec![],
+            j: Some(j),
+        };
+        let rows = [j(0, "a", 3.0), j(1, "a", 1.0), j(2, "b", 2.0), j(3, "b", 2.0), j(4, "a", 1.0)];
+        assert_eq!(chosen_points(&rows, Some(0)), vec![1, 2], "per value, ties to the lowest point");
+        assert_eq!(chosen_points(&rows, None), vec![1]);
     }
 
     #[test]
