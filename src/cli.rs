@@ -350,8 +350,15 @@ fn human_command(human: &Path, robot: &Path, plot: Option<&Path>) -> Result<()> 
             1.0
         }
     };
-    let fastest = (0..=(horizon * 1000.0) as usize).map(|i| model.max_point_speed(i as f64 * 1e-3)).fold(0.0, f64::max);
-    println!("fastest capsule point over one lap (1 ms samples): {fastest:.4} m/s");
+    let (fastest, at) = (0..=(horizon * 1000.0) as usize)
+        .map(|i| (model.max_point_speed(i as f64 * 1e-3), i as f64 * 1e-3))
+        .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+    let body = model.motion.body_at(at);
+    println!(
+        "fastest capsule point over one lap (1 ms samples): {fastest:.4} m/s at t = {at:.3} s (body at x = {:.3} m, \
+         y = {:.3} m, turning at {:.3} rad/s)",
+        body.x, body.y, body.heading_rate
+    );
     if let Some(path) = plot {
         let times: Vec<f64> = (0..10).map(|i| i as f64 * horizon / 10.0).collect();
         crate::report::human_plot::draw_human_top_view(&model, robot.reach, &times, path)?;
@@ -380,7 +387,14 @@ fn nominal_run_s(plan: &Plan) -> f64 {
 
 /// What `validate` prints for a sweep: its size and every point's values.
 fn grid_text(sweep: &Sweep) -> String {
-    let lens: Vec<String> = sweep.axes.iter().map(|a| format!("{} ({} values)", a.key, a.values.len())).collect();
+    let listed = sweep.listed_axes();
+    let mut lens: Vec<String> =
+        sweep.axes[listed..].iter().map(|a| format!("{} ({} values)", a.key, a.values.len())).collect();
+    if listed > 0 {
+        let from = sweep.base.sweep.as_ref().and_then(|s| s.from.as_ref()).map_or("", |f| f.folder.as_str());
+        let n = sweep.axes[0].values.len();
+        lens.insert(0, format!("{n} points listed from {from} ({} keys)", listed));
+    }
     let simulated: f64 = sweep
         .points
         .iter()
@@ -392,12 +406,17 @@ fn grid_text(sweep: &Sweep) -> String {
          (nominal task time; stops lengthen runs)\n",
         sweep.base.experiment.name,
         sweep.points.len(),
-        match (sweep.zip, sweep.axes.len()) {
+        match (sweep.zip, lens.len()) {
+            _ if listed > 0 && lens.len() == 1 => "",
             (_, 1) => "one axis,",
-            (true, _) => "zipped axes",
-            (false, _) => "the product of",
+            (true, _) if listed == 0 => "zipped axes",
+            _ => "the product of",
         },
-        lens.join(if sweep.zip { ", " } else { " × " }),
+        if listed > 0 && sweep.zip && lens.len() > 1 {
+            format!("{} × zipped {}", lens[0], lens[1..].join(", "))
+        } else {
+            lens.join(if sweep.zip && listed == 0 { ", " } else { " × " })
+        },
         first.spec.experiment.simulations,
         first.approaches.len(),
         sweep.runs(),

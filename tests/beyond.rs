@@ -86,15 +86,15 @@ fn every_stop_free_final_engaged_over_results_beyond_is_feasible_and_never_satur
     assert!(total >= 30, "{total} stops engaged over the 100 runs");
 }
 
-/// iso-dynamic's simulation 67 of results/beyond loses tracking in an infeasible stop (README):
-/// `run` names it in a warning, and names nothing for a run that tracks (approach 1, same task).
-/// `--shard 340/340` of 68 simulations × 5 approaches runs exactly (sim 67, iso-dynamic).
+/// iso-dynamic's simulation 59 of results/beyond loses tracking in an infeasible stop (README):
+/// `run` names it in a warning, and names nothing for a run that tracks (approach 3, same task).
+/// `--shard 300/300` of 60 simulations × 5 approaches runs exactly (sim 59, iso-dynamic).
 #[test]
 fn run_warns_of_a_run_that_lost_tracking() {
-    for (shard, approach, lost) in [("340/340", "iso-dynamic", true), ("336/340", "1", false)] {
+    for (shard, approach, lost) in [("300/300", "iso-dynamic", true), ("298/300", "3", false)] {
         let out = common::temp_dir(&format!("lost-tracking-{approach}"));
         let o = common::bin()
-            .args(["run", "experiments/beyond.toml", "--simulations", "68", "--shard", shard, "--out"])
+            .args(["run", "experiments/beyond.toml", "--simulations", "60", "--shard", shard, "--out"])
             .arg(&out)
             .arg("--force")
             .output()
@@ -104,10 +104,10 @@ fn run_warns_of_a_run_that_lost_tracking() {
         let warned = err.contains("warning: 1 run(s) lost tracking");
         assert_eq!(warned, lost, "{approach}: {err}");
         if lost {
-            assert!(err.contains(&format!("sim 67 approach {approach} (")), "{err}");
+            assert!(err.contains(&format!("sim 59 approach {approach} (")), "{err}");
         }
         let row = read_at(&out.join("runs.csv")).lines().nth(1).unwrap().to_string();
-        assert!(row.starts_with(&format!("67,{approach},")), "{row}");
+        assert!(row.starts_with(&format!("59,{approach},")), "{row}");
     }
 }
 

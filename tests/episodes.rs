@@ -24,8 +24,10 @@ fn table1() -> Task {
     Task { waypoints: TABLE1.iter().map(|w| JointVec::from(*w)).collect(), segment_s: 2.0 }
 }
 
+/// The literal human (arms hanging) standing still at (x, y), facing the base: scenarios that
+/// do not move with the identified default.
 fn stationary_human(x: f64, y: f64) -> HumanModel {
-    let text = include_str!("../humans/operator-p95.toml");
+    let text = include_str!("../humans/operator-p95-literal.toml");
     let start = text.find("[motion]").unwrap();
     let text =
         format!("{}[motion]\ntype = \"stationary\"\nposition_m = [{x}, {y}]\nheading_rad = 3.14159\n", &text[..start]);

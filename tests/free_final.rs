@@ -237,7 +237,10 @@ fn a_users_strategy_with_its_own_stop_is_engaged_rested_at_its_final_configurati
     for s in &trace.stops {
         assert_eq!(s.stop_time_s, 0.15);
         let q_f = JointVec::from(s.final_q);
+        // The first step of the stop: its engagement time is a tick's, which may lie a rounding
+        // error after the plant step of the same instant.
         let engaged = trace.t.iter().position(|&t| t >= s.engaged_s - 1e-9).unwrap();
+        let engaged = (engaged..trace.t.len()).find(|&k| trace.mode[k] == Mode::Stopping).unwrap();
         // Where the stop began (its reference), and where it rests: q_f, not the start.
         moved_on += ((q_f - trace.q_d[engaged]).amax() > 1e-3) as usize;
         let rest: Vec<usize> = (engaged..trace.t.len())

@@ -384,15 +384,17 @@ fn an_offset_moves_the_whole_path_and_nothing_else() {
 }
 
 #[test]
-fn the_default_human_is_the_literal_one_with_the_identified_values() {
-    // Exactly the three values the identification chose (README "What was identified, from
-    // what"; tests/identify.rs reads them back from results/identify).
+fn the_carrying_human_is_the_literal_one_with_the_first_identifications_values() {
+    // Exactly the three values the first identification chose (README "What was identified,
+    // from what"; tests/identify.rs reads them back from results/identify); the staged
+    // identification's default is checked in tests/identify_staged.rs.
     let text = P95
         .replace("preset = \"custom\"", "preset = \"carrying\"")
         .replace("offset_m = [0.0, 0.0]", "offset_m = [-0.25, 0.0]")
         .replace("turn_time_s = 0.6\n", "turn_time_s = 0.6\nstart_time_s = 2.0\n");
     let expected = HumanModel::from_toml_str(Path::new("humans/identified.toml"), &text).unwrap();
-    let default = HumanModel::operator_p95();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("humans/operator-p95-carrying.toml");
+    let default = HumanModel::from_file(&file).unwrap();
     for i in 0..2000 {
         let t = i as f64 * 0.01;
         assert_eq!(default.state_at(t), expected.state_at(t), "t = {t}");

@@ -1,6 +1,7 @@
 //! The committed identification (`results/identify/`, README "What was identified, from what")
 //! read back: its J is the objective of `experiments/identify.toml` recomputed from the points'
-//! runs, the chosen point is its minimum, and the default human carries the chosen values.
+//! runs, the chosen point is its minimum, and humans/operator-p95-carrying.toml (the default
+//! before the staged identification, tests/identify_staged.rs) carries the chosen values.
 mod common;
 use common::ROOT;
 
@@ -23,7 +24,7 @@ fn num(s: &str) -> f64 {
 }
 
 #[test]
-fn the_chosen_point_is_the_objectives_minimum_and_the_default_human_carries_it() {
+fn the_chosen_point_is_the_objectives_minimum_and_the_carrying_human_carries_it() {
     let protocol: toml::Table = read("experiments/identify.toml").parse().unwrap();
     let objective = &protocol["sweep"]["objective"];
     let approach = objective["approach"].as_str().unwrap();
@@ -76,10 +77,8 @@ fn the_chosen_point_is_the_objectives_minimum_and_the_default_human_carries_it()
     let flagged: Vec<usize> = rows.iter().enumerate().filter(|(_, r)| r["chosen"] == "true").map(|(k, _)| k).collect();
     assert_eq!(flagged, vec![chosen], "objective.csv flags the minimum");
 
-    // The default human (Table 2's) carries the chosen values.
-    let table2: toml::Table = read("experiments/table2.toml").parse().unwrap();
-    assert_eq!(table2["experiment"]["human"].as_str(), Some("../humans/operator-p95.toml"));
-    let human: toml::Table = read("humans/operator-p95.toml").parse().unwrap();
+    // The carrying human (Table 2's default until the staged identification) carries them.
+    let human: toml::Table = read("humans/operator-p95-carrying.toml").parse().unwrap();
     let value_of = |key: &str| -> toml::Value {
         let mut v = toml::Value::Table(human.clone());
         for part in key.trim_start_matches("human.").split('.') {

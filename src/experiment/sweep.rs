@@ -327,6 +327,11 @@ impl Sweep {
         toml::to_string(&m).expect("the sweep manifest serialises")
     }
 
+    /// How many of the first axes list the points of `[sweep.from]` (0 without it).
+    pub fn listed_axes(&self) -> usize {
+        self.axes.iter().take_while(|a| self.listed && a.group == 0).count()
+    }
+
     /// Total runs over all points.
     pub fn runs(&self) -> usize {
         self.points.iter().map(|p| p.plan.spec.experiment.simulations * p.plan.approaches.len()).sum()
