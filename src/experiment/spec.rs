@@ -135,7 +135,9 @@ pub struct ObjectiveSpec {
 }
 
 /// Which runs of a point a term is taken over: an approach (the objective's unless named) and
-/// optionally the simulations `sims = [first, last]` (inclusive).
+/// optionally the simulations `sims = [first, last]` (inclusive). Each term struct spells the
+/// two fields itself (serde's `flatten` does not combine with `deny_unknown_fields`); this view
+/// gives them one reading.
 #[derive(Debug, Clone, Copy)]
 pub struct TermRuns<'a> {
     /// The approach, if the term names one.
