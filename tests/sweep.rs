@@ -426,3 +426,37 @@ fn a_pinned_task_takes_its_simulation_and_leaves_the_others_as_they_were() {
     let err = Experiment::load(&bad).err().expect("sim 4 of 4 simulations is refused").to_string();
     assert!(err.contains("task.pinned[0].sim") && err.contains("below experiment.simulations"), "{err}");
 }
+
+/// Width and height of a PNG file [px].
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    (u32::from_be_bytes(b[16..20].try_into().unwrap()), u32::from_be_bytes(b[20..24].try_into().unwrap()))
+}
+
+#[test]
+fn the_objective_figure_of_listed_points_has_one_column_per_distinct_value() {
+    // Stage A crosses start phase and reaction time; stage B lists every point of A (a list:
+    // each key's values repeat) crossed with two walking speeds, its objective drawn against
+    // the speed. The reaction time spreads over columns: two, not one per listed point.
+    let dir = temp_dir("sweep-listed-figure");
+    let objective = |x: &str| {
+        format!(
+            "\n[sweep.objective]\napproach = \"3\"\nx = \"{x}\"\n[[sweep.objective.mean]]\nmetric = \"t_time_s\"\n\
+             target = 4.5\nscale = 0.5\n"
+        )
+    };
+    let axes = "\n[[sweep.axis]]\nkey = \"human.motion.start_time_s\"\nvalues = [0.0, 4.0]\n\
+                [[sweep.axis]]\nkey = \"supervisor.reaction_time_s\"\nvalues = [0.005, 0.01]\n";
+    let a = write(&dir, "a.toml", &(short_base() + axes + &objective("human.motion.start_time_s")));
+    run_ok(&[a.to_str().unwrap()], &dir.join("a-out"));
+    let b_text = short_base()
+        + "\n[sweep.from]\nfolder = \"a-out\"\nmax_j = 1e9\n"
+        + "\n[[sweep.axis]]\nkey = \"human.motion.speed_mps\"\nvalues = [1.6, 1.8]\n"
+        + &objective("human.motion.speed_mps");
+    let b = write(&dir, "b.toml", &b_text);
+    let b_out = dir.join("b-out");
+    run_ok(&[b.to_str().unwrap()], &b_out);
+    assert_eq!(validated_points(&b).len(), 8, "4 listed points × 2 speeds");
+    let (width, _) = png_size(&b_out.join("objective.png"));
+    assert_eq!(width, 2 * 620, "two columns, one per reaction time");
+}

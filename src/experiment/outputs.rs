@@ -172,22 +172,33 @@ fn write_objective(
     let csv = dir.join(OBJECTIVE_CSV);
     write_atomic(&csv, objective::objective_csv(keys, spec, &rows).as_bytes())?;
     let xi = keys.iter().position(|k| *k == spec.x).expect("checked when loaded");
-    let others: Vec<usize> = (0..keys.len()).filter(|&i| i != xi).collect();
-    // The last other axis spreads over columns when there are two or more; the rest colour lines.
-    let (column_axis, colour_axes) = match others.split_last() {
-        Some((last, rest)) if !rest.is_empty() => (Some(*last), rest.to_vec()),
-        _ => (None, others.clone()),
-    };
+    // Each axis's distinct values in order of appearance (a zipped or listed axis repeats them).
+    let distinct: Vec<Vec<&toml::Value>> = (0..keys.len())
+        .map(|i| {
+            let mut d: Vec<&toml::Value> = Vec::new();
+            for p in &grid.point {
+                if !d.contains(&&p.values[i]) {
+                    d.push(&p.values[i]);
+                }
+            }
+            d
+        })
+        .collect();
+    // The other axes that vary: the one with the fewest values (the last of a tie) spreads over
+    // columns when there are two or more; the rest colour lines.
+    let others: Vec<usize> = (0..keys.len()).filter(|&i| i != xi && distinct[i].len() > 1).collect();
+    let column_axis = (others.len() > 1).then(|| *others.iter().rev().min_by_key(|&&i| distinct[i].len()).unwrap());
+    let colour_axes: Vec<usize> = others.iter().copied().filter(|&i| Some(i) != column_axis).collect();
     let columns: Vec<String> = match column_axis {
-        Some(c) => grid.axis[c].values.iter().map(|v| format!("{} = {}", keys[c], bare_text(v))).collect(),
+        Some(c) => distinct[c].iter().map(|v| format!("{} = {}", keys[c], bare_text(v))).collect(),
         None => vec![String::new()],
     };
     let mut lines: Vec<ObjectiveLine> = Vec::new();
     for r in &rows {
         let label = colour_axes.iter().map(|&i| bare_text(&r.values[i])).collect::<Vec<_>>().join(", ");
-        let column = column_axis.map_or(0, |c| grid.axis[c].values.iter().position(|v| *v == r.values[c]).unwrap_or(0));
+        let column = column_axis.map_or(0, |c| distinct[c].iter().position(|v| **v == r.values[c]).unwrap_or(0));
         let x = r.values[xi].as_float().or_else(|| r.values[xi].as_integer().map(|i| i as f64));
-        let x = x.unwrap_or_else(|| grid.axis[xi].values.iter().position(|v| *v == r.values[xi]).unwrap_or(0) as f64);
+        let x = x.unwrap_or_else(|| distinct[xi].iter().position(|v| **v == r.values[xi]).unwrap_or(0) as f64);
         let mut values: Vec<Option<f64>> = r.means.clone();
         values.extend(r.shares.iter().chain(&r.shares_eq).map(|s| Some(*s)));
         values.push(r.j);
