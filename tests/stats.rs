@@ -169,13 +169,14 @@ fn sweep_cells_take_ok_runs_and_write_one_row_per_point_and_approach() {
     assert!(cells[0].metric("ts_rms_s").is_none(), "no values, no statistics");
     let text = sweep_csv(&["supervisor.reaction_time_s".into(), "human.posture".into()], &cells);
     let lines: Vec<&str> = text.lines().collect();
-    assert!(lines[0].starts_with("# ") && lines[0].contains("10000 resamples"));
+    // Plain CSV: the header first; what the columns mean goes to the folder's README.md.
+    assert!(safezones::report::sweep::sweep_csv_note().contains("10000 resamples"));
     assert!(
-        lines[1].starts_with("point,supervisor.reaction_time_s,human.posture,approach,strategy,runs,ok,t_time_s_n,")
+        lines[0].starts_with("point,supervisor.reaction_time_s,human.posture,approach,strategy,runs,ok,t_time_s_n,")
     );
-    assert!(lines[2].starts_with("0,0.005,\"a,b\",1,optimal,2,1,1,10,"), "{}", lines[2]);
-    assert_eq!(lines.len(), 2 + 4);
-    let columns = lines[1].split(',').count();
+    assert!(lines[1].starts_with("0,0.005,\"a,b\",1,optimal,2,1,1,10,"), "{}", lines[1]);
+    assert_eq!(lines.len(), 1 + 4);
+    let columns = lines[0].split(',').count();
     assert_eq!(columns, 7 + 8 * METRIC_COLUMNS.len());
 }
 
@@ -204,7 +205,7 @@ fn paired_rows_difference_each_point_against_point_0_task_by_task() {
     let stops = rows.iter().find(|r| r.metric == "r_stops").unwrap();
     assert_eq!((stops.n, stops.equal_share), (2, 1.0));
     let text = paired_csv(&["plant.kind".into()], &rows);
-    assert!(text.lines().nth(1).unwrap().starts_with("point,plant.kind,approach,metric,n,mean_diff,ci_lo,ci_hi,"));
+    assert!(text.lines().next().unwrap().starts_with("point,plant.kind,approach,metric,n,mean_diff,ci_lo,ci_hi,"));
     assert!(text.contains("\n1,native-rk4,1,t_time_s,2,0.25,"), "{text}");
     assert_eq!(paired_rows(&points[..1], &["1".to_string()]), vec![], "a single point has nothing to pair");
 }

@@ -69,11 +69,11 @@ fn every_point_of_a_2x2_sweep_equals_its_experiment_written_by_hand() {
     // The points differ (the sweep does change something) and sweep.csv has a row per point × approach.
     assert_ne!(read(&out.join("points/0/runs.csv")), read(&out.join("points/3/runs.csv")));
     let csv = read(&out.join("sweep.csv"));
-    assert!(csv.starts_with("# ") && csv.contains("bootstrap"));
-    let header: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert!(read(&out.join("README.md")).contains("sweep.csv`: one row per sweep point") && csv.starts_with("point,"));
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     assert_eq!(&header[..4], &["point", "supervisor.reaction_time_s", "human.motion.speed_mps", "approach"]);
     assert!(header.contains(&"t_time_s_ci_lo") && header.contains(&"r_stops_median"));
-    assert_eq!(csv.lines().count(), 2 + 4 * 3);
+    assert_eq!(csv.lines().count(), 1 + 4 * 3);
     for a in ["1", "2", "3"] {
         assert!(std::fs::metadata(out.join(format!("sweep-heatmap-{a}.png"))).unwrap().len() > 10_000);
     }
@@ -134,7 +134,7 @@ fn sweep_outputs_are_identical_across_threads_shards_and_a_kill_with_resume() {
     assert_same_tree(&one, &two);
     let figure = one.join("sweep-approach.2.candidates.png");
     assert!(std::fs::metadata(&figure).unwrap().len() > 20_000, "the one-axis figure");
-    assert_eq!(read(&one.join("sweep.csv")).lines().count(), 2 + 3 * 3);
+    assert_eq!(read(&one.join("sweep.csv")).lines().count(), 1 + 3 * 3);
 
     // Two shards, merged, equal one batch; shards split the (point, sim, approach) triples.
     let (s1, s2, merged) = (dir.join("s1"), dir.join("s2"), dir.join("merged"));

@@ -86,6 +86,7 @@ pub fn write_reports(dir: &Path, title: &str) -> Result<Vec<RunRow>> {
         let caption = format!("Paired differences over the same tasks, mean and 95 % bootstrap interval ({title})");
         draw_paired(&dir.join(PAIRED_PNG), &caption, &panels)?;
     }
+    write_folder_readme(dir)?;
     Ok(rows)
 }
 
@@ -100,6 +101,43 @@ pub const POINTS: &str = "points";
 pub const SWEEP_CSV: &str = "sweep.csv";
 /// Every point's paired differences against point 0.
 pub const SWEEP_PAIRED_CSV: &str = "sweep-paired.csv";
+/// Timing of the batch that wrote the folder.
+pub const TIMING_CSV: &str = "timing.csv";
+/// What the folder's files hold (the CSVs are plain: one header line, no comments).
+pub const FOLDER_README: &str = "README.md";
+
+/// Writes `README.md`: what each file present in the results folder `dir` holds.
+pub fn write_folder_readme(dir: &Path) -> Result<()> {
+    let objective = if dir.join(OBJECTIVE_CSV).exists() { read_objective(dir)? } else { None };
+    let entries: Vec<(&str, String)> = vec![
+        (MANIFEST, "what was run: provenance, the experiment as resolved (paths, every default), and for a sweep its grid".into()),
+        (RUNS, "one row per (simulation, approach): its seed, status (ok, timeout, diverged) and metrics (README of the project, \"Fidelity to the paper\", Metrics); empty cells where a value does not exist".into()),
+        ("summary.csv", "per approach and metric: n, mean, sample std, min and max over the ok runs".into()),
+        ("table2.md", "the summary in the paper's Table 2 format, its rows beside the paper's, and the paired comparison".into()),
+        ("fig10.png", "box plots of stop time, zone radii and fluency metrics (the paper's Fig. 10)".into()),
+        ("fig11.png", "maximum commanded torque during stops per joint, limits drawn (Fig. 11)".into()),
+        (PAIRED_CSV, crate::report::paired::pairs_csv_note()),
+        (PAIRED_PNG, "the paired differences of paired.csv, mean and 95 % interval".into()),
+        (POINTS, "one folder per sweep point (its runs.csv, summary.csv, table2.md and manifest)".into()),
+        (SWEEP_CSV, crate::report::sweep::sweep_csv_note()),
+        (SWEEP_PAIRED_CSV, crate::report::sweep::paired_csv_note()),
+        (OBJECTIVE_CSV, objective.as_ref().map_or(String::new(), crate::report::objective::objective_note)),
+        (OBJECTIVE_PNG, "each term of the objective and J against its x axis".into()),
+        (TIMING_CSV, "machine-dependent timing of the batch: per approach the runs' simulated and wall seconds, decision-time percentiles [µs] and the shares of the runs' wall time per stage [%]; the row `all` is the whole batch, its run_wall_s the batch's wall time on `threads` threads".into()),
+    ];
+    let mut text = String::from("# Files of this results folder\n\nWritten by safezones; every CSV has one header line and no comment lines.\n\n");
+    for (name, what) in entries {
+        // timing.csv is listed whether or not this batch wrote one (a merge writes none), so the
+        // folder's other files are the same bytes however it was produced.
+        if name == TIMING_CSV {
+            text.push_str(&format!("- `{name}` (written by `run`, not by `merge`): {what}\n"));
+        } else if dir.join(name).exists() {
+            text.push_str(&format!("- `{name}`: {what}\n"));
+        }
+    }
+    write_atomic(&dir.join(FOLDER_README), text.as_bytes())
+}
+
 /// A sweep's objective at every point (sweeps with `[sweep.objective]`).
 pub const OBJECTIVE_CSV: &str = "objective.csv";
 /// The objective's landscape.
@@ -335,6 +373,7 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
             written.push(path);
         }
     }
+    write_folder_readme(dir)?;
     Ok(written)
 }
 
@@ -355,7 +394,7 @@ fn percentile(sorted: &[u32], p: f64) -> f64 {
 pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: f64, threads: usize) -> Result<String> {
     let mut text = String::from(
         "approach,strategy,runs,simulated_s,run_wall_s,sim_s_per_wall_s,tick_p50_us,tick_p99_us,tick_max_us,\
-         plant_pct,supervisor_pct,controller_pct,metrics_pct\n",
+         plant_pct,supervisor_pct,controller_pct,metrics_pct,threads\n",
     );
     // Shares of the runs' wall time: the loop's stages and the metrics (the rest: bookkeeping).
     let shares = |runs: &[&RunTiming]| {
@@ -379,7 +418,7 @@ pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: 
         let mut ns: Vec<u32> = runs.iter().flat_map(|t| t.decisions_ns.iter().copied()).collect();
         ns.sort_unstable();
         text.push_str(&format!(
-            "{a},{},{},{sim:.3},{wall:.3},{:.2},{:.1},{:.1},{:.1},{}\n",
+            "{a},{},{},{sim:.3},{wall:.3},{:.2},{:.1},{:.1},{:.1},{},{threads}\n",
             runs[0].strategy,
             runs.len(),
             sim / wall,
@@ -391,9 +430,13 @@ pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: 
     }
     let sim: f64 = timing.iter().map(|t| t.simulated_s).sum();
     let all: Vec<&RunTiming> = timing.iter().collect();
-    text.push_str(&format!("all,,{},{sim:.3},{wall_s:.3},{:.2},,,,{}\n", timing.len(), sim / wall_s, shares(&all)));
-    let plural = if threads == 1 { "" } else { "s" };
-    text.push_str(&format!("# wall_s of the whole batch on {threads} thread{plural}: {wall_s:.3}\n"));
-    write_atomic(&dir.join("timing.csv"), text.as_bytes())?;
+    text.push_str(&format!(
+        "all,,{},{sim:.3},{wall_s:.3},{:.2},,,,{},{threads}\n",
+        timing.len(),
+        sim / wall_s,
+        shares(&all)
+    ));
+    write_atomic(&dir.join(TIMING_CSV), text.as_bytes())?;
+    write_folder_readme(dir)?;
     Ok(text)
 }

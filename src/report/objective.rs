@@ -136,11 +136,9 @@ pub fn term_columns(spec: &ObjectiveSpec) -> Vec<String> {
     c
 }
 
-/// `objective.csv`: one row per point with the axis values, the terms, J and whether it is a
-/// chosen point; a comment line states the objective.
-pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow]) -> String {
-    let per = spec.per.as_ref().and_then(|p| keys.iter().position(|k| k == p));
-    let picks = chosen_points(rows, per);
+/// What `objective.csv` holds: the objective stated with its terms' columns (for the folder's
+/// README.md).
+pub fn objective_note(spec: &ObjectiveSpec) -> String {
     let columns = term_columns(spec);
     let (nm, nn) = (spec.mean.len(), spec.share_not.len());
     let mut terms: Vec<String> =
@@ -153,8 +151,16 @@ pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow
         Some(p) => format!("chosen: smallest J per value of {p}, ties to the lowest point"),
         None => "chosen: smallest J, ties to the lowest point".into(),
     };
-    let mut out =
-        format!("# approach {}: J = {}; no J where a run did not finish; {choice}\n", spec.approach, terms.join(" + "));
+    format!("approach {}: J = {}; no J where a run did not finish; {choice}", spec.approach, terms.join(" + "))
+}
+
+/// `objective.csv`: one row per point with the axis values, the terms, J and whether it is a
+/// chosen point ([`objective_note`] states the objective).
+pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow]) -> String {
+    let per = spec.per.as_ref().and_then(|p| keys.iter().position(|k| k == p));
+    let picks = chosen_points(rows, per);
+    let columns = term_columns(spec);
+    let mut out = String::new();
     let mut header = vec!["point".to_string()];
     header.extend(keys.iter().cloned());
     header.extend(["runs".into(), "ok".into()]);
@@ -305,7 +311,8 @@ mod tests {
         let r = evaluate(&spec(), &points);
         assert_eq!(chosen(&r).map(|c| c.point), Some(1));
         let csv = objective_csv(&["k".into()], &spec(), &r);
-        let flags: Vec<&str> = csv.lines().skip(2).map(|l| l.rsplit(',').next().unwrap()).collect();
+        assert!(!csv.lines().any(|l| l.starts_with('#')), "plain CSV");
+        let flags: Vec<&str> = csv.lines().skip(1).map(|l| l.rsplit(',').next().unwrap()).collect();
         assert_eq!(flags, ["false", "true", "false"]);
     }
 }

@@ -54,16 +54,21 @@ pub fn pair_rows(rows: &[RunRow], order: &[String]) -> Vec<PairRow> {
     out
 }
 
-/// `paired.csv` text: a comment line stating the statistics, the header, one row per pair and
-/// metric (empty cells where a value does not exist).
-pub fn pairs_csv(rows: &[PairRow]) -> String {
-    let mut text = format!(
-        "# first - second over the simulations both ran ok; ci_lo/ci_hi: {:.0} % percentile-bootstrap interval of \
+/// What `paired.csv` holds (for the folder's README.md).
+pub fn pairs_csv_note() -> String {
+    format!(
+        "first - second over the simulations both ran ok; ci_lo/ci_hi: {:.0} % percentile-bootstrap interval of \
          the mean difference ({BOOTSTRAP_RESAMPLES} resamples, SplitMix64 seed {BOOTSTRAP_SEED}); p_wilcoxon: \
          two-sided signed-rank test (exact without ties up to 30 pairs, else normal approximation); first_better: \
-         share of pairs where first is better; no interval or test below 5 pairs\n",
+         share of pairs where first is better; no interval or test below 5 pairs",
         CONFIDENCE * 100.0
-    );
+    )
+}
+
+/// `paired.csv` text: the header, one row per pair and metric (empty cells where a value does
+/// not exist; [`pairs_csv_note`]).
+pub fn pairs_csv(rows: &[PairRow]) -> String {
+    let mut text = String::new();
     text.push_str("first,second,metric,better,n,mean_diff,ci_lo,ci_hi,p_wilcoxon,first_better,equal\n");
     let num = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for r in rows {

@@ -97,14 +97,19 @@ pub fn csv_cell(v: &toml::Value) -> String {
     }
 }
 
-/// `sweep.csv` text: a comment line stating the interval, the header, one row per cell.
-pub fn sweep_csv(keys: &[String], cells: &[SweepCell]) -> String {
-    let mut text = format!(
-        "# one row per sweep point and approach; statistics over the point's ok runs; ci_lo/ci_hi: {:.0} % \
+/// What `sweep.csv` holds (for the folder's README.md; the CSV itself is plain).
+pub fn sweep_csv_note() -> String {
+    format!(
+        "one row per sweep point and approach; statistics over the point's ok runs; ci_lo/ci_hi: {:.0} % \
          percentile-bootstrap interval of the mean, {BOOTSTRAP_RESAMPLES} resamples, SplitMix64 seed \
-         {BOOTSTRAP_SEED}\n",
+         {BOOTSTRAP_SEED}",
         CONFIDENCE * 100.0
-    );
+    )
+}
+
+/// `sweep.csv` text: the header, one row per cell (what the columns mean: [`sweep_csv_note`]).
+pub fn sweep_csv(keys: &[String], cells: &[SweepCell]) -> String {
+    let mut text = String::new();
     let mut header: Vec<String> = vec!["point".into()];
     header.extend(keys.iter().map(|k| csv_cell(&toml::Value::String(k.clone()))));
     header.extend(["approach", "strategy", "runs", "ok"].map(String::from));
@@ -198,14 +203,20 @@ pub fn paired_rows(points: &[PointRows], order: &[String]) -> Vec<PairedRow> {
     out
 }
 
-/// `sweep-paired.csv` text: a comment line, the header, one row per point × approach × metric.
-pub fn paired_csv(keys: &[String], rows: &[PairedRow]) -> String {
-    let mut text = format!(
-        "# paired differences (point − point 0) per approach and metric over the simulations both ran ok; \
+/// What `sweep-paired.csv` holds (for the folder's README.md).
+pub fn paired_csv_note() -> String {
+    format!(
+        "paired differences (point − point 0) per approach and metric over the simulations both ran ok; \
          ci_lo/ci_hi: {:.0} % percentile-bootstrap interval of the mean difference, {BOOTSTRAP_RESAMPLES} \
-         resamples, SplitMix64 seed {BOOTSTRAP_SEED}\n",
+         resamples, SplitMix64 seed {BOOTSTRAP_SEED}",
         CONFIDENCE * 100.0
-    );
+    )
+}
+
+/// `sweep-paired.csv` text: the header, one row per point × approach × metric
+/// ([`paired_csv_note`]).
+pub fn paired_csv(keys: &[String], rows: &[PairedRow]) -> String {
+    let mut text = String::new();
     let mut header: Vec<String> = vec!["point".into()];
     header.extend(keys.iter().map(|k| csv_cell(&toml::Value::String(k.clone()))));
     header.extend(
