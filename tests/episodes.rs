@@ -220,7 +220,7 @@ fn a_human_overlapping_the_start_pose_keeps_the_robot_at_rest_from_the_start() {
         assert_eq!(m.r_stops, 0, "{strategy}: never started, so never stopped");
         assert!(trace.mode.iter().all(|m| *m == Mode::Stopped), "{strategy}: at rest throughout");
         assert!(trace.dq.iter().all(|dq| dq.norm() < 1e-9), "{strategy}: the robot never moves");
-        assert!(m.min_sep_moving_m.is_none_or(|c| c > 0.0), "{strategy}: {:?}", m.min_sep_moving_m);
+        assert!(m.min_sep_moving_m.is_none(), "{strategy}: never moved, so no clearance while moving");
         assert!(m.min_sep_m.unwrap() < 0.0, "{strategy}: the human does overlap the robot");
         assert!((m.contact_at_rest_s - 5.0).abs() < 0.01, "{strategy}: contact at rest {}", m.contact_at_rest_s);
     }

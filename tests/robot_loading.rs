@@ -65,7 +65,7 @@ fn wrong_array_length_and_bad_frame_are_rejected() {
         &PANDA.replace("tau_max_nm       = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]", "tau_max_nm = [87.0, 12.0]"),
     )
     .unwrap_err();
-    assert!(err.contains("tau_max_nm") && err.contains("7"), "{err}");
+    assert!(err.contains("tau_max_nm") && err.contains("invalid length 2, expected an array of length 7"), "{err}");
     let err = load(&PANDA.replacen("frame = \"frame4\"", "frame = \"frame9\"", 1)).unwrap_err();
     assert!(err.contains("capsule[1].b.frame") && err.contains("flange"), "{err}");
     let err = load(&PANDA.replace("radius_m = 0.060", "radius_m = -0.06")).unwrap_err();
