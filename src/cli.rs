@@ -387,14 +387,22 @@ fn nominal_run_s(plan: &Plan) -> f64 {
 
 /// What `validate` prints for a sweep: its size and every point's values.
 fn grid_text(sweep: &Sweep) -> String {
-    let listed = sweep.listed_axes();
-    let mut lens: Vec<String> =
-        sweep.axes[listed..].iter().map(|a| format!("{} ({} values)", a.key, a.values.len())).collect();
-    if listed > 0 {
+    let values = |a: &crate::experiment::sweep::Axis| format!("{} ({} values)", a.key, a.values.len());
+    let own: Vec<String> = sweep.axes[sweep.listed..].iter().map(values).collect();
+    let own = match (own.len(), sweep.zip) {
+        (0, _) => None,
+        (1, _) => Some(format!("one axis, {}", own[0])),
+        (_, true) => Some(format!("zipped axes {}", own.join(", "))),
+        (_, false) => Some(format!("the product of {}", own.join(" × "))),
+    };
+    let listed = (sweep.listed > 0).then(|| {
         let from = sweep.base.sweep.as_ref().and_then(|s| s.from.as_ref()).map_or("", |f| f.folder.as_str());
-        let n = sweep.axes[0].values.len();
-        lens.insert(0, format!("{n} points listed from {from} ({} keys)", listed));
-    }
+        format!("{} points listed from {from} ({} keys)", sweep.axes[0].values.len(), sweep.listed)
+    });
+    let shape = match (listed, own) {
+        (Some(l), Some(o)) => format!("{l} × {o}"),
+        (l, o) => l.or(o).expect("a sweep has axes"),
+    };
     let simulated: f64 = sweep
         .points
         .iter()
@@ -402,21 +410,10 @@ fn grid_text(sweep: &Sweep) -> String {
         .sum();
     let first = &sweep.points[0].plan;
     let mut text = format!(
-        "# sweep {}: {} points, {} {}\n# {} simulations × {} approaches per point = {} runs, at least {:.0} simulated s \
+        "# sweep {}: {} points, {shape}\n# {} simulations × {} approaches per point = {} runs, at least {:.0} simulated s \
          (nominal task time; stops lengthen runs)\n",
         sweep.base.experiment.name,
         sweep.points.len(),
-        match (sweep.zip, lens.len()) {
-            _ if listed > 0 && lens.len() == 1 => "",
-            (_, 1) => "one axis,",
-            (true, _) if listed == 0 => "zipped axes",
-            _ => "the product of",
-        },
-        if listed > 0 && sweep.zip && lens.len() > 1 {
-            format!("{} × zipped {}", lens[0], lens[1..].join(", "))
-        } else {
-            lens.join(if sweep.zip && listed == 0 { ", " } else { " × " })
-        },
         first.spec.experiment.simulations,
         first.approaches.len(),
         sweep.runs(),

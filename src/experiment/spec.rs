@@ -152,9 +152,9 @@ impl TermRuns<'_> {
         self.approach.unwrap_or(&objective.approach)
     }
 
-    /// Whether simulation `sim` is among the term's.
-    pub fn has_sim(&self, sim: usize) -> bool {
-        self.sims.is_none_or(|[a, b]| (a..=b).contains(&sim))
+    /// Whether the run of `approach` on simulation `sim` is among the term's.
+    pub fn takes(&self, objective: &ObjectiveSpec, approach: &str, sim: usize) -> bool {
+        approach == self.approach(objective) && self.sims.is_none_or(|[a, b]| (a..=b).contains(&sim))
     }
 
     /// Suffix of the term's column names: empty for the objective's approach over every run.

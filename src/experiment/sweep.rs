@@ -104,8 +104,9 @@ pub struct Sweep {
     pub axes: Vec<Axis>,
     /// Axes paired element-wise (else their cartesian product).
     pub zip: bool,
-    /// Whether the first axes are a list of points taken from an earlier sweep (`[sweep.from]`).
-    pub listed: bool,
+    /// How many of the first axes list the points of an earlier sweep (`[sweep.from]`; 0
+    /// without it). They are zipped: one value each per listed point.
+    pub listed: usize,
     /// The points: the first axis varies slowest.
     pub points: Vec<Point>,
 }
@@ -178,9 +179,9 @@ fn check_objective(
         return Err(("mean".into(), "share_not and share are all empty; allowed: at least one term".into()));
     }
     let sims = base.experiment.simulations;
-    // One term at `at` (e.g. mean[0]): its runs, its metric, its target (or value) under key
-    // `what`, its scale.
-    let term = |at: String, runs: TermRuns, metric: &str, (what, target): (&str, f64), scale: f64| {
+    // One term at `at` (e.g. mean[0]): its runs, its metric, its numbers that must be finite
+    // (target, value) by key, its scale.
+    let term = |at: String, runs: TermRuns, metric: &str, numbers: &[(&str, f64)], scale: f64| {
         if let Some(a) = runs.approach.filter(|a| !names.contains(a)) {
             return Err((
                 format!("{at}.approach"),
@@ -197,8 +198,8 @@ fn check_objective(
             let allowed = METRIC_COLUMNS.join(", ");
             return Err((format!("{at}.metric"), format!("is `{metric}`; allowed: a column of runs.csv ({allowed})")));
         }
-        if !target.is_finite() {
-            return Err((format!("{at}.{what}"), format!("is {target}; allowed: a finite number")));
+        if let Some((what, x)) = numbers.iter().find(|(_, x)| !x.is_finite()) {
+            return Err((format!("{at}.{what}"), format!("is {x}; allowed: a finite number")));
         }
         if !(scale.is_finite() && scale > 0.0) {
             return Err((format!("{at}.scale"), format!("is {scale}; allowed: a finite number > 0")));
@@ -206,14 +207,13 @@ fn check_objective(
         Ok(())
     };
     for (i, t) in o.mean.iter().enumerate() {
-        term(format!("mean[{i}]"), t.runs(), &t.metric, ("target", t.target), t.scale)?;
+        term(format!("mean[{i}]"), t.runs(), &t.metric, &[("target", t.target)], t.scale)?;
     }
     for (i, t) in o.share_not.iter().enumerate() {
-        term(format!("share_not[{i}]"), t.runs(), &t.metric, ("value", t.value), t.scale)?;
+        term(format!("share_not[{i}]"), t.runs(), &t.metric, &[("value", t.value)], t.scale)?;
     }
     for (i, t) in o.share.iter().enumerate() {
-        term(format!("share[{i}]"), t.runs(), &t.metric, ("value", t.value), t.scale)?;
-        term(format!("share[{i}]"), t.runs(), &t.metric, ("target", t.target), t.scale)?;
+        term(format!("share[{i}]"), t.runs(), &t.metric, &[("value", t.value), ("target", t.target)], t.scale)?;
     }
     Ok(())
 }
@@ -256,7 +256,7 @@ impl Sweep {
                 axes.push(Axis { key: key.clone(), values, target, group: 0, at: "sweep.from".into() });
             }
         }
-        let listed = axes.len();
+        let n_listed = axes.len();
         for (i, a) in sweep.axis.iter().enumerate() {
             let at = format!("sweep.axis[{i}]");
             if axes.iter().any(|b| b.key == a.key) {
@@ -278,7 +278,7 @@ impl Sweep {
                 checked.push(v);
             }
             // The listed points are group 0; own axes follow, zipped into one group or each its own.
-            let group = (listed > 0) as usize + if sweep.zip { 0 } else { i };
+            let group = (n_listed > 0) as usize + if sweep.zip { 0 } else { i };
             axes.push(Axis { key: a.key.clone(), values: checked, target, group, at });
         }
         if let Some(o) = &sweep.objective {
@@ -299,8 +299,7 @@ impl Sweep {
             });
             points.push(Point { index, values, plan });
         }
-        let listed = sweep.from.is_some();
-        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, listed, points })
+        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, listed: n_listed, points })
     }
 
     /// The grid as recorded in the manifest.
@@ -308,7 +307,7 @@ impl Sweep {
         Grid {
             axis: self.axes.iter().map(|a| GridAxis { key: a.key.clone(), values: a.values.clone() }).collect(),
             zip: self.zip,
-            listed: self.listed,
+            listed: self.listed > 0,
             point: self.points.iter().map(|p| GridPoint { index: p.index, values: p.values.clone() }).collect(),
         }
     }
@@ -325,11 +324,6 @@ impl Sweep {
             grid: self.grid(),
         };
         toml::to_string(&m).expect("the sweep manifest serialises")
-    }
-
-    /// How many of the first axes list the points of `[sweep.from]` (0 without it).
-    pub fn listed_axes(&self) -> usize {
-        self.axes.iter().take_while(|a| self.listed && a.group == 0).count()
     }
 
     /// Total runs over all points.

@@ -36,14 +36,10 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
     points
         .iter()
         .map(|p| {
-            let of = |t: TermRuns| -> Vec<&RunRow> {
-                p.rows.iter().filter(|r| r.approach == t.approach(spec) && t.has_sim(r.sim)).collect()
-            };
-            let union: Vec<&RunRow> = p
-                .rows
-                .iter()
-                .filter(|r| all.iter().any(|t| r.approach == t.approach(spec) && t.has_sim(r.sim)))
-                .collect();
+            let of =
+                |t: TermRuns| -> Vec<&RunRow> { p.rows.iter().filter(|r| t.takes(spec, &r.approach, r.sim)).collect() };
+            let union: Vec<&RunRow> =
+                p.rows.iter().filter(|r| all.iter().any(|t| t.takes(spec, &r.approach, r.sim))).collect();
             let ok = union.iter().filter(|r| r.status == "ok").count();
             let means: Vec<Option<f64>> = spec
                 .mean
