@@ -47,14 +47,7 @@ fn bench(c: &mut Criterion) {
     }
     group.finish();
 
-    let setup = EpisodeSetup {
-        robot: &robot,
-        human: &human_model,
-        plant: PlantSpec::default(),
-        controller: ControllerSpec::default(),
-        supervisor: params,
-        timeout_s: 120.0,
-    };
+    let setup = EpisodeSetup::with_defaults(&robot, &human_model, params, 120.0);
     let mut group = c.benchmark_group("episode");
     group.sample_size(10);
     for name in ["optimal", "tentative", "iso-static"] {

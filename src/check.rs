@@ -87,7 +87,7 @@ pub struct Rules {
     /// Every run's `min_sep_moving_m` > 0 (the safety guarantee).
     #[serde(default = "yes")]
     pub min_separation_positive: bool,
-    /// No run `diverged` or `timeout`.
+    /// No run `diverged`, `timeout` or `fault`.
     #[serde(default = "yes")]
     pub all_runs_ok: bool,
 }
@@ -187,7 +187,7 @@ pub fn check_rows(rows: &[RunRow], baseline: &Baseline) -> Vec<Verdict> {
             .map(|r| format!("sim {} approach {}: {}", r.sim, r.approach, r.status))
             .collect();
         out.push(Verdict {
-            check: "every run ok (no timeout, no divergence)".into(),
+            check: "every run ok (no timeout, divergence or fault)".into(),
             baseline: "0 failed runs".into(),
             measured: if bad.is_empty() { "0".into() } else { format!("{} ({})", bad.len(), bad.join("; ")) },
             tolerance: "-".into(),

@@ -15,7 +15,7 @@ use safezones::robot::RobotModel;
 use safezones::robot::{capsule_segments, forward_kinematics};
 use safezones::safety::zones::min_clearance;
 use safezones::safety::{Mode, RestartRule, SupervisorParams};
-use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec, RunStatus, Trace};
+use safezones::sim::{run_episode, EpisodeSetup, PlantSpec, RunStatus, Trace};
 use safezones::trajectory::{random_task, Task, TaskSpec};
 use safezones::JointVec;
 
@@ -47,14 +47,7 @@ fn run_params(
     metrics: &MetricsSpec,
 ) -> (Trace, RunMetrics) {
     let robot = RobotModel::panda();
-    let setup = EpisodeSetup {
-        robot: &robot,
-        human,
-        plant: PlantSpec::default(),
-        controller: ControllerSpec::default(),
-        supervisor,
-        timeout_s,
-    };
+    let setup = EpisodeSetup::with_defaults(&robot, human, supervisor, timeout_s);
     let s = common::strategy(strategy);
     let trace = run_episode(&setup, task, s.as_ref());
     let m = run_metrics(&trace, &robot, human, metrics);

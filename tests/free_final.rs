@@ -193,14 +193,7 @@ fn every_stop_free_final_chooses_is_tracked_within_the_torque_and_joint_limits_e
 /// The paper's Table 1 task with the default walking human, on the default set-up.
 fn table1_episode(strategy: &dyn StopStrategy, timeout_s: f64) -> safezones::sim::Trace {
     let (robot, human) = (RobotModel::panda(), HumanModel::operator_p95());
-    let setup = EpisodeSetup {
-        robot: &robot,
-        human: &human,
-        plant: PlantSpec::default(),
-        controller: ControllerSpec::default(),
-        supervisor: SupervisorParams::default(),
-        timeout_s,
-    };
+    let setup = EpisodeSetup::with_defaults(&robot, &human, SupervisorParams::default(), timeout_s);
     run_episode(&setup, &common::table1(), strategy)
 }
 

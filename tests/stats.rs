@@ -17,6 +17,7 @@ fn row(sim: usize, approach: &str, status: &str, t_time: Option<f64>, stops: f64
         strategy: "optimal".into(),
         seed: 7,
         status: safezones::sim::RunStatus::parse(status).unwrap(),
+        fault: None,
         values,
     }
 }

@@ -377,7 +377,7 @@ fn iso_dynamic_radius_is_the_iso_formula_with_the_robots_speed_now() {
 #[test]
 fn iso_dynamic_zones_lie_between_approach_1_and_approach_3_along_a_traced_run() {
     use safezones::safety::Mode;
-    use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec};
+    use safezones::sim::{run_episode, EpisodeSetup};
     let (robot, human) = (RobotModel::panda(), HumanModel::operator_p95());
     let params = SupervisorParams::default();
     let build = |n: &str| common::strategy(n);
@@ -385,14 +385,7 @@ fn iso_dynamic_zones_lie_between_approach_1_and_approach_3_along_a_traced_run() 
     let (mut between, mut total) = (0, 0);
     for seed in [7100, 7101, 7102] {
         let task = random_task(&robot, &TaskSpec::default(), seed).unwrap();
-        let setup = EpisodeSetup {
-            robot: &robot,
-            human: &human,
-            plant: PlantSpec::default(),
-            controller: ControllerSpec::default(),
-            supervisor: params,
-            timeout_s: 60.0,
-        };
+        let setup = EpisodeSetup::with_defaults(&robot, &human, params, 60.0);
         let trace = run_episode(&setup, &task, dynamic.as_ref());
         // Until the first stop the robot follows the nominal task from its release at t = 0, so
         // every tick's decision context is the nominal reaction states and the human then.

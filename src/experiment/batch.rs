@@ -72,7 +72,8 @@ impl Finished {
         (!lost.is_empty()).then(|| {
             format!(
                 "warning: {} run(s) lost tracking (|q - q_d| above {TRACKING_LOST_RAD} rad: a stop the torque limits \
-                 cannot follow; their rows are in runs.csv like the others): {}",
+                 cannot follow) with the robot safety layer's tracking bound off or above it; their rows are ok in \
+                 runs.csv: {}",
                 lost.len(),
                 lost.join("; ")
             )

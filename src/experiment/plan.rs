@@ -76,6 +76,22 @@ pub struct Manifest<'a> {
     pub robot: &'a crate::robot::model::spec::RobotFile,
     /// The human as loaded.
     pub human: &'a crate::human::model::spec::HumanFile,
+    /// The human's fastest point against the supervisor's v_h.
+    pub human_speed: HumanSpeedRecord,
+}
+
+/// `[human_speed]` of a manifest: the human model's fastest capsule point over one lap and
+/// whether it is faster than the v_h the supervisor's zones assume.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct HumanSpeedRecord {
+    /// Speed of the fastest point \[m/s\].
+    pub fastest_point_mps: f64,
+    /// When in the lap \[s\].
+    pub at_s: f64,
+    /// `supervisor.human_speed_mps` \[m/s\].
+    pub v_h_mps: f64,
+    /// Faster than v_h by more than the sampling resolves (`run` and `validate` warn).
+    pub faster_than_v_h: bool,
 }
 
 /// Where a result came from.
@@ -212,6 +228,13 @@ impl Plan {
         if !(0.0..0.5).contains(&t.limit_margin) {
             return Err(bad("task.limit_margin", format!("is {}, allowed: 0 <= limit_margin < 0.5", t.limit_margin)));
         }
+        if let Some((key, msg)) = spec.robot_safety.problems().into_iter().next() {
+            return Err(bad(key, msg));
+        }
+        let tol = spec.metrics.arrival_tolerance_rad;
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(bad("metrics.arrival_tolerance_rad", format!("is {tol}, allowed: a finite value > 0")));
+        }
         if t.max_attempts == 0 {
             return Err(bad("task.max_attempts", "is 0, allowed: >= 1".into()));
         }
@@ -266,9 +289,20 @@ impl Plan {
     /// 1 ms sampling resolves (0.1 %): the zones then do not bound where the human can be
     /// within t_r + t_s, and a run can touch while the robot moves.
     pub fn human_faster_than_assumed(&self) -> Option<(f64, f64)> {
+        let r = self.human_speed();
+        r.faster_than_v_h.then_some((r.fastest_point_mps, r.at_s))
+    }
+
+    /// The human's fastest capsule point over one lap against v_h (the manifest's record).
+    pub fn human_speed(&self) -> HumanSpeedRecord {
         let v_h = self.spec.supervisor.human_speed_mps;
         let (fastest, at) = self.human.fastest_point_over_lap();
-        (fastest > v_h * (1.0 + HUMAN_SPEED_RESOLUTION)).then_some((fastest, at))
+        HumanSpeedRecord {
+            fastest_point_mps: fastest,
+            at_s: at,
+            v_h_mps: v_h,
+            faster_than_v_h: fastest > v_h * (1.0 + HUMAN_SPEED_RESOLUTION),
+        }
     }
 
     /// The warning for the human's fastest point (speed \[m/s\], t \[s\]) that
@@ -305,6 +339,8 @@ impl Plan {
             controller: self.spec.controller,
             supervisor: self.spec.supervisor,
             timeout_s: self.spec.experiment.timeout_s,
+            robot_safety: self.spec.robot_safety,
+            arrival_tolerance_rad: self.spec.metrics.arrival_tolerance_rad,
         }
     }
 
@@ -319,6 +355,7 @@ impl Plan {
             experiment: &resolved,
             robot: &self.robot.spec,
             human: &self.human.spec,
+            human_speed: self.human_speed(),
         };
         toml::to_string(&manifest).expect("the manifest serialises")
     }

@@ -78,14 +78,8 @@ pub const TRACKING_LOST_RAD: f64 = 0.1;
 
 /// The largest tracking error of `trace` and when, if above [`TRACKING_LOST_RAD`].
 pub fn lost_tracking(trace: &crate::sim::Trace) -> Option<(f64, f64)> {
-    let (err, k) = trace
-        .q
-        .iter()
-        .zip(&trace.q_d)
-        .enumerate()
-        .map(|(k, (q, d))| ((q - d).amax(), k))
-        .fold((0.0, 0), |best, x| if x.0 > best.0 { x } else { best });
-    (err > TRACKING_LOST_RAD).then(|| (err, trace.t[k]))
+    let (err, at) = trace.max_tracking_error_at();
+    (err > TRACKING_LOST_RAD).then_some((err, at))
 }
 
 /// What a batch produced.

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::metrics::MetricsSpec;
 pub use crate::report::objective_spec::{MeanTerm, ObjectiveSpec, ShareEqTerm, ShareTerm, TermRuns};
 use crate::safety::SupervisorParams;
-use crate::sim::{ControllerSpec, PlantSpec};
+use crate::sim::{ControllerSpec, PlantSpec, RobotSafetySpec};
 use crate::trajectory::TaskSpec;
 
 /// The whole experiment file.
@@ -29,6 +29,9 @@ pub struct ExperimentFile {
     /// `[metrics]`
     #[serde(default)]
     pub metrics: MetricsSpec,
+    /// `[robot_safety]`: the robot's own reflexes (joint limits, tracking bound).
+    #[serde(default)]
+    pub robot_safety: RobotSafetySpec,
     /// `[[approach]]`, compared on the same tasks.
     #[serde(default)]
     pub approach: Vec<ApproachSpec>,

@@ -593,13 +593,8 @@ fn to_value<T: Serialize>(x: &T) -> toml::Value {
 
 impl Documents {
     fn new(plan: &Plan, registry: &Registry) -> Self {
-        let mut experiment = to_value(&plan.spec);
-        // Keys a manifest leaves out at their default are still keys a sweep may vary.
-        if let Some(sup) = experiment.get_mut("supervisor").and_then(|s| s.as_table_mut()) {
-            sup.entry("fallback").or_insert_with(|| to_value(&plan.spec.supervisor.fallback));
-        }
         Documents {
-            experiment,
+            experiment: to_value(&plan.spec),
             human: to_value(&plan.human.spec),
             robot: to_value(&plan.robot.spec),
             human_spec: plan.human.spec.clone(),

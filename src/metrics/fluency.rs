@@ -7,8 +7,7 @@ use crate::safety::zones::min_clearance;
 use crate::safety::Mode;
 use crate::sim::{RunStatus, Trace};
 
-/// The robot is idle when ‖dq‖ is below this [rad/s] (the paper: 10⁻³).
-pub const IDLE_SPEED_RADPS: f64 = 1e-3;
+pub use crate::sim::{ARRIVAL_TOLERANCE_RAD, IDLE_SPEED_RADPS};
 
 /// Which supervisor ticks the RMS of t_s and of the zone radii is taken over.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -39,13 +38,26 @@ pub enum StopCount {
 }
 
 /// `[metrics]` of an experiment: choices in how the per-run metrics are computed.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsSpec {
     /// Ticks the RMS of t_s and r_SZ is taken over.
     pub rms_over: RmsTicks,
     /// What R-STOPS counts.
     pub stop_count: StopCount,
+    /// T-TIME ends when, after the reference has reached the last waypoint, every joint is
+    /// within this of it \[rad\] and the arm is at rest (‖dq‖ < 1e-3 rad/s).
+    pub arrival_tolerance_rad: f64,
+}
+
+impl Default for MetricsSpec {
+    fn default() -> Self {
+        MetricsSpec {
+            rms_over: RmsTicks::default(),
+            stop_count: StopCount::default(),
+            arrival_tolerance_rad: ARRIVAL_TOLERANCE_RAD,
+        }
+    }
 }
 
 /// Falling edges of β over the ticks that ran the intersection test, β = 1 before the first.
@@ -93,6 +105,17 @@ pub struct RunMetrics {
     pub idle_per_stop_s: Option<f64>,
     /// Stops engaged within t_r + t_s,wc of the robot's last release from rest.
     pub re_stops: usize,
+    /// Engaged stops whose strategy's search found nothing feasible (the fallback engaged).
+    pub fallback_stops: usize,
+    /// Engaged stops that violate eq. (7) or a joint limit at the supervisor's samples.
+    pub infeasible_stops: usize,
+    /// Plant steps in which the controller clipped a torque at ±tau_max.
+    pub saturated_steps: u64,
+    /// Largest max_i |q_i − q_d,i| over the run \[rad\] (braking after a fault excluded: its
+    /// reference is the arm itself).
+    pub max_tracking_error_rad: f64,
+    /// The robot safety layer's fault, if it faulted the run.
+    pub fault: Option<crate::sim::Fault>,
 }
 
 /// Root mean square, scaled by the largest magnitude so that a constant sample returns exactly
@@ -125,7 +148,8 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
             in_ws += 1;
             active_in_ws += active[i] as usize;
         }
-        let moving = active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping);
+        let moving =
+            active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping | Mode::Braking);
         // The clearance is at least this (no robot point lies farther than `extent` from the
         // axis; 1e-9 m covers rounding): a step whose bound already exceeds every minimum it
         // could lower, and 0, changes nothing and is skipped, so the results are exact.
@@ -176,6 +200,11 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         contact_at_rest_s: contact_at_rest as f64 * trace.dt,
         idle_per_stop_s: (r_stops > 0).then(|| idle as f64 * trace.dt / r_stops as f64),
         re_stops: trace.stops.iter().filter(|s| s.re_stop).count(),
+        fallback_stops: trace.stops.iter().filter(|s| s.fallback).count(),
+        infeasible_stops: trace.stops.iter().filter(|s| !s.feasible).count(),
+        saturated_steps: trace.saturated_steps,
+        max_tracking_error_rad: trace.max_tracking_error(),
+        fault: trace.fault,
     }
 }
 

@@ -4,10 +4,10 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::metrics::RunMetrics;
-use crate::sim::RunStatus;
+use crate::sim::{FaultReason, RunStatus};
 
 /// The metric columns after `status`, in order.
-pub const METRIC_COLUMNS: [&str; 21] = [
+pub const METRIC_COLUMNS: [&str; 25] = [
     "t_time_s",
     "r_idle_pct",
     "c_act_ws_pct",
@@ -29,11 +29,20 @@ pub const METRIC_COLUMNS: [&str; 21] = [
     "contact_at_rest_s",
     "idle_per_stop_s",
     "re_stops",
+    "fallback_stops",
+    "infeasible_stops",
+    "saturated_steps",
+    "max_tracking_error_rad",
 ];
+
+/// The columns between `status` and the metrics: a fault's reflex, joint (1-based) and time,
+/// empty unless the status is `fault`.
+pub const FAULT_COLUMNS: [&str; 3] = ["fault_reason", "fault_joint", "fault_at_s"];
 
 /// The header of `runs.csv`.
 pub fn runs_header() -> String {
     let mut cols = vec!["sim", "approach", "strategy", "seed", "status"];
+    cols.extend(FAULT_COLUMNS);
     cols.extend(METRIC_COLUMNS);
     cols.join(",")
 }
@@ -49,8 +58,10 @@ pub struct RunRow {
     pub strategy: String,
     /// The run's seed (from the master seed and `sim`).
     pub seed: u64,
-    /// How the run ended (`ok`, `timeout` or `diverged` on disk).
+    /// How the run ended (`ok`, `timeout`, `diverged` or `fault` on disk).
     pub status: RunStatus,
+    /// The robot safety layer's fault (reason, 0-based joint, time \[s\]) of a `fault` run.
+    pub fault: Option<(FaultReason, usize, f64)>,
     /// Values of [`METRIC_COLUMNS`]; None is an empty cell.
     pub values: Vec<Option<f64>>,
 }
@@ -63,7 +74,10 @@ impl RunRow {
         values.extend(m.tau_stop_max_nm);
         values.extend([m.min_sep_moving_m, m.min_sep_m, Some(m.contact_at_rest_s), m.idle_per_stop_s]);
         values.push(Some(m.re_stops as f64));
-        RunRow { sim, approach: approach.into(), strategy: strategy.into(), seed, status: m.status, values }
+        values.extend([m.fallback_stops as f64, m.infeasible_stops as f64, m.saturated_steps as f64].map(Some));
+        values.push(Some(m.max_tracking_error_rad));
+        let fault = m.fault.map(|f| (f.reason, f.joint, f.at_s));
+        RunRow { sim, approach: approach.into(), strategy: strategy.into(), seed, status: m.status, fault, values }
     }
 
     /// The CSV line (no newline). Numbers use the shortest text that reads back to the same f64.
@@ -75,6 +89,10 @@ impl RunRow {
             self.seed.to_string(),
             self.status.as_str().to_string(),
         ];
+        match self.fault {
+            Some((reason, joint, at)) => cells.extend([reason.to_string(), (joint + 1).to_string(), format!("{at}")]),
+            None => cells.extend([String::new(), String::new(), String::new()]),
+        }
         cells.extend(self.values.iter().map(|v| v.map_or(String::new(), |x| format!("{x}"))));
         cells.join(",")
     }
@@ -88,19 +106,31 @@ impl RunRow {
 /// Parses one data line; `None` if it is malformed (e.g. cut short by a kill).
 pub fn parse_line(line: &str) -> Option<RunRow> {
     let cells: Vec<&str> = line.split(',').collect();
-    if cells.len() != 5 + METRIC_COLUMNS.len() {
+    if cells.len() != 5 + FAULT_COLUMNS.len() + METRIC_COLUMNS.len() {
         return None;
     }
-    let values = cells[5..]
+    let fault = match (cells[5], cells[6], cells[7]) {
+        ("", "", "") => None,
+        (reason, joint, at) => {
+            let joint: usize = joint.parse().ok()?;
+            Some((FaultReason::parse(reason)?, joint.checked_sub(1)?, at.parse().ok()?))
+        }
+    };
+    let values = cells[5 + FAULT_COLUMNS.len()..]
         .iter()
         .map(|c| if c.is_empty() { Some(None) } else { c.parse::<f64>().ok().map(Some) })
         .collect::<Option<Vec<_>>>()?;
+    let status = RunStatus::parse(cells[4])?;
+    if fault.is_some() != (status == RunStatus::Fault) {
+        return None;
+    }
     Some(RunRow {
         sim: cells[0].parse().ok()?,
         approach: cells[1].into(),
         strategy: cells[2].into(),
         seed: cells[3].parse().ok()?,
-        status: RunStatus::parse(cells[4])?,
+        status,
+        fault,
         values,
     })
 }

@@ -38,7 +38,10 @@ pub struct Standing {
     pub timeouts: usize,
     /// Runs that diverged.
     pub diverged: usize,
-    /// Whether it passes the safety gate (clearance while moving > 0 and no diverged run).
+    /// Runs the robot's safety layer faulted.
+    pub faults: usize,
+    /// Whether it passes the safety gate (clearance while moving > 0, no diverged or faulted
+    /// run).
     pub safe: bool,
 }
 
@@ -88,6 +91,7 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
             let least = least_clearance(runs.iter().copied());
             let diverged = runs.iter().filter(|r| r.status == RunStatus::Diverged).count();
             let timeouts = runs.iter().filter(|r| r.status == RunStatus::Timeout).count();
+            let faults = runs.iter().filter(|r| r.status == RunStatus::Fault).count();
             Standing {
                 approach: a.clone(),
                 strategy: runs.first().map_or(String::new(), |r| r.strategy.clone()),
@@ -95,7 +99,8 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
                 least_clearance_m: least,
                 timeouts,
                 diverged,
-                safe: diverged == 0 && least.is_none_or(|c| c > 0.0),
+                faults,
+                safe: diverged == 0 && faults == 0 && least.is_none_or(|c| c > 0.0),
             }
         })
         .collect();
@@ -120,14 +125,14 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
     md.push_str(&format!(
         "Ranked by T-TIME (lower is better) within each (scenario, task) block that every approach \
          finished: {} blocks ({} left out). Safety gates the ranking: an approach with a clearance \
-         while moving ≤ 0 or a diverged run anywhere is marked ✗ and listed after the others.\n\n",
+         while moving ≤ 0, a diverged run or a fault anywhere is marked ✗ and listed after the others.\n\n",
         r.blocks, r.blocks_left_out
     ));
-    md.push_str("| place | approach | mean rank | least clearance while moving [m] | timeouts | diverged | safe |\n");
-    md.push_str("|---|---|---|---|---|---|---|\n");
+    md.push_str("| place | approach | mean rank | least clearance while moving [m] | timeouts | diverged | faults | safe |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|\n");
     for (i, s) in r.standings.iter().enumerate() {
         md.push_str(&format!(
-            "| {} | {} ({}) | {:.3} | {} | {} | {} | {} |\n",
+            "| {} | {} ({}) | {:.3} | {} | {} | {} | {} | {} |\n",
             i + 1,
             s.approach,
             s.strategy,
@@ -135,6 +140,7 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
             cell(s.least_clearance_m, 4),
             s.timeouts,
             s.diverged,
+            s.faults,
             if s.safe { "✓" } else { "✗" }
         ));
     }
@@ -166,9 +172,9 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
     for s in scenarios {
         md.push_str(&format!("### {}\n\n", s.label));
         md.push_str(
-            "| approach | ok / runs | T-TIME [s] | R-IDLE [%] | R-STOPS [no.] | least clearance while moving [m] |\n",
+            "| approach | ok / runs | faults | T-TIME [s] | R-IDLE [%] | R-STOPS [no.] | least clearance while moving [m] |\n",
         );
-        md.push_str("|---|---|---|---|---|---|\n");
+        md.push_str("|---|---|---|---|---|---|---|\n");
         for a in order {
             let all: Vec<&RunRow> = s.rows.iter().filter(|r| &r.approach == a).collect();
             let ok: Vec<&RunRow> = all.iter().copied().filter(|r| r.status == RunStatus::Ok).collect();
@@ -180,9 +186,10 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
             let t = sample_stats(&values(RANK_METRIC), &mut bootstrap);
             let least = least_clearance(all.iter().copied());
             md.push_str(&format!(
-                "| {a} | {} / {} | {} | {} | {} | {} |\n",
+                "| {a} | {} / {} | {} | {} | {} | {} | {} |\n",
                 ok.len(),
                 all.len(),
+                all.iter().filter(|r| r.status == RunStatus::Fault).count(),
                 t.map_or("–".into(), |t| format!("{:.3} ({:.3}, {:.3})", t.summary.mean, t.mean_ci.0, t.mean_ci.1)),
                 cell(mean("r_idle_pct"), 1),
                 cell(mean("r_stops"), 2),

@@ -212,6 +212,7 @@ mod tests {
             strategy: "s".into(),
             seed: 0,
             status: crate::sim::RunStatus::parse(status).unwrap(),
+            fault: None,
             values,
         }
     }

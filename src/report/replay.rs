@@ -29,23 +29,18 @@ pub const FRAME_S: f64 = 0.02;
 /// Sampling interval of the GIF \[s\] (shown at this pace: real time).
 pub const GIF_FRAME_S: f64 = 0.2;
 
-/// Zone colours by mode (also the page's legend): tracking, stopping, stopped, restarting.
-pub const MODE_COLOURS: [(&str, &str); 5] = [
+/// Zone colours by mode, in [`Mode::ALL`]'s order (the first four are the page's legend).
+pub const MODE_COLOURS: [(&str, &str); 6] = [
     ("tracking", "#1f77b4"),
     ("stopping", "#d62728"),
     ("stopped", "#ff7f0e"),
     ("restarting", "#9467bd"),
     ("done", "#7f7f7f"),
+    ("braking", "#000000"),
 ];
 
 fn mode_index(m: Mode) -> usize {
-    match m {
-        Mode::Tracking => 0,
-        Mode::Stopping => 1,
-        Mode::Stopped => 2,
-        Mode::Restarting => 3,
-        Mode::Done => 4,
-    }
+    Mode::ALL.iter().position(|&x| x == m).expect("every mode is in Mode::ALL")
 }
 
 fn rgb(hex: &str) -> RGBColor {
@@ -127,13 +122,9 @@ impl ReplayRun {
             };
             run.t.push(number(t_col)?);
             run.q.push(crate::JointVec::from_iterator(q_cols.iter().map(|&c| number(c)).collect::<Result<Vec<_>>>()?));
-            let mode = match cells.get(mode_col).copied() {
-                Some("tracking") => Mode::Tracking,
-                Some("stopping") => Mode::Stopping,
-                Some("stopped") => Mode::Stopped,
-                Some("restarting") => Mode::Restarting,
-                Some("done") => Mode::Done,
-                _ => return Err(bad("mode", "not a mode (tracking, stopping, stopped, restarting, done)")),
+            let Some(mode) = cells.get(mode_col).and_then(|m| Mode::parse(m)) else {
+                let names: Vec<&str> = Mode::ALL.iter().map(Mode::as_str).collect();
+                return Err(bad("mode", &format!("not a mode ({})", names.join(", "))));
             };
             run.mode.push(mode);
             let zone = if cells.get(ts_col).is_some_and(|v| v.is_empty()) {

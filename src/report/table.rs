@@ -13,22 +13,36 @@ pub struct SummaryRow {
     pub strategy: String,
     /// Metric column.
     pub metric: &'static str,
+    /// The approach's runs by status (in [`RunStatus::ALL`]'s order): the statistics are
+    /// over the `ok` ones.
+    pub runs: [usize; RunStatus::ALL.len()],
     /// Statistics (None when no run has a value).
     pub stats: Option<Summary>,
 }
 
-/// Per approach (in `order`) and metric: n, mean, sample std, min, max over `ok` runs.
+impl SummaryRow {
+    /// The approach's runs that ended with `status`.
+    pub fn runs_with(&self, status: RunStatus) -> usize {
+        self.runs[RunStatus::ALL.iter().position(|s| *s == status).expect("every status is in RunStatus::ALL")]
+    }
+}
+
+/// Per approach (in `order`) and metric: its runs by status, and n, mean, sample std, min, max
+/// over the `ok` runs (timeouts, divergences and faults are counted, never averaged).
 pub fn summarize_runs(rows: &[RunRow], order: &[String]) -> Vec<SummaryRow> {
     let mut out = Vec::new();
     for approach in order {
         let runs: Vec<&RunRow> = rows.iter().filter(|r| &r.approach == approach && r.status == RunStatus::Ok).collect();
         let strategy = rows.iter().find(|r| &r.approach == approach).map_or(String::new(), |r| r.strategy.clone());
+        let counts =
+            RunStatus::ALL.map(|s| rows.iter().filter(|r| &r.approach == approach && r.status == s).count());
         for (i, metric) in METRIC_COLUMNS.iter().enumerate() {
             let values: Vec<f64> = runs.iter().filter_map(|r| r.values[i]).collect();
             out.push(SummaryRow {
                 approach: approach.clone(),
                 strategy: strategy.clone(),
                 metric,
+                runs: counts,
                 stats: summarize(&values),
             });
         }
@@ -36,19 +50,35 @@ pub fn summarize_runs(rows: &[RunRow], order: &[String]) -> Vec<SummaryRow> {
     out
 }
 
-/// `summary.csv` text.
+/// `summary.csv` text: approach, metric, the approach's runs and those that ended `timeout`,
+/// `diverged` or `fault`, then n, mean, std, min, max over the `ok` runs with a value.
 pub fn summary_text(summary: &[SummaryRow]) -> String {
-    let mut text = String::from("approach,metric,n,mean,std,min,max\n");
+    let mut text = String::from("approach,metric,runs,timeout,diverged,fault,n,mean,std,min,max\n");
     for s in summary {
+        let runs: usize = s.runs.iter().sum();
+        let [t, d, f] = [RunStatus::Timeout, RunStatus::Diverged, RunStatus::Fault].map(|st| s.runs_with(st));
+        text.push_str(&format!("{},{},{runs},{t},{d},{f},", s.approach, s.metric));
         match &s.stats {
-            Some(st) => text.push_str(&format!(
-                "{},{},{},{},{},{},{}\n",
-                s.approach, s.metric, st.n, st.mean, st.std, st.min, st.max
-            )),
-            None => text.push_str(&format!("{},{},0,,,,\n", s.approach, s.metric)),
+            Some(st) => text.push_str(&format!("{},{},{},{},{}\n", st.n, st.mean, st.std, st.min, st.max)),
+            None => text.push_str("0,,,,\n"),
         }
     }
     text
+}
+
+/// What the label of an approach's row adds after n: the runs left out of the statistics
+/// (`; 3 fault`, `; 1 timeout, 2 fault`), empty when every run was ok.
+pub fn excluded_runs_label(row: &SummaryRow) -> String {
+    let parts: Vec<String> = [RunStatus::Timeout, RunStatus::Diverged, RunStatus::Fault]
+        .into_iter()
+        .filter(|&st| row.runs_with(st) > 0)
+        .map(|st| format!("{} {st}", row.runs_with(st)))
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!("; {}", parts.join(", "))
+    }
 }
 
 /// The paper's Table 2 columns: (metric column, header, decimals).
@@ -113,7 +143,7 @@ fn cell(stats: &Option<Summary>, decimals: usize) -> String {
 
 /// `table2.md`: our statistics per approach, the paper's published row under each.
 pub fn table2_markdown(summary: &[SummaryRow], order: &[String], title: &str) -> String {
-    let mut md = format!("# {title}\n\nMean ± sample std (min, max) over the `ok` runs of each approach; the row in italics under\neach is the paper's Table 2 (Scalera et al. 2022).\n\n");
+    let mut md = format!("# {title}\n\nMean ± sample std (min, max) over the `ok` runs of each approach (runs that timed out, diverged or\nfaulted are counted after n, never averaged); the row in italics under each is the paper's\nTable 2 (Scalera et al. 2022).\n\n");
     md.push_str("| approach | ");
     md.push_str(&TABLE2_COLUMNS.map(|c| c.1).join(" | "));
     md.push_str(" |\n|---|");
@@ -123,7 +153,7 @@ pub fn table2_markdown(summary: &[SummaryRow], order: &[String], title: &str) ->
         let rows: Vec<&SummaryRow> = summary.iter().filter(|s| &s.approach == approach).collect();
         let Some(first) = rows.first() else { continue };
         let n = rows.iter().find(|r| r.metric == "t_time_s").and_then(|r| r.stats.map(|s| s.n)).unwrap_or(0);
-        md.push_str(&format!("| {} ({}, n = {n}) |", approach, first.strategy));
+        md.push_str(&format!("| {} ({}, n = {n}{}) |", approach, first.strategy, excluded_runs_label(first)));
         for (metric, _, d) in TABLE2_COLUMNS {
             let stats = rows.iter().find(|r| r.metric == metric).and_then(|r| r.stats);
             md.push_str(&format!(" {} |", cell(&stats, d)));

@@ -72,14 +72,6 @@ pub enum Fallback {
     Brake,
 }
 
-impl Fallback {
-    /// Whether this is the default (the manifest leaves it out, so that results written before
-    /// the key existed keep their bytes).
-    pub fn is_default(&self) -> bool {
-        *self == Fallback::WorstCase
-    }
-}
-
 /// `[supervisor]` of an experiment (keys left out take the defaults of SPEC §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -119,7 +111,6 @@ pub struct SupervisorParams {
     /// Time the robot rests after a stop before any release check, under every rule \[s\].
     pub restart_dwell_s: f64,
     /// The stop engaged when a searching strategy finds none feasible.
-    #[serde(skip_serializing_if = "Fallback::is_default")]
     pub fallback: Fallback,
 }
 

@@ -31,6 +31,9 @@ pub enum Mode {
     Restarting,
     /// The last waypoint has been reached.
     Done,
+    /// The robot's safety layer faulted the run and brakes the arm (the supervisor is out of
+    /// the loop; [`crate::sim::reflexes`]).
+    Braking,
 }
 
 impl Mode {
@@ -42,7 +45,16 @@ impl Mode {
             Mode::Stopped => "stopped",
             Mode::Restarting => "restarting",
             Mode::Done => "done",
+            Mode::Braking => "braking",
         }
+    }
+
+    /// Every mode, in the order of [`Self::as_str`]'s arms.
+    pub const ALL: [Mode; 6] = [Mode::Tracking, Mode::Stopping, Mode::Stopped, Mode::Restarting, Mode::Done, Mode::Braking];
+
+    /// The mode named `text` (as in CSV files).
+    pub fn parse(text: &str) -> Option<Mode> {
+        Mode::ALL.into_iter().find(|m| m.as_str() == text)
     }
 }
 
@@ -77,6 +89,8 @@ struct PendingStop {
     engage_at: f64,
     stop: StopTrajectory,
     resume_target: usize,
+    /// The decision's search found no feasible stop (the stop is the fallback).
+    fallback: bool,
 }
 
 /// An engaged stop, for metrics and plots.
@@ -96,6 +110,9 @@ pub struct StopEvent {
     /// Whether the engaged stop meets eq. (7) and the joint limits at the supervisor's
     /// feasibility samples (false: a worst-case fallback that the torque limits cannot track).
     pub feasible: bool,
+    /// Whether the strategy's search found no feasible stop, so that this is the fallback of
+    /// `[supervisor] fallback` ([`Decision::feasible`] is `Some(false)`).
+    pub fallback: bool,
 }
 
 /// The supervisor of one run.
@@ -211,7 +228,7 @@ impl Supervisor {
                     }
                     self.mode = Mode::Stopped;
                 }
-                Mode::Stopped | Mode::Done => return JointState::at_rest(self.rest_q),
+                Mode::Stopped | Mode::Done | Mode::Braking => return JointState::at_rest(self.rest_q),
             }
         }
     }
@@ -251,7 +268,12 @@ impl Supervisor {
         }
         let engage_at = t0 + tr;
         let planned =
-            PendingStop { engage_at, stop: decision.stop, resume_target: self.preview_plan(&plan, engage_at).1 };
+            PendingStop {
+                engage_at,
+                stop: decision.stop,
+                resume_target: self.preview_plan(&plan, engage_at).1,
+                fallback: decision.feasible == Some(false),
+            };
         if danger {
             self.clear_since = None;
             if mode != Mode::Stopped {
@@ -271,6 +293,7 @@ impl Supervisor {
                     restarted_s: None,
                     re_stop: self.released_at.is_some_and(|r| stop.engage_at - r <= window + 1e-9),
                     feasible,
+                    fallback: stop.fallback,
                 });
             }
             self.backup = None;

@@ -11,10 +11,14 @@ use crate::math::JointVec;
 use crate::robot::RobotModel;
 use crate::safety::supervisor::StopEvent;
 use crate::safety::{Mode, StopStrategy, Supervisor, SupervisorParams, TickRecord};
-use crate::trajectory::Task;
+use crate::trajectory::{JointState, Task};
 
 use super::controller::{ControllerSpec, TrackingController};
-use super::plant::{build_plant, PlantEffects, PlantSpec};
+use super::plant::{build_plant, Plant, PlantEffects, PlantSpec};
+use super::reflexes::{Fault, RobotSafetySpec, BRAKE_MAX_S};
+
+/// The robot is idle (at rest) when ‖dq‖ is below this [rad/s] (the paper: 10⁻³).
+pub const IDLE_SPEED_RADPS: f64 = 1e-3;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -26,6 +30,9 @@ pub enum RunStatus {
     Timeout,
     /// The state became non-finite.
     Diverged,
+    /// The robot's safety layer faulted (a joint limit or the tracking bound; the trace's
+    /// [`Trace::fault`] says which) and braked the arm.
+    Fault,
 }
 
 impl RunStatus {
@@ -35,11 +42,12 @@ impl RunStatus {
             RunStatus::Ok => "ok",
             RunStatus::Timeout => "timeout",
             RunStatus::Diverged => "diverged",
+            RunStatus::Fault => "fault",
         }
     }
 
     /// Every status, in the order of [`Self::as_str`]'s arms.
-    pub const ALL: [RunStatus; 3] = [RunStatus::Ok, RunStatus::Timeout, RunStatus::Diverged];
+    pub const ALL: [RunStatus; 4] = [RunStatus::Ok, RunStatus::Timeout, RunStatus::Diverged, RunStatus::Fault];
 
     /// The status named `text` (as in `runs.csv`).
     pub fn parse(text: &str) -> Option<RunStatus> {
@@ -68,7 +76,38 @@ pub struct EpisodeSetup<'a> {
     pub supervisor: SupervisorParams,
     /// Simulated time after which a run that has not finished is a timeout \[s\].
     pub timeout_s: f64,
+    /// The robot's safety layer.
+    pub robot_safety: RobotSafetySpec,
+    /// The arm has arrived when every |q_i − q_last,i| is within this \[rad\] and it is at rest
+    /// (‖dq‖ below [`IDLE_SPEED_RADPS`]).
+    pub arrival_tolerance_rad: f64,
 }
+
+impl<'a> EpisodeSetup<'a> {
+    /// The default plant, controller, safety layer and arrival tolerance of an experiment file
+    /// that names only its supervisor and timeout.
+    pub fn with_defaults(
+        robot: &'a RobotModel,
+        human: &'a HumanModel,
+        supervisor: SupervisorParams,
+        timeout_s: f64,
+    ) -> Self {
+        EpisodeSetup {
+            robot,
+            human,
+            plant: PlantSpec::default(),
+            controller: ControllerSpec::default(),
+            supervisor,
+            timeout_s,
+            robot_safety: RobotSafetySpec::default(),
+            arrival_tolerance_rad: ARRIVAL_TOLERANCE_RAD,
+        }
+    }
+}
+
+/// The default arrival tolerance \[rad\]: 1 mrad, under a millimetre at the flange of the
+/// outstretched arm and ten times the controller's tracking error on a feasible reference.
+pub const ARRIVAL_TOLERANCE_RAD: f64 = 1e-3;
 
 /// The recorded time series of one run (one sample per plant step, one record per tick).
 #[derive(Debug, Clone)]
@@ -91,8 +130,14 @@ pub struct Trace {
     pub ticks: Vec<TickRecord>,
     /// Engaged stops.
     pub stops: Vec<StopEvent>,
-    /// T-TIME \[s\], when the last waypoint was reached.
+    /// T-TIME \[s\]: the first sample, once the reference has reached the last waypoint, at
+    /// which the arm is within the arrival tolerance of it and at rest.
     pub t_time: Option<f64>,
+    /// When the reference reached the last waypoint \[s\] (the arm follows within its
+    /// tracking error; T-TIME waits for it).
+    pub reference_done_s: Option<f64>,
+    /// The safety layer's fault, if it faulted the run.
+    pub fault: Option<Fault>,
     /// How the run ended.
     pub status: RunStatus,
     /// Steps in which the controller clipped a torque at its limit.
@@ -105,6 +150,26 @@ pub struct Trace {
     pub diverged_at: Option<f64>,
     /// Wall time spent in each stage of the loop; for timing reports only, never for results.
     pub stage_ns: StageTimes,
+}
+
+impl Trace {
+    /// Largest max_i |q_i − q_d,i| over the recorded samples \[rad\], the fault's brakes
+    /// excluded (they hold no reference), and the time it was reached \[s\].
+    pub fn max_tracking_error_at(&self) -> (f64, f64) {
+        let mut best = (0.0, 0.0);
+        for (k, (q, q_d)) in self.q.iter().zip(&self.q_d).enumerate() {
+            let e = (q - q_d).amax();
+            if self.mode[k] != Mode::Braking && e > best.0 {
+                best = (e, self.t[k]);
+            }
+        }
+        best
+    }
+
+    /// Largest max_i |q_i − q_d,i| over the recorded samples \[rad\], braking excluded.
+    pub fn max_tracking_error(&self) -> f64 {
+        self.max_tracking_error_at().0
+    }
 }
 
 /// Wall time \[ns\] of the stages of one run's loop (machine-dependent: timing reports only).
@@ -141,6 +206,8 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         ticks: Vec::new(),
         stops: Vec::new(),
         t_time: None,
+        reference_done_s: None,
+        fault: None,
         status: RunStatus::Timeout,
         saturated_steps: 0,
         peak_demand_ratio: 0.0,
@@ -163,7 +230,8 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             trace.diverged_at = Some(t);
             break;
         }
-        if k % ticks_every == 0 {
+        let done = supervisor.mode() == Mode::Done;
+        if k % ticks_every == 0 && !done {
             // The human is kinematic: only the supervisor looks at him during the run (metrics
             // re-evaluate him from the trace), so he is posed at its ticks only.
             lap(&mut clock);
@@ -173,10 +241,20 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             trace.stage_ns.supervisor += lap(&mut clock);
         }
         let reference = supervisor.reference(t);
-        if supervisor.mode() == Mode::Done {
-            trace.t_time = supervisor.finish_time();
-            trace.status = RunStatus::Ok;
+        if let Some(fault) = setup.robot_safety.check(model, t, &q, &dq, &reference.q) {
+            trace.fault = Some(fault);
+            trace.status = RunStatus::Fault;
+            brake(setup, plant.as_mut(), &mut controller, &mut trace, k, steps_max);
             break;
+        }
+        if supervisor.mode() == Mode::Done {
+            trace.reference_done_s = supervisor.finish_time();
+            let goal = reference.q;
+            if (q - goal).amax() <= setup.arrival_tolerance_rad && dq.norm() < IDLE_SPEED_RADPS {
+                trace.t_time = Some(t);
+                trace.status = RunStatus::Ok;
+                break;
+            }
         }
         lap(&mut clock);
         let tau = controller.torque(model, &reference, &q, &dq);
@@ -196,4 +274,35 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
     trace.saturated_steps = controller.saturated_steps;
     trace.peak_demand_ratio = controller.peak_demand_ratio;
     trace
+}
+
+/// After a fault at step `k`: the brakes bring the arm to rest (‖dq‖ below
+/// [`IDLE_SPEED_RADPS`]) within [`BRAKE_MAX_S`] and the timeout, recorded in `trace` as
+/// [`Mode::Braking`]. The brakes stand in for the Panda's Category 0 stop: each step the
+/// controller's damping alone, τ = RNEA(q, dq, −K_d dq) clipped at ±tau_max, i.e. the
+/// strongest deceleration the joint torques allow, with no pull back to any reference.
+fn brake(
+    setup: &EpisodeSetup<'_>,
+    plant: &mut dyn Plant,
+    controller: &mut TrackingController,
+    trace: &mut Trace,
+    k: usize,
+    steps_max: usize,
+) {
+    let dt = trace.dt;
+    let last = steps_max.min(k + (BRAKE_MAX_S / dt).round() as usize);
+    for j in k..=last {
+        let (q, dq) = plant.state();
+        if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) || dq.norm() < IDLE_SPEED_RADPS {
+            break;
+        }
+        let tau = controller.torque(setup.robot, &JointState::at_rest(q), &q, &dq);
+        trace.t.push(j as f64 * dt);
+        trace.q.push(q);
+        trace.dq.push(dq);
+        trace.tau_cmd.push(tau);
+        trace.q_d.push(q);
+        trace.mode.push(Mode::Braking);
+        plant.step(&tau);
+    }
 }

@@ -1,0 +1,129 @@
+//! The robot's own safety layer (`[robot_safety]`), below the supervisor: the reflexes a
+//! Panda's controller runs every millisecond. A joint beyond its position or velocity limit, or
+//! an arm farther from its reference than the tracking bound, faults the run; the arm is then
+//! braked to rest and the run ends with status `fault`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::math::{JointVec, N_JOINTS};
+use crate::robot::RobotModel;
+
+/// `[robot_safety]` of an experiment. The limits are the robot file's (`[limits]` q_min, q_max,
+/// dq_max: the Panda's datasheet values); the margins widen them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSafetySpec {
+    /// Whether the reflexes run (false: a run can only end ok, timeout or diverged).
+    pub enabled: bool,
+    /// A joint faults beyond [q_min − margin, q_max + margin] \[rad\].
+    pub position_margin_rad: f64,
+    /// A joint faults when |dq_i| > dq_max,i + margin [rad/s].
+    pub velocity_margin_radps: f64,
+    /// The arm faults when max_i |q_i − q_d,i| exceeds this \[rad\].
+    pub tracking_error_rad: f64,
+}
+
+impl Default for RobotSafetySpec {
+    /// Enabled, the datasheet limits exactly, and a tracking bound of 0.1 rad: the controller
+    /// follows feasible references to ~1e-4 rad, and 0.1 rad moves the flange of the
+    /// outstretched arm by up to 8.5 cm, a third of a safety zone — the zones the supervisor
+    /// certified are no longer those of the arm.
+    fn default() -> Self {
+        RobotSafetySpec { enabled: true, position_margin_rad: 0.0, velocity_margin_radps: 0.0, tracking_error_rad: 0.1 }
+    }
+}
+
+/// Which reflex fired.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultReason {
+    /// A joint left its position range.
+    JointPosition,
+    /// A joint exceeded its velocity limit.
+    JointVelocity,
+    /// The arm left its reference by more than the tracking bound.
+    TrackingError,
+}
+
+impl FaultReason {
+    /// Every reason, in the order of [`Self::as_str`]'s arms.
+    pub const ALL: [FaultReason; 3] = [FaultReason::JointPosition, FaultReason::JointVelocity, FaultReason::TrackingError];
+
+    /// Name as in `runs.csv`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            FaultReason::JointPosition => "joint-position",
+            FaultReason::JointVelocity => "joint-velocity",
+            FaultReason::TrackingError => "tracking-error",
+        }
+    }
+
+    /// The reason named `text` (as in `runs.csv`).
+    pub fn parse(text: &str) -> Option<FaultReason> {
+        FaultReason::ALL.into_iter().find(|r| r.as_str() == text)
+    }
+}
+
+impl std::fmt::Display for FaultReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A fault: the reflex, the joint (0-based; 1-based on disk) and when.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fault {
+    /// Which reflex fired.
+    pub reason: FaultReason,
+    /// The joint that violated it (the worst one for the tracking bound), 0-based.
+    pub joint: usize,
+    /// Time of the sample that violated it \[s\].
+    pub at_s: f64,
+    /// The violating value: q \[rad\], dq [rad/s] or |q − q_d| \[rad\].
+    pub value: f64,
+}
+
+impl RobotSafetySpec {
+    /// The first violation at this sample (position, then velocity, then tracking; the lowest
+    /// joint first), if any.
+    pub fn check(&self, model: &RobotModel, t: f64, q: &JointVec, dq: &JointVec, q_d: &JointVec) -> Option<Fault> {
+        if !self.enabled {
+            return None;
+        }
+        let l = &model.limits;
+        let fault = |reason, joint, value| Some(Fault { reason, joint, at_s: t, value });
+        let m = self.position_margin_rad;
+        if let Some(i) = (0..N_JOINTS).find(|&i| !(q[i] >= l.q_min[i] - m && q[i] <= l.q_max[i] + m)) {
+            return fault(FaultReason::JointPosition, i, q[i]);
+        }
+        if let Some(i) = (0..N_JOINTS).find(|&i| !(dq[i].abs() <= l.dq_max[i] + self.velocity_margin_radps)) {
+            return fault(FaultReason::JointVelocity, i, dq[i]);
+        }
+        let error = q - q_d;
+        let worst = error.iamax();
+        if !(error[worst].abs() <= self.tracking_error_rad) {
+            return fault(FaultReason::TrackingError, worst, error[worst].abs());
+        }
+        None
+    }
+
+    /// Validation messages: (key, what is wrong and what is allowed).
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        let mut nonnegative = |key, v: f64| {
+            if !(v.is_finite() && v >= 0.0) {
+                out.push((key, format!("is {v}, allowed: a finite value >= 0")));
+            }
+        };
+        nonnegative("robot_safety.position_margin_rad", self.position_margin_rad);
+        nonnegative("robot_safety.velocity_margin_radps", self.velocity_margin_radps);
+        if !(self.tracking_error_rad.is_finite() && self.tracking_error_rad > 0.0) {
+            out.push(("robot_safety.tracking_error_rad", format!("is {}, allowed: a finite value > 0", self.tracking_error_rad)));
+        }
+        out
+    }
+}
+
+/// Longest the brakes are given to bring the arm to rest after a fault \[s\]; the trace ends at
+/// rest or then.
+pub const BRAKE_MAX_S: f64 = 2.0;
