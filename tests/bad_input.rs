@@ -42,9 +42,8 @@ fn the_valid_file_validates() {
     assert_eq!(code, 0, "{err}");
 }
 
-/// `[supervisor] fallback`: the three variants validate and the manifest records a chosen one
-/// (the default is left out, so that manifests written before the key existed keep their
-/// bytes); anything else is refused with the allowed values.
+/// `[supervisor] fallback`: the three variants validate and the manifest records the one
+/// chosen (the default too); anything else is refused with the allowed values.
 #[test]
 fn the_fallback_is_one_of_three() {
     let with =
@@ -56,10 +55,10 @@ fn the_fallback_is_one_of_three() {
         let o = Command::new(env!("CARGO_BIN_EXE_safezones")).arg("validate").arg(&file).output().unwrap();
         let manifest = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success(), "{v}: {}", String::from_utf8_lossy(&o.stderr));
-        assert_eq!(manifest.contains(&format!("fallback = \"{v}\"")), v != "worst-case", "{v}: {manifest}");
+        assert!(manifest.contains(&format!("fallback = \"{v}\"")), "{v}: {manifest}");
     }
     assert_clear("fallback", &with("coast"), &["fallback", "unknown variant `coast`", "worst-case", "glide", "brake"]);
-    // A sweep may vary it (the default is in the document the sweep edits, only not in manifests).
+    // A sweep may vary it.
     let sweep =
         smoke() + "\n[sweep]\n[[sweep.axis]]\nkey = \"supervisor.fallback\"\nvalues = [\"worst-case\", \"glide\"]\n";
     let (code, err) = validate("fallback-sweep", &sweep);
@@ -117,6 +116,27 @@ fn value_out_of_range() {
         &["supervisor.human_speed_mps", "> 0"],
     );
     assert_clear("range3", &smoke().replace("w1 = 0.5", "w1 = -0.5"), &["approach[0].params", "w1", ">= 0"]);
+}
+
+/// `[robot_safety]` and the arrival tolerance of T-TIME: out-of-range values name the key and
+/// what is allowed; an unknown key in the table is refused.
+#[test]
+fn robot_safety_and_arrival_tolerance_out_of_range() {
+    let with = |extra: &str| smoke() + extra;
+    assert_clear(
+        "safety1",
+        &with("\n[robot_safety]\ntracking_error_rad = 0.0\n"),
+        &["robot_safety.tracking_error_rad", "is 0", "> 0"],
+    );
+    assert_clear(
+        "safety2",
+        &with("\n[robot_safety]\nvelocity_margin_radps = -0.1\n"),
+        &["robot_safety.velocity_margin_radps", ">= 0"],
+    );
+    assert_clear("safety3", &with("\n[robot_safety]\ntorque_limit = true\n"), &["torque_limit", "tracking_error_rad"]);
+    let text = smoke().replace("[metrics]", "[metrics]\narrival_tolerance_rad = -1e-3");
+    assert!(text.contains("arrival_tolerance_rad"), "experiments/smoke.toml has a [metrics] table");
+    assert_clear("arrival", &text, &["metrics.arrival_tolerance_rad", "> 0"]);
 }
 
 #[test]

@@ -35,7 +35,10 @@ fn mean(rows: &[(String, HashMap<String, String>)], key: &str) -> f64 {
 fn free_final_stops_sooner_with_smaller_zones_than_approach_1_and_keeps_its_distance() {
     let (free, one) = (rows_of("free-final"), rows_of("1"));
     assert_eq!((free.len(), one.len()), (100, 100));
-    assert!(free.iter().chain(&one).all(|(_, r)| r["status"] == "ok"));
+    assert!(free.iter().all(|(_, r)| r["status"] == "ok"), "free-final never falls back, never faults");
+    // (1)'s runaways in a worst-case fallback fault (README); the means are over its ok runs.
+    assert!(one.iter().all(|(_, r)| r["status"] == "ok" || r["status"] == "fault"));
+    let one: Vec<_> = one.into_iter().filter(|(_, r)| r["status"] == "ok").collect();
     let (ts_free, ts_one) = (mean(&free, "ts_rms_s"), mean(&one, "ts_rms_s"));
     assert!(ts_free <= 0.6 * ts_one, "RMS t_s {ts_free} vs (1)'s {ts_one}");
     for k in 1..=4 {
@@ -74,50 +77,68 @@ fn every_stop_free_final_engaged_over_results_beyond_is_feasible_and_never_satur
     assert!(total >= 30, "{total} stops engaged over the 100 runs");
 }
 
-/// iso-dynamic's simulation 59 of results/beyond loses tracking in an infeasible stop (README):
-/// `run` names it in a warning, and names nothing for a run that tracks (approach 3, same task).
-/// `--shard 300/300` of 60 simulations × 5 approaches runs exactly (sim 59, iso-dynamic).
+/// iso-dynamic's simulation 59 of results/beyond runs away in an infeasible stop (README): the
+/// robot's safety layer faults it (joint velocity, its row says so) and `run` warns of no lost
+/// tracking; with the layer off the same run finishes `ok`, and `run` names it in a warning.
+/// Approach 3 on the same task tracks either way. `--shard 300/300` of 60 simulations × 5
+/// approaches runs exactly (sim 59, iso-dynamic).
 #[test]
-fn run_warns_of_a_run_that_lost_tracking() {
-    for (shard, approach, lost) in [("300/300", "iso-dynamic", true), ("298/300", "3", false)] {
-        let out = common::temp_dir(&format!("lost-tracking-{approach}"));
+fn the_runaway_faults_and_run_warns_of_lost_tracking_only_without_the_safety_layer() {
+    let dir = common::temp_dir("lost-tracking");
+    let off = dir.join("beyond-no-safety.toml");
+    let text = read_at(&Path::new(ROOT).join("experiments/beyond.toml"))
+        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
+        .replace("\"../humans/", &format!("\"{ROOT}/humans/"));
+    std::fs::write(&off, text + "\n[robot_safety]\nenabled = false\n").unwrap();
+    let on = Path::new(ROOT).join("experiments/beyond.toml");
+    for (file, shard, approach, status, warned) in [
+        (&on, "300/300", "iso-dynamic", "fault,joint-velocity,", false),
+        (&off, "300/300", "iso-dynamic", "ok,,,", true),
+        (&on, "298/300", "3", "ok,,,", false),
+    ] {
+        let out = dir.join(format!("out-{approach}-{warned}"));
         let o = common::bin()
-            .args(["run", "experiments/beyond.toml", "--simulations", "60", "--shard", shard, "--out"])
+            .arg("run")
+            .arg(file)
+            .args(["--simulations", "60", "--shard", shard, "--out"])
             .arg(&out)
-            .arg("--force")
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let err = String::from_utf8_lossy(&o.stderr);
-        let warned = err.contains("warning: 1 run(s) lost tracking");
-        assert_eq!(warned, lost, "{approach}: {err}");
-        if lost {
+        assert_eq!(err.contains("warning: 1 run(s) lost tracking"), warned, "{approach}: {err}");
+        if warned {
             assert!(err.contains(&format!("sim 59 approach {approach} (")), "{err}");
         }
         let row = read_at(&out.join("runs.csv")).lines().nth(1).unwrap().to_string();
         assert!(row.starts_with(&format!("59,{approach},")), "{row}");
+        assert!(row.split(',').skip(4).collect::<Vec<_>>().join(",").starts_with(status), "{status}: {row}");
     }
 }
 
 use common::read as read_at;
 
-/// results/sweep-fallback: the runs of Table 2 in which approach (1)'s worst-case fallback lost
-/// tracking (sims 37 and 86, README) keep it under the glide and the brake fallbacks, and the
-/// committed rows are what the protocol file gives.
+/// results/sweep-fallback: the runs of Table 2 in which approach (1)'s worst-case fallback runs
+/// away and faults (sims 37 and 86, README) track under the glide and the brake fallbacks and
+/// finish ok, and the committed rows are what the protocol file gives.
 #[test]
-fn glide_and_brake_fallbacks_keep_tracking_where_the_worst_case_lost_it() {
-    use safezones::experiment::runner::lost_tracking;
+fn glide_and_brake_fallbacks_keep_tracking_where_the_worst_case_faults() {
     use safezones::experiment::Experiment;
+    use safezones::sim::RunStatus;
     let Experiment::Sweep(s) = Experiment::load(&Path::new(ROOT).join("experiments/sweep-fallback.toml")).unwrap()
     else {
         panic!("a sweep")
     };
-    for (k, lost) in [(0, true), (1, false), (2, false)] {
+    for (k, faults) in [(0, true), (1, false), (2, false)] {
         let committed = read(&format!("results/sweep-fallback/points/{k}/runs.csv"));
         for sim in [37, 86] {
             let one = run_one(&s.points[k].plan, sim, 0).unwrap();
             assert!(committed.lines().any(|l| l == one.row.to_line()), "point {k} sim {sim} reproduces its row");
-            assert_eq!(lost_tracking(&one.trace).is_some(), lost, "point {k} sim {sim}");
+            assert_eq!(one.row.status == RunStatus::Fault, faults, "point {k} sim {sim}: {}", one.row.to_line());
+            if !faults {
+                assert_eq!(one.row.status, RunStatus::Ok);
+                assert!(one.trace.max_tracking_error() < 0.01, "point {k} sim {sim}");
+            }
         }
     }
 }

@@ -128,7 +128,9 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
          while moving ≤ 0, a diverged run or a fault anywhere is marked ✗ and listed after the others.\n\n",
         r.blocks, r.blocks_left_out
     ));
-    md.push_str("| place | approach | mean rank | least clearance while moving [m] | timeouts | diverged | faults | safe |\n");
+    md.push_str(
+        "| place | approach | mean rank | least clearance while moving [m] | timeouts | diverged | faults | safe |\n",
+    );
     md.push_str("|---|---|---|---|---|---|---|---|\n");
     for (i, s) in r.standings.iter().enumerate() {
         md.push_str(&format!(

@@ -34,8 +34,7 @@ pub fn summarize_runs(rows: &[RunRow], order: &[String]) -> Vec<SummaryRow> {
     for approach in order {
         let runs: Vec<&RunRow> = rows.iter().filter(|r| &r.approach == approach && r.status == RunStatus::Ok).collect();
         let strategy = rows.iter().find(|r| &r.approach == approach).map_or(String::new(), |r| r.strategy.clone());
-        let counts =
-            RunStatus::ALL.map(|s| rows.iter().filter(|r| &r.approach == approach && r.status == s).count());
+        let counts = RunStatus::ALL.map(|s| rows.iter().filter(|r| &r.approach == approach && r.status == s).count());
         for (i, metric) in METRIC_COLUMNS.iter().enumerate() {
             let values: Vec<f64> = runs.iter().filter_map(|r| r.values[i]).collect();
             out.push(SummaryRow {
@@ -67,12 +66,16 @@ pub fn summary_text(summary: &[SummaryRow]) -> String {
 }
 
 /// What the label of an approach's row adds after n: the runs left out of the statistics
-/// (`; 3 fault`, `; 1 timeout, 2 fault`), empty when every run was ok.
+/// (`; 3 faults`, `; 1 timeout, 2 faults`), empty when every run was ok.
 pub fn excluded_runs_label(row: &SummaryRow) -> String {
     let parts: Vec<String> = [RunStatus::Timeout, RunStatus::Diverged, RunStatus::Fault]
         .into_iter()
         .filter(|&st| row.runs_with(st) > 0)
-        .map(|st| format!("{} {st}", row.runs_with(st)))
+        .map(|st| {
+            let n = row.runs_with(st);
+            let plural = if n > 1 && st != RunStatus::Diverged { "s" } else { "" };
+            format!("{n} {st}{plural}")
+        })
         .collect();
     if parts.is_empty() {
         String::new()

@@ -50,7 +50,8 @@ impl Mode {
     }
 
     /// Every mode, in the order of [`Self::as_str`]'s arms.
-    pub const ALL: [Mode; 6] = [Mode::Tracking, Mode::Stopping, Mode::Stopped, Mode::Restarting, Mode::Done, Mode::Braking];
+    pub const ALL: [Mode; 6] =
+        [Mode::Tracking, Mode::Stopping, Mode::Stopped, Mode::Restarting, Mode::Done, Mode::Braking];
 
     /// The mode named `text` (as in CSV files).
     pub fn parse(text: &str) -> Option<Mode> {
@@ -267,13 +268,12 @@ impl Supervisor {
             danger = !self.restart_stays_clear(model, strategy, p, t0, human);
         }
         let engage_at = t0 + tr;
-        let planned =
-            PendingStop {
-                engage_at,
-                stop: decision.stop,
-                resume_target: self.preview_plan(&plan, engage_at).1,
-                fallback: decision.feasible == Some(false),
-            };
+        let planned = PendingStop {
+            engage_at,
+            stop: decision.stop,
+            resume_target: self.preview_plan(&plan, engage_at).1,
+            fallback: decision.feasible == Some(false),
+        };
         if danger {
             self.clear_since = None;
             if mode != Mode::Stopped {

@@ -11,6 +11,6 @@ pub mod tracking;
 
 pub use controller::{ControllerSpec, TrackingController};
 pub use episode::{run_episode, EpisodeSetup, RunStatus, StageTimes, Trace, ARRIVAL_TOLERANCE_RAD, IDLE_SPEED_RADPS};
-pub use reflexes::{Fault, FaultReason, RobotSafetySpec};
 pub use plant::{build_plant, Plant, PlantEffects, PlantKind, PlantSpec};
+pub use reflexes::{Fault, FaultReason, RobotSafetySpec};
 pub use tracking::{track_reference, TrackingTrace};

@@ -47,7 +47,8 @@ pub enum FaultReason {
 
 impl FaultReason {
     /// Every reason, in the order of [`Self::as_str`]'s arms.
-    pub const ALL: [FaultReason; 3] = [FaultReason::JointPosition, FaultReason::JointVelocity, FaultReason::TrackingError];
+    pub const ALL: [FaultReason; 3] =
+        [FaultReason::JointPosition, FaultReason::JointVelocity, FaultReason::TrackingError];
 
     /// Name as in `runs.csv`.
     pub fn as_str(&self) -> &'static str {
@@ -118,7 +119,10 @@ impl RobotSafetySpec {
         nonnegative("robot_safety.position_margin_rad", self.position_margin_rad);
         nonnegative("robot_safety.velocity_margin_radps", self.velocity_margin_radps);
         if !(self.tracking_error_rad.is_finite() && self.tracking_error_rad > 0.0) {
-            out.push(("robot_safety.tracking_error_rad", format!("is {}, allowed: a finite value > 0", self.tracking_error_rad)));
+            out.push((
+                "robot_safety.tracking_error_rad",
+                format!("is {}, allowed: a finite value > 0", self.tracking_error_rad),
+            ));
         }
         out
     }
