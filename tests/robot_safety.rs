@@ -31,7 +31,10 @@ fn the_runaway_of_an_infeasible_fallback_is_a_fault_with_its_reason() {
     let fault = one.trace.fault.unwrap();
     assert_eq!((reason, joint, at), (fault.reason, fault.joint, fault.at_s));
     assert_eq!(reason, FaultReason::JointVelocity);
-    assert!(fault.value.abs() > plan.robot.limits.dq_max[joint], "{fault:?}");
+    assert!(
+        fault.value.abs() > plan.robot.limits.dq_max[joint] + plan.spec.robot_safety.velocity_margin_radps,
+        "{fault:?}"
+    );
     assert!(one.row.value("fallback_stops").unwrap() >= 1.0 && one.row.value("infeasible_stops").unwrap() >= 1.0);
     assert!(one.row.value("saturated_steps").unwrap() > 0.0);
     assert_eq!(one.row.value("t_time_s"), None, "a faulted run has no T-TIME");
@@ -47,7 +50,7 @@ fn the_runaway_of_an_infeasible_fallback_is_a_fault_with_its_reason() {
 
 /// A joint-velocity violation faults at the first 1 ms sample beyond the limit, and the arm is
 /// braked to rest within the torque limits, its reference the arm itself. Table 2's task 3 runs
-/// on a robot whose velocity limit is 1 rad/s on every joint (the task itself was drawn for the
+/// on a robot whose velocity limit is 1 rad/s on every joint (plus the default margin) (the task itself was drawn for the
 /// Panda's limits, so it crosses it); the run without the layer gives the crossing.
 #[test]
 fn a_joint_velocity_violation_faults_within_one_millisecond_and_the_arm_brakes() {
@@ -59,7 +62,8 @@ fn a_joint_velocity_violation_faults_within_one_millisecond_and_the_arm_brakes()
     let mut setup = EpisodeSetup { robot: &robot, ..plan.setup() };
     setup.robot_safety.enabled = false;
     let free = run_episode(&setup, &task, strategy);
-    let crossing = free.dq.iter().position(|dq| dq.amax() > 1.0).expect("the task moves a joint faster than 1 rad/s");
+    let limit = 1.0 + setup.robot_safety.velocity_margin_radps;
+    let crossing = free.dq.iter().position(|dq| dq.amax() > limit).expect("the task moves a joint faster than 1 rad/s");
     setup.robot_safety.enabled = true;
     let trace = run_episode(&setup, &task, strategy);
     let fault = trace.fault.expect("a fault");

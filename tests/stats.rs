@@ -17,26 +17,27 @@ fn row(sim: usize, approach: &str, status: &str, t_time: Option<f64>, stops: f64
         strategy: "optimal".into(),
         seed: 7,
         status: safezones::sim::RunStatus::parse(status).unwrap(),
-        fault: None,
+        fault: (status == "fault").then_some((safezones::sim::FaultReason::JointVelocity, 2, 1.5)),
         values,
     }
 }
 
 #[test]
 fn summary_matches_a_hand_computed_example() {
-    // T-TIME 10, 12, 14 (and a timeout that must not count): mean 12, sample std 2.
+    // T-TIME 10, 12, 14 (and a timeout and a fault that must not count): mean 12, sample std 2.
     let rows = vec![
         row(0, "1", "ok", Some(10.0), 0.0),
         row(1, "1", "ok", Some(12.0), 2.0),
         row(2, "1", "ok", Some(14.0), 4.0),
         row(3, "1", "timeout", None, 9.0),
+        row(4, "1", "fault", Some(30.0), 9.0),
     ];
     let text = summary_text(&summarize_runs(&rows, &["1".to_string()]));
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "approach,metric,n,mean,std,min,max");
-    assert_eq!(lines[1], "1,t_time_s,3,12,2,10,14");
-    assert!(lines.contains(&"1,r_stops,3,2,2,0,4"), "{text}");
-    assert!(lines.contains(&"1,c_act_ws_pct,0,,,,"), "a metric without values: {text}");
+    assert_eq!(lines[0], "approach,metric,runs,timeout,diverged,fault,n,mean,std,min,max");
+    assert_eq!(lines[1], "1,t_time_s,5,1,0,1,3,12,2,10,14");
+    assert!(lines.contains(&"1,r_stops,5,1,0,1,3,2,2,0,4"), "{text}");
+    assert!(lines.contains(&"1,c_act_ws_pct,5,1,0,1,0,,,,"), "a metric without values: {text}");
     let s = summarize(&[1.0, 2.0, 3.0, 4.0]).unwrap();
     assert_eq!((s.n, s.mean, s.min, s.max), (4, 2.5, 1.0, 4.0));
     assert!((s.std - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);

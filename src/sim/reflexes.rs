@@ -24,12 +24,22 @@ pub struct RobotSafetySpec {
 }
 
 impl Default for RobotSafetySpec {
-    /// Enabled, the datasheet limits exactly, and a tracking bound of 0.1 rad: the controller
-    /// follows feasible references to ~1e-4 rad, and 0.1 rad moves the flange of the
-    /// outstretched arm by up to 8.5 cm, a third of a safety zone — the zones the supervisor
-    /// certified are no longer those of the arm.
+    /// Enabled; the datasheet limits widened by 0.01 rad and 0.01 rad/s; a tracking bound of
+    /// 0.1 rad. The tasks are drawn so that one joint reaches dq_max exactly at the middle of
+    /// each segment (a restart reaches it too), and a stop may end exactly at a joint limit: a
+    /// plant tracking such a plan exceeds the velocity limit by up to 6.5e-4 rad/s (native-rk4;
+    /// rapier and native-euler lag and stay below) and follows it within 1.3 mrad. The margins,
+    /// 15 and 8 times that, let a tracked feasible plan through; a runaway crosses them within
+    /// a step or two. 0.1 rad of tracking error moves the flange of the outstretched arm by up
+    /// to 8.5 cm, a third of a zone radius: the zones the supervisor certified are no longer
+    /// the arm's.
     fn default() -> Self {
-        RobotSafetySpec { enabled: true, position_margin_rad: 0.0, velocity_margin_radps: 0.0, tracking_error_rad: 0.1 }
+        RobotSafetySpec {
+            enabled: true,
+            position_margin_rad: 0.01,
+            velocity_margin_radps: 0.01,
+            tracking_error_rad: 0.1,
+        }
     }
 }
 
