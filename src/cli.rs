@@ -353,6 +353,9 @@ fn run_command(experiment: &Path, out: Option<PathBuf>, args: RunArgs) -> Result
             }
         }
     }
+    if let Some(note) = finished.fault_note() {
+        eprintln!("{note}");
+    }
     if let Some(warning) = finished.lost_tracking_warning() {
         eprintln!("{warning}");
     }

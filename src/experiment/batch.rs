@@ -66,6 +66,31 @@ impl Finished {
             .collect()
     }
 
+    /// The runs the robot's safety layer faulted, one line each (reflex, 1-based joint, time).
+    pub fn faults(&self) -> Vec<String> {
+        self.timings
+            .iter()
+            .filter_map(|t| {
+                t.fault.map(|f| {
+                    format!("{}{} of joint {} at t = {:.3} s)", run_label(t, " ("), f.reason, f.joint + 1, f.at_s)
+                })
+            })
+            .collect()
+    }
+
+    /// The note about faulted runs, if any faulted.
+    pub fn fault_note(&self) -> Option<String> {
+        let faults = self.faults();
+        (!faults.is_empty()).then(|| {
+            format!(
+                "note: the robot's safety layer faulted {} run(s) (status fault in runs.csv, left out of every mean, \
+                 counted in summary.csv and table2.md): {}",
+                faults.len(),
+                faults.join("; ")
+            )
+        })
+    }
+
     /// The warning about runs that lost tracking, if any did.
     pub fn lost_tracking_warning(&self) -> Option<String> {
         let lost = self.lost_tracking();

@@ -69,6 +69,8 @@ pub struct RunTiming {
     /// The largest tracking error max_i |q_i − q_d,i| \[rad\] and when \[s\], where it exceeds
     /// [`TRACKING_LOST_RAD`].
     pub lost_tracking: Option<(f64, f64)>,
+    /// The robot safety layer's fault, if it faulted the run.
+    pub fault: Option<crate::sim::Fault>,
 }
 
 /// A tracking error above which a run is reported as having lost tracking \[rad\]: the
@@ -321,6 +323,7 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
                     metrics_ns: one.metrics_ns,
                     diverged_at: trace.diverged_at,
                     lost_tracking: lost_tracking(trace),
+                    fault: trace.fault,
                 };
                 let partial = jobs[j].out.partial();
                 {
