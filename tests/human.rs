@@ -443,5 +443,11 @@ fn validate_warns_of_a_human_faster_than_v_h() {
                 assert!(w.contains(part), "{part} missing from {w}");
             }
         }
+        // The manifest (validate prints it) records the check either way.
+        let manifest: toml::Table = toml::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap();
+        let record = manifest["human_speed"].as_table().unwrap_or_else(|| panic!("{name}: no [human_speed]"));
+        assert_eq!(record["faster_than_v_h"].as_bool(), Some(warns), "{name}: {record:?}");
+        assert_eq!(record["v_h_mps"].as_float(), Some(1.6));
+        assert_eq!(record["fastest_point_mps"].as_float().unwrap() > 2.5, warns, "{name}: {record:?}");
     }
 }

@@ -38,7 +38,9 @@ fn the_chosen_point_is_the_objectives_minimum_and_the_carrying_human_carries_it(
             .filter(|r| r["approach"] == approach)
             .collect();
         assert_eq!(runs.len(), 100, "point {k}: Table 2's 100 tasks");
-        let finished = runs.iter().all(|r| r["status"] == "ok");
+        // A faulted run counts in no term; a timeout leaves the point without J.
+        let finished = runs.iter().all(|r| r["status"] == "ok" || r["status"] == "fault");
+        let runs: Vec<_> = runs.into_iter().filter(|r| r["status"] != "fault").collect();
         let mean = |metric: &str| runs.iter().map(|r| num(&r[metric])).sum::<f64>() / runs.len() as f64;
         let mut j = 0.0;
         for t in objective["mean"].as_array().unwrap() {

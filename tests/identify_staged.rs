@@ -53,11 +53,15 @@ fn objective_csv(stage: &str) -> Vec<(Option<f64>, bool)> {
         .collect()
 }
 
-/// J of one point recomputed from its runs: None where a run a term is taken over did not finish.
+/// J of one point recomputed from its runs: None where a run a term is taken over timed out or
+/// diverged; a faulted run counts in no term.
 fn j_of(o: &ObjectiveSpec, runs: &[RunRow]) -> Option<f64> {
     let of = |approach: &Option<String>, sims: &Option<[usize; 2]>| -> Vec<&RunRow> {
         let a = approach.as_deref().unwrap_or(&o.approach);
-        runs.iter().filter(|r| r.approach == a && sims.is_none_or(|[lo, hi]| (lo..=hi).contains(&r.sim))).collect()
+        runs.iter()
+            .filter(|r| r.approach == a && sims.is_none_or(|[lo, hi]| (lo..=hi).contains(&r.sim)))
+            .filter(|r| r.status != RunStatus::Fault)
+            .collect()
     };
     let mut j = 0.0;
     let mut finished = true;

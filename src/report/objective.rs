@@ -18,13 +18,18 @@ pub struct ObjectiveRow {
     pub runs: usize,
     /// Of them, finished (`ok`).
     pub ok: usize,
+    /// Of them, faulted by the robot's safety layer: left out of every term, as out of the
+    /// means of `summary.csv` (the scenario is not what failed, the robot is).
+    pub faults: usize,
     /// Per mean term: the mean over its ok runs that have the metric (None: no such run).
     pub means: Vec<Option<f64>>,
-    /// Per `share_not` term: the share of its runs (any status) whose metric is not the value.
+    /// Per `share_not` term: the share of its runs (faults left out) whose metric is not the
+    /// value.
     pub shares: Vec<f64>,
-    /// Per `share` term: the share of its runs that finished with the metric at the value.
+    /// Per `share` term: the share of its runs (faults left out) that finished with the metric
+    /// at the value.
     pub shares_eq: Vec<f64>,
-    /// J; None unless every run of every term finished and every mean exists.
+    /// J; None if a run of a term timed out or diverged, or a term has no run or no mean.
     pub j: Option<f64>,
 }
 
@@ -37,11 +42,14 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
     points
         .iter()
         .map(|p| {
-            let of =
-                |t: TermRuns| -> Vec<&RunRow> { p.rows.iter().filter(|r| t.takes(spec, &r.approach, r.sim)).collect() };
+            let counted = |r: &&RunRow| r.status != RunStatus::Fault;
+            let of = |t: TermRuns| -> Vec<&RunRow> {
+                p.rows.iter().filter(|r| t.takes(spec, &r.approach, r.sim)).filter(counted).collect()
+            };
             let union: Vec<&RunRow> =
                 p.rows.iter().filter(|r| all.iter().any(|t| t.takes(spec, &r.approach, r.sim))).collect();
             let ok = union.iter().filter(|r| r.status == RunStatus::Ok).count();
+            let faults = union.iter().filter(|r| r.status == RunStatus::Fault).count();
             let means: Vec<Option<f64>> = spec
                 .mean
                 .iter()
@@ -76,7 +84,7 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 })
                 .collect();
             let complete = !union.is_empty()
-                && ok == union.len()
+                && ok + faults == union.len()
                 && all.iter().all(|t| !of(*t).is_empty())
                 && means.iter().all(Option::is_some);
             let j = complete.then(|| {
@@ -91,6 +99,7 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 values: p.values.to_vec(),
                 runs: union.len(),
                 ok,
+                faults,
                 means,
                 shares,
                 shares_eq,
@@ -148,7 +157,11 @@ pub fn objective_note(spec: &ObjectiveSpec) -> String {
         Some(p) => format!("chosen: smallest J per value of {p}, ties to the lowest point"),
         None => "chosen: smallest J, ties to the lowest point".into(),
     };
-    format!("approach {}: J = {}; no J where a run did not finish; {choice}", spec.approach, terms.join(" + "))
+    format!(
+        "approach {}: J = {}; faulted runs left out of every term; no J where a run timed out or diverged; {choice}",
+        spec.approach,
+        terms.join(" + ")
+    )
 }
 
 /// `objective.csv`: one row per point with the axis values, the terms, J and whether it is a
@@ -160,7 +173,7 @@ pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow
     let mut out = String::new();
     let mut header = vec!["point".to_string()];
     header.extend(keys.iter().cloned());
-    header.extend(["runs".into(), "ok".into()]);
+    header.extend(["runs".into(), "ok".into(), "fault".into()]);
     header.extend(columns);
     header.extend(["j".into(), "chosen".into()]);
     out.push_str(&header.join(","));
@@ -169,7 +182,7 @@ pub fn objective_csv(keys: &[String], spec: &ObjectiveSpec, rows: &[ObjectiveRow
     for r in rows {
         let mut cells = vec![r.point.to_string()];
         cells.extend(r.values.iter().map(csv_cell));
-        cells.extend([r.runs.to_string(), r.ok.to_string()]);
+        cells.extend([r.runs.to_string(), r.ok.to_string(), r.faults.to_string()]);
         cells.extend(r.means.iter().map(|m| num(*m)));
         cells.extend(r.shares.iter().chain(&r.shares_eq).map(|s| s.to_string()));
         cells.extend([num(r.j), picks.contains(&r.point).to_string()]);
@@ -212,7 +225,7 @@ mod tests {
             strategy: "s".into(),
             seed: 0,
             status: crate::sim::RunStatus::parse(status).unwrap(),
-            fault: None,
+            fault: (status == "fault").then_some((crate::sim::FaultReason::JointVelocity, 0, 1.0)),
             values,
         }
     }
@@ -232,6 +245,23 @@ mod tests {
         assert_eq!(r[0].shares, vec![0.5]);
         // ((28.5 − 29) / 0.5)² + (0.5 / 0.05)² = 1 + 100.
         assert!((r[0].j.unwrap() - 101.0).abs() < 1e-9, "{:?}", r[0].j);
+    }
+
+    /// A run the robot's safety layer faulted is left out of every term (the means and the
+    /// shares alike) and the point keeps its J; a timeout voids it.
+    #[test]
+    fn a_fault_is_left_out_of_the_terms_and_a_timeout_voids_j() {
+        let v = [toml::Value::Float(0.0)];
+        let mut rows =
+            vec![row("3", "ok", Some(28.0), 3.0), row("3", "ok", Some(29.0), 2.0), row("3", "fault", None, 1.0)];
+        let r = &evaluate(&spec(), &[PointRows { index: 0, values: &v, rows: &rows }])[0];
+        assert_eq!((r.runs, r.ok, r.faults), (3, 2, 1));
+        assert_eq!((r.means.clone(), r.shares.clone()), (vec![Some(28.5)], vec![0.5]), "the fault counts nowhere");
+        assert!((r.j.unwrap() - 101.0).abs() < 1e-9, "{:?}", r.j);
+        rows[2] = row("3", "timeout", None, 1.0);
+        let r = &evaluate(&spec(), &[PointRows { index: 0, values: &v, rows: &rows }])[0];
+        assert_eq!((r.ok, r.faults, r.j), (2, 0, None));
+        assert!(objective_note(&spec()).contains("faulted runs left out of every term; no J where a run timed out"));
     }
 
     #[test]
@@ -283,6 +313,7 @@ mod tests {
             values: vec![toml::Value::String(rule.into()), toml::Value::Float(point as f64)],
             runs: 1,
             ok: 1,
+            faults: 0,
             means: vec![],
             shares: vec![],
             shares_eq: vec![],

@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 
 /// `[sweep.objective]`: J = Σ ((mean − target) / scale)² over the `[[sweep.objective.mean]]`
 /// terms + Σ (share / scale)² over the `[[sweep.objective.share_not]]` terms, all over one
-/// approach's runs at a point. A point where any of its runs did not finish (`ok`) has no J.
+/// approach's runs at a point. A point where any of its runs timed out or diverged has no J; a run
+/// the robot's safety layer faulted is left out of every term (as out of every mean).
 /// The chosen point has the smallest J; a tie goes to the lowest point index (list each
 /// axis's preferred value first).
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]

@@ -106,7 +106,9 @@ impl<'a> EpisodeSetup<'a> {
 }
 
 /// The default arrival tolerance \[rad\]: 1 mrad, under a millimetre at the flange of the
-/// outstretched arm and ten times the controller's tracking error on a feasible reference.
+/// outstretched arm. The arm is within it when its reference arrives (it tracks a feasible
+/// reference within 1.3 mrad, and the error vanishes as the reference comes to rest); the rest
+/// condition is what T-TIME waits for.
 pub const ARRIVAL_TOLERANCE_RAD: f64 = 1e-3;
 
 /// The recorded time series of one run (one sample per plant step, one record per tick).
