@@ -262,7 +262,10 @@ fn assert_stops_are_clean(trace: &Trace, label: &str) {
         let i0 = (stop.engaged_s / trace.dt).round() as usize;
         // The end of the stop trajectory; the robot may be released right after it.
         let i1 = ((stop.engaged_s + stop.stop_time_s) / trace.dt).ceil() as usize + 1;
-        if i1 >= trace.t.len() {
+        // A stop the robot's safety layer cut short (the arm ran away from it) is braked, not
+        // followed to its end.
+        let cut = trace.fault.is_some_and(|f| f.at_s <= trace.t.get(i1).copied().unwrap_or(f64::INFINITY));
+        if i1 >= trace.t.len() || cut {
             continue;
         }
         let q_start = trace.q_d[i0];
@@ -337,7 +340,12 @@ fn random_tasks_keep_the_human_safe_under_every_strategy_and_restart_rule() {
                 // free window that never comes), never diverge; it is safe whenever it moves.
                 assert_ne!(m.status, RunStatus::Diverged, "{label}");
                 if rule == RestartRule::Receding {
-                    assert_eq!(m.status, RunStatus::Ok, "{label}");
+                    assert!(matches!(m.status, RunStatus::Ok | RunStatus::Fault), "{label}: {:?}", m.status);
+                }
+                // The robot's safety layer faults a run only where a stop the torque limits
+                // cannot follow let the arm run away.
+                if m.status == RunStatus::Fault {
+                    assert!(trace.stops.iter().any(|s| !s.feasible), "{label}: faulted without an infeasible stop");
                 }
                 let sep = m.min_sep_moving_m.unwrap_or(f64::INFINITY);
                 assert!(sep > 0.0, "{label}: minimum clearance while moving {sep}");

@@ -345,7 +345,21 @@ fn the_leaderboard_ranks_finished_blocks_and_gates_on_safety() {
     let f = r.friedman.as_ref().unwrap();
     assert_eq!((f.k, f.n), (3, 4));
     let md = leaderboard_markdown("test", &r, &scenarios, &order);
-    assert!(md.contains("| 3 | fast (optimal) | 1.000 | -0.0100 | 0 | 0 | ✗ |"), "{md}");
+    assert!(md.contains("| 3 | fast (optimal) | 1.000 | -0.0100 | 0 | 0 | 0 | ✗ |"), "{md}");
+
+    // A run the robot's safety layer faulted leaves its block out and gates its approach, whose
+    // clearance is positive everywhere.
+    let mut faulted = a.clone();
+    let k = faulted.iter().position(|r| r.sim == 2 && r.approach == "c").unwrap();
+    faulted[k] = with_clearance(row(2, "c", "fault", None, 0.0), 0.3);
+    let scenarios = [Scenario { label: "A".into(), rows: &faulted }];
+    let r = ranking(&scenarios, &order);
+    assert_eq!((r.blocks, r.blocks_left_out), (2, 1));
+    let c = r.standings.iter().find(|s| s.approach == "c").unwrap();
+    assert_eq!((c.faults, c.safe), (1, false));
+    assert!(r.standings.iter().find(|s| s.approach == "b").unwrap().safe);
+    let md = leaderboard_markdown("test", &r, &scenarios, &order);
+    assert!(md.contains("| c | 2 / 3 | 1 | "), "the scenario's row counts the fault: {md}");
 }
 
 /// The critical-difference diagram's groups: maximal runs of sorted mean ranks within CD of

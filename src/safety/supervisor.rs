@@ -32,7 +32,7 @@ pub enum Mode {
     /// The last waypoint has been reached.
     Done,
     /// The robot's safety layer faulted the run and brakes the arm (the supervisor is out of
-    /// the loop; [`crate::sim::reflexes`]).
+    /// the loop; the episode records this mode, the supervisor never enters it).
     Braking,
 }
 

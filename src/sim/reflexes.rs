@@ -110,12 +110,16 @@ impl RobotSafetySpec {
         if let Some(i) = (0..N_JOINTS).find(|&i| !(dq[i].abs() <= l.dq_max[i] + self.velocity_margin_radps)) {
             return fault(FaultReason::JointVelocity, i, dq[i]);
         }
-        let error = q - q_d;
-        let worst = error.iamax();
-        if !(error[worst].abs() <= self.tracking_error_rad) {
-            return fault(FaultReason::TrackingError, worst, error[worst].abs());
+        // A reference that is not a number is a broken strategy, not the arm straying: the
+        // episode reports it as diverged once the state follows.
+        let worst = (0..N_JOINTS)
+            .map(|i| (i, (q[i] - q_d[i]).abs()))
+            .filter(|(_, e)| e.is_finite())
+            .fold(None, |best: Option<(usize, f64)>, x| if best.is_none_or(|b| x.1 > b.1) { Some(x) } else { best });
+        match worst {
+            Some((i, e)) if e > self.tracking_error_rad => fault(FaultReason::TrackingError, i, e),
+            _ => None,
         }
-        None
     }
 
     /// Validation messages: (key, what is wrong and what is allowed).
