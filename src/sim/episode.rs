@@ -155,6 +155,16 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// Appends one plant step's sample.
+    fn record(&mut self, t: f64, q: JointVec, dq: JointVec, tau: JointVec, q_d: JointVec, mode: Mode) {
+        self.t.push(t);
+        self.q.push(q);
+        self.dq.push(dq);
+        self.tau_cmd.push(tau);
+        self.q_d.push(q_d);
+        self.mode.push(mode);
+    }
+
     /// Largest max_i |q_i − q_d,i| over the recorded samples \[rad\], the fault's brakes
     /// excluded (they hold no reference), and the time it was reached \[s\].
     pub fn max_tracking_error_at(&self) -> (f64, f64) {
@@ -227,13 +237,12 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
     for k in 0..=steps_max {
         let t = k as f64 * dt;
         let (q, dq) = plant.state();
-        if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) {
+        if !is_finite(&q, &dq) {
             trace.status = RunStatus::Diverged;
             trace.diverged_at = Some(t);
             break;
         }
-        let done = supervisor.mode() == Mode::Done;
-        if k % ticks_every == 0 && !done {
+        if k % ticks_every == 0 && supervisor.mode() != Mode::Done {
             // The human is kinematic: only the supervisor looks at him during the run (metrics
             // re-evaluate him from the trace), so he is posed at its ticks only.
             lap(&mut clock);
@@ -249,28 +258,22 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             brake(setup, plant.as_mut(), &mut controller, &mut trace, k, steps_max);
             break;
         }
-        if supervisor.mode() == Mode::Done {
-            trace.reference_done_s = supervisor.finish_time();
-            let goal = reference.q;
-            if (q - goal).amax() <= setup.arrival_tolerance_rad && dq.norm() < IDLE_SPEED_RADPS {
-                trace.t_time = Some(t);
-                trace.status = RunStatus::Ok;
-                break;
-            }
+        // Done: the reference rests at the last waypoint; T-TIME waits for the arm.
+        let arrived = |q: &JointVec| (q - reference.q).amax() <= setup.arrival_tolerance_rad;
+        if supervisor.mode() == Mode::Done && arrived(&q) && dq.norm() < IDLE_SPEED_RADPS {
+            trace.t_time = Some(t);
+            trace.status = RunStatus::Ok;
+            break;
         }
         lap(&mut clock);
         let tau = controller.torque(model, &reference, &q, &dq);
         trace.stage_ns.controller += lap(&mut clock);
-        trace.t.push(t);
-        trace.q.push(q);
-        trace.dq.push(dq);
-        trace.tau_cmd.push(tau);
-        trace.q_d.push(reference.q);
-        trace.mode.push(supervisor.mode());
+        trace.record(t, q, dq, tau, reference.q, supervisor.mode());
         lap(&mut clock);
         plant.step(&tau);
         trace.stage_ns.plant += lap(&mut clock);
     }
+    trace.reference_done_s = supervisor.finish_time();
     trace.waypoint_times = supervisor.arrivals;
     trace.stops = supervisor.stops;
     trace.saturated_steps = controller.saturated_steps;
@@ -295,16 +298,16 @@ fn brake(
     let last = steps_max.min(k + (BRAKE_MAX_S / dt).round() as usize);
     for j in k..=last {
         let (q, dq) = plant.state();
-        if !(q.iter().chain(dq.iter()).all(|v| v.is_finite())) || dq.norm() < IDLE_SPEED_RADPS {
+        if !is_finite(&q, &dq) || dq.norm() < IDLE_SPEED_RADPS {
             break;
         }
         let tau = controller.torque(setup.robot, &JointState::at_rest(q), &q, &dq);
-        trace.t.push(j as f64 * dt);
-        trace.q.push(q);
-        trace.dq.push(dq);
-        trace.tau_cmd.push(tau);
-        trace.q_d.push(q);
-        trace.mode.push(Mode::Braking);
+        trace.record(j as f64 * dt, q, dq, tau, q, Mode::Braking);
         plant.step(&tau);
     }
+}
+
+/// Whether every joint position and velocity is a finite number.
+fn is_finite(q: &JointVec, dq: &JointVec) -> bool {
+    q.iter().chain(dq.iter()).all(|v| v.is_finite())
 }
