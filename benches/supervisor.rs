@@ -39,6 +39,8 @@ fn bench(c: &mut Criterion) {
                         human,
                         previous: previous.as_ref(),
                         rnea: &mut rnea,
+                        ahead: None,
+                        speed: 1.0,
                     };
                     previous = Some(black_box(strategy.decide(&mut ctx)));
                 }

@@ -70,7 +70,7 @@ impl StopStrategy for SpeedTime {
             feasible = ctx.feasible_in(StopFamily::Glide, t_s);
         }
         let stop = ctx.stop(StopFamily::Glide, t_s);
-        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: Some(feasible) }
+        ctx.decision(stop, ctx.zone_radii(&stop, true), Some(feasible))
     }
 }
 

@@ -145,7 +145,7 @@ fn a_strategy_breaking_the_contract_is_named_in_the_panic() {
     impl StopStrategy for Elsewhere {
         fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
             let stop = StopTrajectory::of(StopFamily::ReturnToStart, &ctx.reaction[0], 0.2);
-            Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: None }
+            ctx.decision(stop, ctx.zone_radii(&stop, true), None)
         }
     }
     const ELSEWHERE: StrategyEntry = StrategyEntry {

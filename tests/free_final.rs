@@ -207,7 +207,7 @@ impl StopStrategy for Coast {
         let start = *ctx.stop_start();
         let stop = StopTrajectory::to_rest_at(&start, start.q + start.dq * (0.5 * t_s), t_s, 0.5);
         let feasible = ctx.stop_feasible(&stop);
-        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: Some(feasible) }
+        ctx.decision(stop, ctx.zone_radii(&stop, true), Some(feasible))
     }
 }
 
@@ -251,7 +251,7 @@ struct Elsewhere;
 impl StopStrategy for Elsewhere {
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         let stop = StopTrajectory::of(StopFamily::ReturnToStart, &ctx.reaction[0], 0.2);
-        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: None }
+        ctx.decision(stop, ctx.zone_radii(&stop, true), None)
     }
 }
 

@@ -29,6 +29,8 @@ fn worst_dense_ratio(samples: usize) -> f64 {
                 human: &human,
                 previous: None,
                 rnea: &mut rnea,
+                ahead: None,
+                speed: 1.0,
             };
             if let Some(t_s) = Optimal::default().minimise(&mut ctx, 0.4) {
                 let load = stop_load(&robot, &mut rnea, &stop_trajectory(&reaction[2], t_s), 2000);

@@ -34,7 +34,7 @@ pub(crate) fn held_decisions(trace: &Trace) -> Vec<Option<([f64; 4], f64)>> {
 pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
     let j = |p: &str| (1..=7).map(|i| format!("{p}{i}")).collect::<Vec<_>>().join(",");
     let mut text = format!(
-        "t_s,{},{},{},{},rsz_m_1,rsz_m_2,rsz_m_3,rsz_m_4,ts_s,mode,human_x_m,human_y_m,human_z_m,human_heading_rad\n",
+        "t_s,{},{},{},{},rsz_m_1,rsz_m_2,rsz_m_3,rsz_m_4,ts_s,mode,human_x_m,human_y_m,human_z_m,human_heading_rad,path_speed\n",
         j("q_rad_"),
         j("qd_rad_"),
         j("dq_radps_"),
@@ -49,7 +49,7 @@ pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
             None => (",,,".to_string(), String::new()),
         };
         text.push_str(&format!(
-            "{},{},{},{},{},{radii},{ts},{},{},{},{},{}\n",
+            "{},{},{},{},{},{radii},{ts},{},{},{},{},{},{}\n",
             trace.t[i],
             v(&trace.q[i]),
             v(&trace.q_d[i]),
@@ -59,7 +59,8 @@ pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
             h.x,
             h.y,
             human.floor_z,
-            h.heading
+            h.heading,
+            trace.speed[i]
         ));
     }
     text

@@ -112,6 +112,9 @@ pub struct SupervisorParams {
     pub restart_dwell_s: f64,
     /// The stop engaged when a searching strategy finds none feasible.
     pub fallback: Fallback,
+    /// Largest |dκ/dt| of a commanded path speed κ \[1/s\] (speed-scaling strategies and the
+    /// restart from a path stop): 10 takes κ from 1 to 0 in 0.1 s.
+    pub speed_rate_max_per_s: f64,
 }
 
 impl Default for SupervisorParams {
@@ -134,6 +137,7 @@ impl Default for SupervisorParams {
             restart_hold_s: 0.0,
             restart_dwell_s: 0.0,
             fallback: Fallback::WorstCase,
+            speed_rate_max_per_s: 10.0,
         }
     }
 }
@@ -171,6 +175,7 @@ impl SupervisorParams {
             ));
         }
         positive("restart_horizon_s", self.restart_horizon_s)?;
+        positive("speed_rate_max_per_s", self.speed_rate_max_per_s)?;
         for (key, v) in [("restart_hold_s", self.restart_hold_s), ("restart_dwell_s", self.restart_dwell_s)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err((key.into(), format!("is {v}, allowed: a finite value >= 0")));

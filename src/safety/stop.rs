@@ -21,13 +21,23 @@ use crate::math::{JointVec, N_JOINTS};
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
-/// A stop: the quintic from the state at t0 + t_r to rest at its final configuration q_f.
+use super::scaling::PathStop;
+
+/// A stop: from the state at t0 + t_r to rest at its final configuration q_f in t_s, either a
+/// quintic in joint space or along the task's path ([`PathStop`]). Zones, feasibility, the
+/// supervisor and the traces see only its [`eval`](Self::eval), start, end and duration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopTrajectory {
-    quintic: Quintic,
+    shape: Shape,
     start: JointState,
     final_q: JointVec,
     peak: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    Quintic(Quintic),
+    Path(PathStop),
 }
 
 impl StopTrajectory {
@@ -36,7 +46,7 @@ impl StopTrajectory {
     /// changes how fast an infeasible stop is rejected, never the verdict).
     pub fn to_rest_at(start: &JointState, final_q: JointVec, t_s: f64, braking_peak: f64) -> Self {
         StopTrajectory {
-            quintic: Quintic::new(start, &JointState::at_rest(final_q), t_s),
+            shape: Shape::Quintic(Quintic::new(start, &JointState::at_rest(final_q), t_s)),
             start: *start,
             final_q,
             peak: braking_peak.clamp(0.0, 1.0),
@@ -44,18 +54,52 @@ impl StopTrajectory {
     }
 
     /// The stop of `family` from `start` in `t_s` \[s\].
+    ///
+    /// # Panics
+    /// For [`StopFamily::AlongPath`], which needs the path: build it with
+    /// [`DecisionContext::stop`](crate::safety::DecisionContext::stop) or [`Self::along_path`].
     pub fn of(family: StopFamily, start: &JointState, t_s: f64) -> Self {
         Self::to_rest_at(start, family.final_configuration(start, t_s), t_s, family.braking_peak())
     }
 
+    /// The stop along the path `path`, which starts at `start` (the plan's state there).
+    pub fn along_path(start: &JointState, path: PathStop) -> Self {
+        StopTrajectory {
+            final_q: path.eval(path.duration()).q,
+            shape: Shape::Path(path),
+            start: *start,
+            peak: StopFamily::AlongPath.braking_peak(),
+        }
+    }
+
     /// Stop time t_s \[s\].
     pub fn duration(&self) -> f64 {
-        self.quintic.duration()
+        match &self.shape {
+            Shape::Quintic(q) => q.duration(),
+            Shape::Path(p) => p.duration(),
+        }
     }
 
     /// State `t` \[s\] after the stop was engaged (held at the start before 0, at the end after t_s).
     pub fn eval(&self, t: f64) -> JointState {
-        self.quintic.eval(t)
+        match &self.shape {
+            Shape::Quintic(q) => q.eval(t),
+            Shape::Path(p) => p.eval(t),
+        }
+    }
+
+    /// The path stop, if this stop keeps to the path.
+    pub fn path(&self) -> Option<&PathStop> {
+        match &self.shape {
+            Shape::Quintic(_) => None,
+            Shape::Path(p) => Some(p),
+        }
+    }
+
+    /// How fast the task's path advances `t` after the stop was engaged: the path stop's κ, 0
+    /// for a quintic stop (it leaves the path; the task's progress waits for the restart).
+    pub fn speed(&self, t: f64) -> f64 {
+        self.path().map_or(0.0, |p| p.profile(t).1)
     }
 
     /// The state it starts from (the predicted state at t0 + t_r), exactly as given (a faulty
@@ -75,8 +119,8 @@ impl StopTrajectory {
     }
 }
 
-/// The stop trajectories built in, each a quintic to rest whose q_f follows from the start
-/// state and t_s.
+/// The stop trajectories built in: quintics to rest whose q_f follows from the start state and
+/// t_s, and the stop along the task's path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StopFamily {
     /// The paper's: back to q_f = q_i. Its velocity term dq·t_s·(s − 6s³ + 8s⁴ − 3s⁵) brakes
@@ -88,6 +132,11 @@ pub enum StopFamily {
     /// A brake along the current velocity: q_f = q_i + dq·t_s/2, on the line of dq (the glide
     /// without carrying the current acceleration forward; for ddq = 0 the two coincide).
     Brake,
+    /// `path-stop`: along the task's path, the path speed κ brought to rest in t_s
+    /// ([`PathStop`]); q_f is where the path is then. Built from the path
+    /// ([`DecisionContext::stop`](crate::safety::DecisionContext::stop)), not from the start
+    /// state alone.
+    AlongPath,
 }
 
 impl StopFamily {
@@ -107,6 +156,7 @@ impl StopFamily {
             StopFamily::ReturnToStart => start.q,
             StopFamily::Glide => start.q + start.dq * (0.5 * t_s) + start.ddq * (t_s * t_s / 20.0),
             StopFamily::Brake => start.q + start.dq * (0.5 * t_s),
+            StopFamily::AlongPath => panic!("a stop along the path needs the path (DecisionContext::stop builds it)"),
         }
     }
 
@@ -114,13 +164,14 @@ impl StopFamily {
     pub fn braking_peak(self) -> f64 {
         match self {
             StopFamily::ReturnToStart => 0.243,
-            StopFamily::Glide | StopFamily::Brake => 0.5,
+            StopFamily::Glide | StopFamily::Brake | StopFamily::AlongPath => 0.5,
         }
     }
 
-    /// The position along the stop at s = t/t_s is q + dq·t_s·p₁(s) + ddq·t_s²·p₂(s): (p₁, p₂).
-    fn position_polynomials(self, s: f64) -> (f64, f64) {
-        match self {
+    /// The position along the stop at s = t/t_s is q + dq·t_s·p₁(s) + ddq·t_s²·p₂(s): (p₁, p₂)
+    /// (None along the path, which is within the joint limits by construction of the task).
+    fn position_polynomials(self, s: f64) -> Option<(f64, f64)> {
+        Some(match self {
             // Rest at q: p₁ = s − 6s³ + 8s⁴ − 3s⁵, p₂ = s²(1 − s)³/2.
             StopFamily::ReturnToStart => {
                 (s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s))), 0.5 * s * s * (1.0 - s).powi(3))
@@ -132,7 +183,8 @@ impl StopFamily {
             // The brake's dq term is the glide's, its ddq term the return's (h has no ddq part):
             // p₁ = s − s³ + s⁴/2, p₂ = s²(1 − s)³/2.
             StopFamily::Brake => (s * (1.0 + s * s * (-1.0 + 0.5 * s)), 0.5 * s * s * (1.0 - s).powi(3)),
-        }
+            StopFamily::AlongPath => return None,
+        })
     }
 }
 
@@ -313,7 +365,11 @@ pub fn joint_limit_intervals(
     let mut set = Pieces::one(t_lo, t_hi);
     for k in 1..samples {
         let s = k as f64 / (samples - 1) as f64;
-        let (p1, p2) = family.position_polynomials(s);
+        let Some((p1, p2)) = family.position_polynomials(s) else {
+            // Along the path: the task's pieces stay within the limits (the feasibility check
+            // tests the positions at its samples all the same).
+            break;
+        };
         for i in 0..N_JOINTS {
             let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
             // The excursion a T + b T² over [t_lo, t_hi] lies between its values at the ends and

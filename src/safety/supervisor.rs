@@ -13,6 +13,7 @@ use crate::trajectory::quintic::{acceleration_limited_duration, velocity_limited
 use crate::trajectory::{JointState, Quintic};
 
 use super::params::{RestartRule, StopEngagement, SupervisorParams};
+use super::scaling::{Ahead, Clock, PathPlan, Timing};
 use super::stop::{stop_is_feasible, StopTrajectory};
 use super::strategies::{Decision, DecisionContext, StopStrategy};
 use super::zones::{zones_intersect, zones_intersect_with_margin};
@@ -75,14 +76,8 @@ pub struct TickRecord {
     pub decision_ns: u32,
 }
 
-/// A motion being followed: `active` (started at `start`) ends at waypoint `target`; the
-/// nominal segments from `target` on follow it.
-#[derive(Debug, Clone, Copy)]
-struct Plan {
-    active: Quintic,
-    start: f64,
-    target: usize,
-}
+/// A motion being followed (see [`PathPlan`]).
+type Plan = PathPlan;
 
 /// A stop decided at a tick and engaged at `engage_at` = t0 + t_r.
 #[derive(Debug, Clone, Copy)]
@@ -140,6 +135,8 @@ pub struct Supervisor {
     released_at: Option<f64>,
     /// Since when \[s\] every tick has found the motion clear (`hold`); −∞ before any danger.
     clear_since: Option<f64>,
+    /// How fast the task's path advanced at the last reference (κ).
+    speed: f64,
 }
 
 impl Supervisor {
@@ -148,7 +145,7 @@ impl Supervisor {
     /// that finds the nominal motion safe (under the restart rule) starts it.
     pub fn new(waypoints: Vec<JointVec>, segments: Vec<Quintic>, params: SupervisorParams) -> Self {
         assert!(waypoints.len() == segments.len() + 1 && !segments.is_empty(), "a task has at least one segment");
-        let plan = Plan { active: segments[0], start: 0.0, target: 1 };
+        let plan = Plan::nominal(segments[0], 0.0, 1);
         Supervisor {
             rest_q: waypoints[0],
             waypoints,
@@ -166,6 +163,7 @@ impl Supervisor {
             arrivals: Vec::new(),
             released_at: None,
             clear_since: Some(f64::NEG_INFINITY),
+            speed: 0.0,
         }
     }
 
@@ -179,19 +177,27 @@ impl Supervisor {
         self.finish_time
     }
 
-    /// State of `plan` at `t` and the waypoint it is heading to, without changing anything.
-    fn preview_plan(&self, plan: &Plan, t: f64) -> (JointState, usize) {
-        let mut p = *plan;
-        while t > p.start + p.active.duration() && p.target < self.segments.len() {
-            p.start += p.active.duration();
-            p.active = self.segments[p.target];
-            p.target += 1;
-        }
-        (p.active.eval(t - p.start), p.target)
+    /// How fast the task's path advanced at the last [`Self::reference`]: the path speed κ while
+    /// tracking or restarting (1 unless a strategy scales it) and along a path stop, 0 during a
+    /// quintic stop (it leaves the path) and at rest.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// The motion ahead when following `plan` from `t`.
+    fn ahead(&self, plan: &Plan, t: f64) -> Ahead<'_> {
+        Ahead { plan: *plan, segments: &self.segments, t0: t }
     }
 
     /// Advances the state machine to time `t` and returns the reference the controller tracks.
     pub fn reference(&mut self, t: f64) -> JointState {
+        let (state, speed) = self.advance(t);
+        self.speed = speed;
+        state
+    }
+
+    /// [`Self::reference`] with the path speed.
+    fn advance(&mut self, t: f64) -> (JointState, f64) {
         loop {
             match self.mode {
                 Mode::Tracking | Mode::Restarting => {
@@ -202,9 +208,9 @@ impl Supervisor {
                         self.mode = Mode::Stopping;
                         continue;
                     }
-                    let end = self.plan.start + self.plan.active.duration();
+                    let end = self.plan.end_time();
                     if t < end {
-                        return self.plan.active.eval(t - self.plan.start);
+                        return (self.plan.state(t), self.plan.speed(t));
                     }
                     self.arrivals.push(end);
                     if self.plan.target == self.segments.len() {
@@ -214,8 +220,7 @@ impl Supervisor {
                         self.mode = Mode::Done;
                         continue;
                     }
-                    self.plan =
-                        Plan { active: self.segments[self.plan.target], start: end, target: self.plan.target + 1 };
+                    self.plan = self.plan.next(self.segments[self.plan.target]);
                     self.mode = Mode::Tracking;
                 }
                 Mode::Stopping => {
@@ -225,11 +230,11 @@ impl Supervisor {
                     // records the run as diverged.
                     let end = p.engage_at + p.stop.duration();
                     if t < end || end.is_nan() {
-                        return p.stop.eval(t - p.engage_at);
+                        return (p.stop.eval(t - p.engage_at), p.stop.speed(t - p.engage_at));
                     }
                     self.mode = Mode::Stopped;
                 }
-                Mode::Stopped | Mode::Done | Mode::Braking => return JointState::at_rest(self.rest_q),
+                Mode::Stopped | Mode::Done | Mode::Braking => return (JointState::at_rest(self.rest_q), 0.0),
             }
         }
     }
@@ -254,13 +259,12 @@ impl Supervisor {
             _ => return TickRecord { t: t0, mode, decision: None, danger: false, decision_ns: 0 },
         };
         let clock = std::time::Instant::now();
-        let (decision, reaction) = self.decide_along(model, strategy, &plan, t0, human);
+        let (decision, plan) = self.decide_along(model, strategy, &plan, t0, human);
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
-        assert!(
-            starts_at(&decision.stop.start(), &reaction[2]),
-            "the strategy chose a stop that does not start at the predicted state at t0 + t_r \
-             (build it with DecisionContext::stop or from DecisionContext::stop_start)"
-        );
+        let restart = restart.map(|_| plan);
+        if matches!(mode, Mode::Tracking | Mode::Restarting) {
+            self.plan = plan;
+        }
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
         let mut danger = zones_intersect(&robot, &decision.radii_m, human);
@@ -271,7 +275,7 @@ impl Supervisor {
         let planned = PendingStop {
             engage_at,
             stop: decision.stop,
-            resume_target: self.preview_plan(&plan, engage_at).1,
+            resume_target: self.ahead(&plan, t0).state(engage_at).1,
             fallback: decision.feasible == Some(false),
         };
         if danger {
@@ -313,19 +317,30 @@ impl Supervisor {
     /// `restart_min_s`).
     fn restart_plan(&self, model: &RobotModel, t0: f64) -> Plan {
         let Some(engaged) = self.engaged else {
-            return Plan { active: self.segments[0], start: t0, target: 1 };
+            return Plan::nominal(self.segments[0], t0, 1);
         };
+        if let Some(path) = engaged.stop.path() {
+            // Resume the path where the stop left it, κ rising from 0 as commanded.
+            let (k, active, sigma) = path.end();
+            let timing = Timing { at: t0, sigma, kappa: 0.0, rate: 0.0, ramp_s: 0.0 };
+            return Plan { active, clock: Clock::Scaled(timing), target: engaged.resume_target + k };
+        }
         let target = engaged.resume_target;
         let goal = self.waypoints[target];
         let span = goal - self.rest_q;
         let duration = velocity_limited_duration(&span, &model.limits.dq_max)
             .max(acceleration_limited_duration(&span, &model.limits.ddq_max))
             .max(self.params.restart_min_s);
-        Plan { active: Quintic::rest_to_rest(&self.rest_q, &goal, duration), start: t0, target }
+        Plan::nominal(Quintic::rest_to_rest(&self.rest_q, &goal, duration), t0, target)
     }
 
-    /// The strategy's decision for the robot following `plan` from `t`: the reaction states at
-    /// t, t + t_r/2 and t + t_r, against the human as given; returns it with those states.
+    /// The strategy's decision for the robot following `plan` from `t` (κ commanded to 1: the
+    /// task's own speed, or its resumption): the reaction states at t, t + t_r/2 and t + t_r,
+    /// against the human as given; returns it with the plan under the path speed it commands.
+    ///
+    /// # Panics
+    /// If the decision's stop does not start at the state predicted at t + t_r under that
+    /// command (a strategy contract violation).
     fn decide_along(
         &mut self,
         model: &RobotModel,
@@ -333,9 +348,11 @@ impl Supervisor {
         plan: &Plan,
         t: f64,
         human: &HumanState,
-    ) -> (Decision, [JointState; 3]) {
+    ) -> (Decision, Plan) {
         let tr = self.params.reaction_time_s;
-        let reaction = [0.0, 0.5 * tr, tr].map(|dt| self.preview_plan(plan, t + dt).0);
+        let ahead =
+            Ahead { plan: *plan, segments: &self.segments, t0: t }.commanded(model, &mut self.rnea, &self.params, 1.0);
+        let reaction = ahead.reaction(tr);
         let mut ctx = DecisionContext {
             model,
             params: &self.params,
@@ -343,8 +360,22 @@ impl Supervisor {
             human,
             previous: self.previous.as_ref(),
             rnea: &mut self.rnea,
+            ahead: Some(ahead),
+            speed: 1.0,
         };
-        (strategy.decide(&mut ctx), reaction)
+        let decision = strategy.decide(&mut ctx);
+        let (plan, start) = if decision.speed == 1.0 {
+            (ahead.plan, reaction[2])
+        } else {
+            let commanded = ahead.commanded(model, &mut self.rnea, &self.params, decision.speed);
+            (commanded.plan, commanded.state(t + tr).0)
+        };
+        assert!(
+            starts_at(&decision.stop.start(), &start),
+            "the strategy chose a stop that does not start at the predicted state at t0 + t_r \
+             (build it with DecisionContext::stop or from DecisionContext::stop_start)"
+        );
+        (decision, plan)
     }
 
     /// `lookahead`: whether the strategy's zones around the robot, at `restart_samples`
@@ -363,8 +394,9 @@ impl Supervisor {
         let n = p.restart_samples;
         (1..n).all(|i| {
             let tau = p.restart_horizon_s * i as f64 / (n - 1) as f64;
-            let (decision, reaction) = self.decide_along(model, strategy, plan, t0 + tau, human);
-            let robot = capsule_segments(model, &forward_kinematics(model, &reaction[0].q));
+            let (decision, _) = self.decide_along(model, strategy, plan, t0 + tau, human);
+            let now = self.ahead(plan, t0 + tau).state(t0 + tau).0;
+            let robot = capsule_segments(model, &forward_kinematics(model, &now.q));
             !zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau)
         })
     }

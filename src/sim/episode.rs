@@ -128,6 +128,10 @@ pub struct Trace {
     pub q_d: Vec<JointVec>,
     /// Supervisor mode during the step.
     pub mode: Vec<Mode>,
+    /// How fast the task's path advanced during the step, κ ([`Supervisor::speed`]): 1 at the
+    /// task's own speed, below 1 where a strategy slowed it, 0 at rest and during a stop that
+    /// leaves the path.
+    pub speed: Vec<f64>,
     /// Supervisor ticks.
     pub ticks: Vec<TickRecord>,
     /// Engaged stops.
@@ -156,8 +160,10 @@ pub struct Trace {
 
 impl Trace {
     /// Appends one plant step's sample.
-    fn record(&mut self, t: f64, q: JointVec, dq: JointVec, tau: JointVec, q_d: JointVec, mode: Mode) {
+    #[allow(clippy::too_many_arguments)] // one argument per recorded series
+    fn record(&mut self, t: f64, q: JointVec, dq: JointVec, tau: JointVec, q_d: JointVec, mode: Mode, speed: f64) {
         self.t.push(t);
+        self.speed.push(speed);
         self.q.push(q);
         self.dq.push(dq);
         self.tau_cmd.push(tau);
@@ -215,6 +221,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         tau_cmd: Vec::with_capacity(cap),
         q_d: Vec::with_capacity(cap),
         mode: Vec::with_capacity(cap),
+        speed: Vec::with_capacity(cap),
         ticks: Vec::new(),
         stops: Vec::new(),
         t_time: None,
@@ -268,7 +275,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         lap(&mut clock);
         let tau = controller.torque(model, &reference, &q, &dq);
         trace.stage_ns.controller += lap(&mut clock);
-        trace.record(t, q, dq, tau, reference.q, supervisor.mode());
+        trace.record(t, q, dq, tau, reference.q, supervisor.mode(), supervisor.speed());
         lap(&mut clock);
         plant.step(&tau);
         trace.stage_ns.plant += lap(&mut clock);
@@ -302,7 +309,7 @@ fn brake(
             break;
         }
         let tau = controller.torque(setup.robot, &JointState::at_rest(q), &q, &dq);
-        trace.record(j as f64 * dt, q, dq, tau, q, Mode::Braking);
+        trace.record(j as f64 * dt, q, dq, tau, q, Mode::Braking, 0.0);
         plant.step(&tau);
     }
 }

@@ -167,6 +167,8 @@ pub fn with_ctx<R>(
         human: &human,
         previous: None,
         rnea: &mut rnea,
+        ahead: None,
+        speed: 1.0,
     };
     f(&mut ctx)
 }

@@ -13,14 +13,18 @@ use crate::robot::{RneaData, RobotModel};
 use crate::trajectory::JointState;
 
 use super::params::{Fallback, SupervisorParams};
+use super::scaling::Ahead;
 use super::stop::{stop_is_feasible, StopFamily, StopTrajectory};
 use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
 
 pub mod fixed_time;
 pub mod free_final;
 pub mod iso_dynamic;
+pub mod iso_speed_scaling;
 pub mod iso_static;
 pub mod optimal;
+pub mod optimal_scaling;
+pub mod path_stop;
 pub mod tentative;
 
 /// What a strategy decides at one supervisor tick.
@@ -37,6 +41,10 @@ pub struct Decision {
     ///
     /// [`StopEvent::feasible`]: crate::safety::supervisor::StopEvent::feasible
     pub feasible: Option<bool>,
+    /// The path speed κ ∈ [0, 1] commanded from t0 on ([`DecisionContext::speed`]: 1 unless the
+    /// decision was made in [`DecisionContext::at_speed`]); the reaction states, and so the
+    /// stop's start, are those of this command.
+    pub speed: f64,
 }
 
 impl Decision {
@@ -60,6 +68,12 @@ pub struct DecisionContext<'a> {
     pub previous: Option<&'a Decision>,
     /// Work buffer for dynamics.
     pub rnea: &'a mut RneaData,
+    /// The motion ahead (the plan and the task's segments), for speed scaling and stops along
+    /// the path; None in a context built without a supervisor, where only κ = 1 and the
+    /// quintic stops exist.
+    pub ahead: Option<Ahead<'a>>,
+    /// The path speed commanded under which `reaction` was predicted (1: the task's own).
+    pub speed: f64,
 }
 
 impl DecisionContext<'_> {
@@ -69,8 +83,45 @@ impl DecisionContext<'_> {
     }
 
     /// The stop of `family` of duration `t_s` from [`Self::stop_start`].
+    ///
+    /// # Panics
+    /// For [`StopFamily::AlongPath`] in a context without [`Self::ahead`].
     pub fn stop(&self, family: StopFamily, t_s: f64) -> StopTrajectory {
-        StopTrajectory::of(family, self.stop_start(), t_s)
+        match family {
+            StopFamily::AlongPath => {
+                let ahead = self.ahead.as_ref().expect("a stop along the path needs the motion ahead");
+                StopTrajectory::along_path(self.stop_start(), ahead.path_stop(self.params.reaction_time_s, t_s))
+            }
+            _ => StopTrajectory::of(family, self.stop_start(), t_s),
+        }
+    }
+
+    /// Runs `decide` in the context of κ commanded towards `speed` at t0 (rate-limited and
+    /// checked against the torque limits, [`Ahead::commanded`]): its reaction states, stops and
+    /// zones are those of the slowed (or resumed) motion, and the decisions it makes carry the
+    /// command. Without [`Self::ahead`] it decides in this context.
+    pub fn at_speed<R>(&mut self, speed: f64, decide: impl FnOnce(&mut DecisionContext<'_>) -> R) -> R {
+        let Some(ahead) = self.ahead else {
+            return decide(self);
+        };
+        let ahead = ahead.commanded(self.model, self.rnea, self.params, speed);
+        let reaction = ahead.reaction(self.params.reaction_time_s);
+        let mut ctx = DecisionContext {
+            model: self.model,
+            params: self.params,
+            reaction: &reaction,
+            human: self.human,
+            previous: self.previous,
+            rnea: &mut *self.rnea,
+            ahead: Some(ahead),
+            speed,
+        };
+        decide(&mut ctx)
+    }
+
+    /// The decision to engage `stop` with zones `radii_m` under this context's speed.
+    pub fn decision(&self, stop: StopTrajectory, radii_m: CapsuleValues, feasible: Option<bool>) -> Decision {
+        Decision { stop, radii_m, feasible, speed: self.speed }
     }
 
     /// Zone radii for `stop`: S_r along the reaction interval, S_s along the stop, directed at
@@ -124,7 +175,7 @@ impl DecisionContext<'_> {
 
     /// The decision to stop along the paper's stop of `t_s` with zones `radii_m`.
     pub fn paper_decision(&self, t_s: f64, radii_m: CapsuleValues, feasible: Option<bool>) -> Decision {
-        Decision { stop: self.stop(StopFamily::ReturnToStart, t_s), radii_m, feasible }
+        self.decision(self.stop(StopFamily::ReturnToStart, t_s), radii_m, feasible)
     }
 }
 
@@ -165,6 +216,9 @@ impl Registry {
             free_final::ENTRY,
             iso_dynamic::ENTRY,
             fixed_time::ENTRY,
+            path_stop::ENTRY,
+            iso_speed_scaling::ENTRY,
+            optimal_scaling::ENTRY,
         ];
         Registry { entries }
     }

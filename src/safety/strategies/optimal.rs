@@ -278,6 +278,6 @@ impl StopStrategy for Optimal {
             Some(t) => ctx.stop(self.family, t),
             None => ctx.fallback_stop(self.family),
         };
-        Decision { stop, radii_m: ctx.zone_radii(&stop, true), feasible: Some(found.is_some()) }
+        ctx.decision(stop, ctx.zone_radii(&stop, true), Some(found.is_some()))
     }
 }

@@ -54,7 +54,7 @@ impl StopStrategy for Tentative {
             Some(t_s) => ctx.paper_decision(t_s, ctx.dynamic_radii(t_s, false), Some(true)),
             None => {
                 let stop = ctx.fallback_stop(StopFamily::ReturnToStart);
-                Decision { stop, radii_m: ctx.zone_radii(&stop, false), feasible: Some(false) }
+                ctx.decision(stop, ctx.zone_radii(&stop, false), Some(false))
             }
         }
     }
