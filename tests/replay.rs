@@ -197,6 +197,8 @@ fn check_state(state: &HashMap<String, String>, r: usize, rows: &[HashMap<String
     }
     assert_eq!(get("ts").parse::<f64>().unwrap(), row["ts_s"].parse::<f64>().unwrap(), "t_s at {t} s");
     assert_eq!(get("mode"), &row["mode"], "mode at {t} s");
+    let (page, csv): (f64, f64) = (get("speed").parse().unwrap(), row["path_speed"].parse().unwrap());
+    assert!((page - csv).abs() <= 5e-5, "path speed at {t} s: {page} on the page, {csv} in trace.csv");
     // The human is drawn: the upright torso, seen end on from above, is a green disc (tinted by
     // any zone over it), not the white or zone colour around it.
     let rgb: Vec<i32> = get("torso-top").split(',').map(|c| c.parse().unwrap()).collect();

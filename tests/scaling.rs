@@ -337,6 +337,51 @@ fn the_path_speed_is_recorded_in_the_trace() {
     let csv = safezones::report::timeseries::trace_csv(trace, &plan.human);
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     assert_eq!(header.last(), Some(&"path_speed"));
+    // The two speed metrics, recomputed from the trace.
+    let n = trace.t.len() as f64;
+    let progressing: Vec<f64> = (0..trace.t.len())
+        .filter(|&i| matches!(trace.mode[i], Mode::Tracking | Mode::Restarting))
+        .map(|i| trace.speed[i])
+        .collect();
+    let reduced = 100.0 * progressing.iter().filter(|k| **k < 1.0).count() as f64 / n;
+    let mean = progressing.iter().sum::<f64>() / progressing.len() as f64;
     let row = parse_line(&one.row.to_line()).unwrap();
     assert_eq!(row.strategy, "optimal-scaling");
+    assert_eq!(row.value("reduced_speed_pct"), Some(reduced));
+    assert_eq!(row.value("mean_path_speed"), Some(mean));
+    assert!(reduced > 0.0 && mean < 1.0, "{reduced} % at reduced speed, mean {mean}");
+    // A strategy that only stops never slows the path.
+    let optimal = run_one(&plan, 0, 0).unwrap().row;
+    assert_eq!((optimal.value("reduced_speed_pct"), optimal.value("mean_path_speed")), (Some(0.0), Some(1.0)));
+}
+
+/// results/scaling: approaches 1–3 ran Table 2's tasks (their rows are results/table2's), the
+/// new strategies' rows re-simulate byte for byte, and every run of every strategy kept a
+/// positive clearance while moving.
+#[test]
+fn the_committed_scaling_results_regenerate_and_keep_their_clearance() {
+    let committed = common::read_rel("results/scaling/runs.csv");
+    let table2 = common::read_rel("results/table2/runs.csv");
+    let paper: String = committed
+        .lines()
+        .filter(|l| {
+            [",1,optimal,", ",2,tentative,", ",3,iso-static,"].iter().any(|a| l.contains(a)) || l.starts_with("sim,")
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_eq!(paper, table2, "approaches 1-3 of results/scaling are results/table2");
+    let rows: Vec<_> = committed.lines().skip(1).map(|l| parse_line(l).unwrap()).collect();
+    assert_eq!(rows.len(), 700);
+    for row in &rows {
+        let clearance = row.value("min_sep_moving_m").unwrap();
+        assert!(clearance > 0.0, "sim {} {}: clearance while moving {clearance}", row.sim, row.approach);
+    }
+    let plan = match Experiment::load(&Path::new(common::ROOT).join("experiments/scaling.toml")).unwrap() {
+        Experiment::Single(plan) => plan,
+        Experiment::Sweep(_) => panic!("one experiment"),
+    };
+    for (approach, sim) in [(3, 11), (4, 5), (5, 42), (6, 77)] {
+        let row = run_one(&plan, sim, approach).unwrap().row.to_line();
+        assert!(committed.lines().any(|l| l == row), "approach {approach}, sim {sim}: {row} is not committed");
+    }
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates every committed result folder under results/ and the CI baseline, in the order
-# their inputs need (the staged identification's stages read the stage before). ~75 min on the
+# their inputs need (the staged identification's stages read the stage before). ~90 min on the
 # 2-core CI machine. Run it after a change that alters runs.csv, then commit results/.
 #   bash tools/regenerate-results.sh            # everything
 #   bash tools/regenerate-results.sh table2 ci  # only the named steps (see `steps` below)
@@ -9,16 +9,17 @@ cd "$(dirname "$0")/.."
 cargo build --release --bin safezones --example own_strategy
 bin=./target/release/safezones
 run() { "$bin" run "experiments/$1.toml" --out "results/$2" --force; }
-steps=(table2 traces table1 table2-literal beyond plant-equivalence sweeps own-strategy identify
+steps=(table2 traces table1 table2-literal beyond plant-equivalence sweeps own-strategy scaling identify
   identify-staged leaderboard ci)
 [ $# -gt 0 ] && steps=("$@")
 for step in "${steps[@]}"; do
   start=$(date +%s)
   case "$step" in
-    table2 | table1 | table2-literal | beyond | plant-equivalence | identify | leaderboard) run "$step" "$step" ;;
+    table2 | table1 | table2-literal | beyond | plant-equivalence | scaling | identify | leaderboard) run "$step" "$step" ;;
     traces)
       "$bin" trace experiments/table2.toml --sim 5 --approach 1 --html
-      "$bin" trace experiments/table2.toml --sim 5 --approach 1,2,3 --html --gif ;;
+      "$bin" trace experiments/table2.toml --sim 5 --approach 1,2,3 --html --gif
+      "$bin" trace experiments/scaling.toml --sim 5 --approach path-stop,iso-scaling,opt-scaling --html ;;
     sweeps)
       for s in sweep-reaction-time sweep-restart-rule sweep-stop-count sweep-table-height sweep-fallback; do
         run "$s" "$s"

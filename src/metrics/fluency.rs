@@ -114,6 +114,13 @@ pub struct RunMetrics {
     /// Largest max_i |q_i − q_d,i| over the run \[rad\] (braking after a fault excluded: its
     /// reference is the arm itself).
     pub max_tracking_error_rad: f64,
+    /// Share of the run [%] in which the task's path advanced below its own speed (κ < 1 while
+    /// tracking or restarting): the time a speed-scaling strategy, or a path stop's resumption,
+    /// slowed the robot; 0 for the strategies that only stop.
+    pub reduced_speed_pct: f64,
+    /// Mean path speed κ over the samples in which the robot tracks or restarts (1: never
+    /// slowed); None if it never did.
+    pub mean_path_speed: Option<f64>,
     /// The robot safety layer's fault, if it faulted the run.
     pub fault: Option<crate::sim::Fault>,
 }
@@ -182,6 +189,11 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
             }
         }
     }
+    let progressing: Vec<f64> = (0..n)
+        .filter(|&i| matches!(trace.mode[i], Mode::Tracking | Mode::Restarting))
+        .map(|i| trace.speed[i])
+        .collect();
+    let slowed = progressing.iter().filter(|&&k| k < 1.0).count();
     let r_stops = match spec.stop_count {
         StopCount::Engaged => trace.stops.len(),
         StopCount::BetaEdges => beta_falling_edges(&trace.ticks),
@@ -204,6 +216,8 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         infeasible_stops: trace.stops.iter().filter(|s| !s.feasible).count(),
         saturated_steps: trace.saturated_steps,
         max_tracking_error_rad: trace.max_tracking_error(),
+        reduced_speed_pct: if n > 0 { 100.0 * slowed as f64 / n as f64 } else { 0.0 },
+        mean_path_speed: (!progressing.is_empty()).then(|| progressing.iter().sum::<f64>() / progressing.len() as f64),
         fault: trace.fault,
     }
 }

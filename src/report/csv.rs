@@ -7,7 +7,7 @@ use crate::metrics::RunMetrics;
 use crate::sim::{FaultReason, RunStatus};
 
 /// The metric columns after `status`, in order.
-pub const METRIC_COLUMNS: [&str; 25] = [
+pub const METRIC_COLUMNS: [&str; 27] = [
     "t_time_s",
     "r_idle_pct",
     "c_act_ws_pct",
@@ -33,6 +33,8 @@ pub const METRIC_COLUMNS: [&str; 25] = [
     "infeasible_stops",
     "saturated_steps",
     "max_tracking_error_rad",
+    "reduced_speed_pct",
+    "mean_path_speed",
 ];
 
 /// The columns between `status` and the metrics: a fault's reflex, joint (1-based) and time,
@@ -75,7 +77,7 @@ impl RunRow {
         values.extend([m.min_sep_moving_m, m.min_sep_m, Some(m.contact_at_rest_s), m.idle_per_stop_s]);
         values.push(Some(m.re_stops as f64));
         values.extend([m.fallback_stops as f64, m.infeasible_stops as f64, m.saturated_steps as f64].map(Some));
-        values.push(Some(m.max_tracking_error_rad));
+        values.extend([Some(m.max_tracking_error_rad), Some(m.reduced_speed_pct), m.mean_path_speed]);
         let fault = m.fault.map(|f| (f.reason, f.joint, f.at_s));
         RunRow { sim, approach: approach.into(), strategy: strategy.into(), seed, status: m.status, fault, values }
     }

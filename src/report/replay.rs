@@ -5,9 +5,9 @@
 //! simulation (one per approach) play side by side on one clock.
 //!
 //! The page samples each run every [`FRAME_S`]: positions to 0.1 mm, the zone radii, t_s and
-//! the clearance exactly as computed (the radii and t_s as in `trace.csv`). Its state at the
-//! cursor is mirrored in data attributes of `#state` (time, and per run mode, radii, t_s,
-//! clearance, zone colour), and `replay.html#t=3.2` opens it at 3.2 s (`#t=3.2&zoom=2` also
+//! the clearance exactly as computed (the radii and t_s as in `trace.csv`), the path speed κ to
+//! 1e-4. Its state at the cursor is mirrored in data attributes of `#state` (time, and per run
+//! mode, radii, t_s, clearance, path speed, zone colour), and `replay.html#t=3.2` opens it at 3.2 s (`#t=3.2&zoom=2` also
 //! zoomed in twofold), which is how the browser test reads it back.
 
 use std::fmt::Write as _;
@@ -56,6 +56,7 @@ struct Sampled {
     /// Radii and t_s of the latest decision (None before the first).
     zones: Vec<Option<([f64; 4], f64)>>,
     clearance: Vec<f64>,
+    speed: Vec<f64>,
     /// Per frame the four robot axes (a, b), then the six human capsules (a, b, radius).
     robot: Vec<[[f64; 6]; 4]>,
     human: Vec<[[f64; 7]; 6]>,
@@ -77,13 +78,17 @@ pub struct ReplayRun {
     pub mode: Vec<Mode>,
     /// Radii and t_s of the latest decision (None before the first).
     pub zones: Vec<Option<([f64; 4], f64)>>,
+    /// How fast the task's path advanced, κ (not a number where a trace.csv written before
+    /// it was recorded has no `path_speed`).
+    pub speed: Vec<f64>,
 }
 
 impl ReplayRun {
     /// The run of `trace` (its time series moved, not copied).
     pub fn from_trace(label: &str, trace: Trace) -> Self {
         let zones = super::timeseries::held_decisions(&trace);
-        ReplayRun { label: label.to_string(), dt: trace.dt, t: trace.t, q: trace.q, mode: trace.mode, zones }
+        let (t, q, mode, speed) = (trace.t, trace.q, trace.mode, trace.speed);
+        ReplayRun { label: label.to_string(), dt: trace.dt, t, q, mode, zones, speed }
     }
 
     /// The run recorded in the `trace.csv` at `path` (as `trace` writes it).
@@ -100,6 +105,7 @@ impl ReplayRun {
         let q_cols: Vec<usize> = (1..=7).map(|i| col(&format!("q_rad_{i}"))).collect::<Result<_>>()?;
         let r_cols: Vec<usize> = (1..=4).map(|k| col(&format!("rsz_m_{k}"))).collect::<Result<_>>()?;
         let (ts_col, mode_col) = (col("ts_s")?, col("mode")?);
+        let speed_col = col("path_speed").ok();
         let mut run = ReplayRun {
             label: label.to_string(),
             dt: 0.0,
@@ -107,6 +113,7 @@ impl ReplayRun {
             q: Vec::new(),
             mode: Vec::new(),
             zones: Vec::new(),
+            speed: Vec::new(),
         };
         for (n, line) in lines.enumerate() {
             let cells: Vec<&str> = line.split(',').collect();
@@ -134,6 +141,7 @@ impl ReplayRun {
                 Some(([radii[0], radii[1], radii[2], radii[3]], number(ts_col)?))
             };
             run.zones.push(zone);
+            run.speed.push(speed_col.map_or(Ok(f64::NAN), number)?);
         }
         if run.t.len() < 2 {
             return Err(crate::Error::invalid(
@@ -155,6 +163,7 @@ fn sample(run: &ReplayRun, robot: &RobotModel, human: &HumanModel, every_s: f64)
         mode: Vec::new(),
         zones: Vec::new(),
         clearance: Vec::new(),
+        speed: Vec::new(),
         robot: Vec::new(),
         human: Vec::new(),
     };
@@ -165,6 +174,7 @@ fn sample(run: &ReplayRun, robot: &RobotModel, human: &HumanModel, every_s: f64)
         s.mode.push(mode_index(run.mode[i]));
         s.zones.push(run.zones[i]);
         s.clearance.push(min_clearance(robot, &segs, &h));
+        s.speed.push(run.speed[i]);
         s.robot.push(segs.map(|g| [g.a.x, g.a.y, g.a.z, g.b.x, g.b.y, g.b.z]));
         s.human.push(h.capsules.map(|c| {
             let (a, b) = (c.segment.a, c.segment.b);
@@ -241,6 +251,8 @@ fn scene_json(runs: &[Sampled], robot: &RobotModel, human: &HumanModel) -> Strin
         list(&mut j, run.zones.iter().map(|z| z.map_or(f64::NAN, |z| z.1)), None);
         j.push_str(",\"clear\":");
         list(&mut j, run.clearance.iter().copied(), Some(5));
+        j.push_str(",\"kappa\":");
+        list(&mut j, run.speed.iter().copied(), Some(4));
         j.push_str(",\"robot\":");
         list(&mut j, run.robot.iter().flat_map(|f| f.iter().flatten().copied()), Some(4));
         j.push_str(",\"human\":");
@@ -292,7 +304,7 @@ const slider = document.getElementById('slider');
 const clock = document.getElementById('clock');
 const playButton = document.getElementById('play');
 const speed = document.getElementById('speed');
-const VIEW = 330, SIDE_H = 230, PLOT_W = 330, PLOT_H = 300;
+const VIEW = 330, SIDE_H = 230, PLOT_W = 330, PLOT_H = 400;
 const n = Math.max(...DATA.runs.map(r => r.t.length));
 slider.max = n - 1;
 const legend = document.getElementById('legend');
@@ -354,7 +366,7 @@ function drawView(ctx, run, i, top) {
   ctx.fillText((top ? 'top (x–y)' : 'side (x–z)') + ', scale ' + (1 / scale * 100).toFixed(1) + ' cm/px', 6, 14);
 }
 // Plots of the radii, t_s and the clearance against time, drawn once; the cursor on top.
-const PANELS = [['r_SZ [m]', ['r1', 'r2', 'r3', 'r4']], ['t_s [s]', ['ts']], ['clearance [m]', ['clear']]];
+const PANELS = [['r_SZ [m]', ['r1', 'r2', 'r3', 'r4']], ['t_s [s]', ['ts']], ['clearance [m]', ['clear']], ['path speed κ', ['kappa']]];
 const LINE = ['#1f77b4', '#ff7f0e', '#2ca02c', '#9467bd'];
 function drawPlot(run) {
   const c = document.createElement('canvas'); c.width = PLOT_W; c.height = PLOT_H;
@@ -410,6 +422,7 @@ function show(i) {
     for (let k = 1; k <= 4; k++) d[p + 'R' + k] = fmt(v.run['r' + k][f]);
     d[p + 'Ts'] = fmt(v.run.ts[f]);
     d[p + 'Clearance'] = fmt(v.run.clear[f]);
+    d[p + 'Speed'] = fmt(v.run.kappa[f]);
     // The colour drawn at the centre of the torso (capsule 1) in the top view, as "r,g,b".
     const torso = v.run.human.slice(f * 42, f * 42 + 6);
     const [tx, ty] = topMap(0.5 * (torso[0] + torso[3]), 0.5 * (torso[1] + torso[4]));

@@ -53,6 +53,9 @@ pub struct Timing {
     pub rate: f64,
     /// How long the ramp lasts \[s\].
     pub ramp_s: f64,
+    /// κ held after the ramp: `kappa + rate·ramp_s`, exactly the commanded value when the ramp
+    /// reaches it (so that a path resumed to full speed is at κ = 1, not a rounding below).
+    pub reached: f64,
 }
 
 impl Timing {
@@ -64,8 +67,7 @@ impl Timing {
             (self.sigma + tau * (self.kappa + 0.5 * a * tau), self.kappa + a * tau, a)
         } else {
             let sigma_ramp = self.sigma + ramp * (self.kappa + 0.5 * a * ramp);
-            let kappa = self.kappa + a * ramp;
-            (sigma_ramp + kappa * (tau - ramp), kappa, 0.0)
+            (sigma_ramp + self.reached * (tau - ramp), self.reached, 0.0)
         }
     }
 
@@ -88,12 +90,11 @@ impl Timing {
                 }
             }
         }
-        let kappa = self.kappa + a * ramp;
-        if kappa <= 0.0 {
+        if self.reached <= 0.0 {
             return None;
         }
         let sigma_ramp = self.sigma + ramp * (self.kappa + 0.5 * a * ramp);
-        Some(self.at + ramp + (length - sigma_ramp).max(0.0) / kappa)
+        Some(self.at + ramp + (length - sigma_ramp).max(0.0) / self.reached)
     }
 }
 
@@ -175,7 +176,8 @@ impl PathPlan {
         }
         let (sigma, kappa, _) = self.timing_at(t0);
         let rate = ((target - kappa) / ramp_s).min(rate_max).max(-rate_max);
-        PathPlan { clock: Clock::Scaled(Timing { at: t0, sigma, kappa, rate, ramp_s }), ..*self }
+        let reached = if (target - kappa).abs() <= rate_max * ramp_s { target } else { kappa + rate * ramp_s };
+        PathPlan { clock: Clock::Scaled(Timing { at: t0, sigma, kappa, rate, ramp_s, reached }), ..*self }
     }
 }
 
@@ -333,5 +335,62 @@ impl Ahead<'_> {
             rate *= 0.5;
         }
         Ahead { plan: plan.commanded(self.t0, target, 0.0, t_r), ..*self }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::JointVec;
+
+    fn piece() -> Quintic {
+        Quintic::rest_to_rest(&JointVec::zeros(), &JointVec::repeat(1.0), 2.0)
+    }
+
+    #[test]
+    fn a_path_stop_falls_monotonically_to_rest_and_its_path_time_is_the_integral_of_kappa() {
+        // From κ₀ = 0.8 with κ̇₀ from speeding up (limited to 0) to braking beyond −3κ₀/t_s.
+        for rate in [4.0, 0.0, -2.0, -6.0, -30.0] {
+            let timing = Timing { at: 0.0, sigma: 0.5, kappa: 0.8, rate, ramp_s: 1.0, reached: 0.8 + rate };
+            let plan = PathPlan { active: piece(), clock: Clock::Scaled(timing), target: 1 };
+            let stop = PathStop::new(&plan, None, 0.0, 0.4);
+            let (mut last, mut integral, n) = (f64::INFINITY, 0.0, 4000);
+            for k in 0..=n {
+                let (_, kappa, _) = stop.profile(0.4 * k as f64 / n as f64);
+                assert!(kappa <= last + 1e-15 && kappa >= -1e-15 && kappa <= 0.8 + 1e-15, "rate {rate}: κ = {kappa}");
+                if k > 0 {
+                    integral += 0.5 * (last + kappa) * 0.4 / n as f64;
+                }
+                last = kappa;
+            }
+            let (sigma, kappa, kappa_rate) = stop.profile(0.4);
+            assert_eq!((kappa, kappa_rate), (0.0, 0.0), "rest, with no acceleration left");
+            assert!((sigma - 0.5 - integral).abs() < 1e-7, "rate {rate}: σ {sigma} against ∫κ {integral}");
+            assert_eq!(stop.eval(0.4).dq, JointVec::zeros());
+        }
+    }
+
+    #[test]
+    fn a_timing_reaches_a_path_time_where_its_integral_does() {
+        let timing = Timing { at: 1.0, sigma: 0.2, kappa: 0.3, rate: 2.0, ramp_s: 0.1, reached: 0.5 };
+        for length in [0.2, 0.21, 0.24, 0.5, 1.7] {
+            let t = timing.reaches(length).unwrap();
+            assert!((timing.at_time(t).0 - length).abs() < 1e-12, "{length}");
+        }
+        let held = Timing { at: 0.0, sigma: 0.2, kappa: 0.1, rate: -1.0, ramp_s: 0.1, reached: 0.0 };
+        assert_eq!(held.reaches(1.0), None, "κ held at 0 short of it");
+        assert_eq!(held.at_time(5.0), (0.2 + 0.1 * 0.1 - 0.5 * 0.01, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_command_that_reaches_its_target_holds_it_exactly() {
+        let plan = PathPlan::nominal(piece(), 0.0, 1);
+        let slow = plan.commanded(0.3, 0.61, 10.0, 0.005);
+        let back = slow.commanded(0.305, 1.0, 10.0, 0.005);
+        assert_eq!(slow.speed(0.31), 0.95, "clipped by the rate: 1 − 10 · 0.005");
+        let again = slow.commanded(0.31, 0.97, 10.0, 0.005);
+        assert_eq!(again.speed(0.4), 0.97);
+        assert_eq!(back.speed(0.4), 1.0);
+        assert_eq!(plan.commanded(0.3, 1.0, 10.0, 0.005), plan, "κ ≡ 1 keeps the nominal clock");
     }
 }

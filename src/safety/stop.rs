@@ -34,6 +34,9 @@ pub struct StopTrajectory {
     peak: f64,
 }
 
+// The path stop holds two pieces of the path (~0.7 KB); boxing it would cost `Copy`, which
+// decisions, pending stops and traces rely on.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Shape {
     Quintic(Quintic),

@@ -322,7 +322,7 @@ impl Supervisor {
         if let Some(path) = engaged.stop.path() {
             // Resume the path where the stop left it, κ rising from 0 as commanded.
             let (k, active, sigma) = path.end();
-            let timing = Timing { at: t0, sigma, kappa: 0.0, rate: 0.0, ramp_s: 0.0 };
+            let timing = Timing { at: t0, sigma, kappa: 0.0, rate: 0.0, ramp_s: 0.0, reached: 0.0 };
             return Plan { active, clock: Clock::Scaled(timing), target: engaged.resume_target + k };
         }
         let target = engaged.resume_target;
