@@ -36,6 +36,24 @@ fn assert_clear(name: &str, text: &str, needles: &[&str]) {
     assert_eq!(err.lines().filter(|l| l.starts_with("error")).count(), 1, "{name}: one message: {err}");
 }
 
+/// The path speed's rate limit and the speed-scaling strategies' parameters are checked like
+/// every other key.
+#[test]
+fn speed_scaling_keys_are_checked() {
+    let with = |line: &str| smoke().replace("human_speed_mps = 1.6", &format!("human_speed_mps = 1.6\n{line}"));
+    assert_clear("speed-rate", &with("speed_rate_max_per_s = 0.0"), &["speed_rate_max_per_s", "is 0", "> 0"]);
+    let approach = |params: &str, strategy: &str| {
+        smoke() + &format!("\n[[approach]]\nname = \"s\"\nstrategy = \"{strategy}\"\n[approach.params]\n{params}\n")
+    };
+    assert_clear(
+        "iso-deceleration",
+        &approach("deceleration_mps2 = -1.0", "iso-speed-scaling"),
+        &["deceleration_mps2", "is -1", "> 0"],
+    );
+    assert_clear("opt-floor", &approach("speed_floor = 1.0", "optimal-scaling"), &["speed_floor", "0 <= speed_floor < 1"]);
+    assert_clear("opt-key", &approach("floor = 0.5", "optimal-scaling"), &["floor", "speed_floor"]);
+}
+
 #[test]
 fn the_valid_file_validates() {
     let (code, err) = validate("valid", &smoke());

@@ -45,7 +45,14 @@ fn the_committed_leaderboard_is_what_its_runs_give() {
         .zip(&rows)
         .map(|(p, r)| Scenario { label: p["values"][0].as_str().unwrap().to_string(), rows: r })
         .collect();
-    let order: Vec<String> = ["1", "2", "3", "free-final", "iso-dynamic", "fixed-time"].map(String::from).to_vec();
+    // The experiment's approaches in its order (every built-in strategy: the test fails if one
+    // is missing from the committed runs).
+    let order = safezones::report::csv::approach_order(&rows[0]);
+    let registry = safezones::safety::Registry::builtin();
+    let strategies: Vec<&str> = rows[0].iter().map(|r| r.strategy.as_str()).collect();
+    for entry in registry.entries() {
+        assert!(strategies.contains(&entry.name), "{} is not on the committed leaderboard", entry.name);
+    }
     let md = leaderboard_markdown("leaderboard: leaderboard", &ranking(&scenarios, &order), &scenarios, &order);
     assert_eq!(md, common::read_rel("results/leaderboard/leaderboard.md"));
 }
