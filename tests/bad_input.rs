@@ -50,7 +50,11 @@ fn speed_scaling_keys_are_checked() {
         &approach("deceleration_mps2 = -1.0", "iso-speed-scaling"),
         &["deceleration_mps2", "is -1", "> 0"],
     );
-    assert_clear("opt-floor", &approach("speed_floor = 1.0", "optimal-scaling"), &["speed_floor", "0 <= speed_floor < 1"]);
+    assert_clear(
+        "opt-floor",
+        &approach("speed_floor = 1.0", "optimal-scaling"),
+        &["speed_floor", "0 <= speed_floor < 1"],
+    );
     assert_clear("opt-key", &approach("floor = 0.5", "optimal-scaling"), &["floor", "speed_floor"]);
 }
 
