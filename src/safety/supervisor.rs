@@ -2,7 +2,9 @@
 //! stopped at the start (released, like any restart, only once a tick finds the motion safe) →
 //! tracking → stopping (the certified stop engaged) → stopped (the resting robot's restart
 //! re-tested every tick under the [`RestartRule`]) → restarting (a rest-to-rest quintic to the
-//! next waypoint) → tracking the remaining segments. A stop may interrupt a restart.
+//! next waypoint, or after a stop along the path the path itself resumed) → tracking the
+//! remaining segments. A stop may interrupt a restart. While tracking or restarting a decision
+//! may command the path speed κ (`src/safety/scaling.rs`).
 
 use serde::Serialize;
 
@@ -28,7 +30,8 @@ pub enum Mode {
     Stopping,
     /// At rest, waiting for the zones to clear.
     Stopped,
-    /// Following a restart trajectory to the next waypoint.
+    /// Following a restart trajectory to the next waypoint (after a stop along the path: the
+    /// path, resumed from where it stopped).
     Restarting,
     /// The last waypoint has been reached.
     Done,
