@@ -385,3 +385,28 @@ fn the_committed_scaling_results_regenerate_and_keep_their_clearance() {
         assert!(committed.lines().any(|l| l == row), "approach {approach}, sim {sim}: {row} is not committed");
     }
 }
+
+/// Commands a path speed that is not a number once the robot is under way (before the fix the
+/// NaN end time of the piece sent the supervisor through every remaining segment to `done`, and
+/// the safety layer faulted the arm for straying 2.7 rad from that reference).
+struct NanSpeed;
+
+impl StopStrategy for NanSpeed {
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        let speed = if ctx.ahead.unwrap().t0 > 1.0 { f64::NAN } else { 1.0 };
+        ctx.at_speed(speed, |ctx| ctx.paper_decision(0.4, [0.0; 4], None))
+    }
+}
+
+#[test]
+fn a_path_speed_that_is_not_a_number_is_a_reference_that_is_not_a_number() {
+    let plan = table2();
+    let task = task_for(&plan, 0).unwrap();
+    let trace = safezones::sim::run_episode(&plan.setup(), &task, &NanSpeed);
+    assert_eq!(trace.reference_done_s, None, "the supervisor ran through the task's segments");
+    let from = trace.t.iter().position(|&t| t > 1.005).unwrap();
+    let nan = (from..trace.t.len()).take_while(|&i| trace.mode[i] == Mode::Tracking).count();
+    assert!(nan > 500 && (from..from + nan).all(|i| trace.q_d[i].iter().all(|v| v.is_nan())), "{nan} NaN samples");
+    // rapier drops the NaN torques: the arm falls until the safety layer faults it.
+    assert!(matches!(trace.status, safezones::sim::RunStatus::Fault | safezones::sim::RunStatus::Diverged));
+}

@@ -13,7 +13,7 @@
 //! along the same path (a cubic κ(τ) from the current κ and κ̇ to κ = κ̇ = 0, which ends at rest
 //! with zero acceleration), and a restart from it resumes the path with κ rising again.
 
-use crate::math::N_JOINTS;
+use crate::math::{JointVec, N_JOINTS};
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
@@ -22,6 +22,15 @@ use super::params::SupervisorParams;
 /// The state of `piece` at path time `sigma` traversed at path speed `kappa` changing at
 /// `kappa_rate`: (q(σ), q'(σ) κ, q''(σ) κ² + q'(σ) κ̇).
 pub fn scaled_state(piece: &Quintic, sigma: f64, kappa: f64, kappa_rate: f64) -> JointState {
+    if sigma.is_nan() {
+        // Not clamped into the piece (the quintic holds its start for a NaN time): a path time
+        // that is not a number is a reference that is not a number.
+        return JointState {
+            q: JointVec::repeat(f64::NAN),
+            dq: JointVec::repeat(f64::NAN),
+            ddq: JointVec::repeat(f64::NAN),
+        };
+    }
     let s = piece.eval(sigma);
     JointState { q: s.q, dq: s.dq * kappa, ddq: s.ddq * (kappa * kappa) + s.dq * kappa_rate }
 }
@@ -175,7 +184,9 @@ impl PathPlan {
             return *self;
         }
         let (sigma, kappa, _) = self.timing_at(t0);
-        let rate = ((target - kappa) / ramp_s).min(rate_max).max(-rate_max);
+        // A κ that is not a number (a faulty strategy) makes the reference not a number, which
+        // the episode reports as diverged, rather than a motion (min/max would drop the NaN).
+        let rate = if target.is_nan() { f64::NAN } else { ((target - kappa) / ramp_s).min(rate_max).max(-rate_max) };
         let reached = if (target - kappa).abs() <= rate_max * ramp_s { target } else { kappa + rate * ramp_s };
         PathPlan { clock: Clock::Scaled(Timing { at: t0, sigma, kappa, rate, ramp_s, reached }), ..*self }
     }
@@ -341,7 +352,6 @@ impl Ahead<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::JointVec;
 
     fn piece() -> Quintic {
         Quintic::rest_to_rest(&JointVec::zeros(), &JointVec::repeat(1.0), 2.0)

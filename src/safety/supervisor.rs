@@ -211,8 +211,10 @@ impl Supervisor {
                         self.mode = Mode::Stopping;
                         continue;
                     }
+                    // As for a stop below: a path speed that is not a number (a faulty
+                    // strategy) keeps the piece, whose reference is then not a number either.
                     let end = self.plan.end_time();
-                    if t < end {
+                    if t < end || end.is_nan() {
                         return (self.plan.state(t), self.plan.speed(t));
                     }
                     self.arrivals.push(end);
