@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates every committed result folder under results/ and the CI baseline, in the order
-# their inputs need (the staged identification's stages read the stage before). ~90 min on the
+# their inputs need (the staged identification's stages read the stage before). ~80 min on the
 # 2-core CI machine. Run it after a change that alters runs.csv, then commit results/.
 #   bash tools/regenerate-results.sh            # everything
 #   bash tools/regenerate-results.sh table2 ci  # only the named steps (see `steps` below)
