@@ -189,11 +189,14 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
             }
         }
     }
-    let progressing: Vec<f64> = (0..n)
-        .filter(|&i| matches!(trace.mode[i], Mode::Tracking | Mode::Restarting))
-        .map(|i| trace.speed[i])
-        .collect();
-    let slowed = progressing.iter().filter(|&&k| k < 1.0).count();
+    let (mut progressing, mut slowed, mut speed_sum) = (0usize, 0usize, 0.0);
+    for (mode, &kappa) in trace.mode.iter().zip(&trace.speed) {
+        if matches!(mode, Mode::Tracking | Mode::Restarting) {
+            progressing += 1;
+            slowed += usize::from(kappa < 1.0);
+            speed_sum += kappa;
+        }
+    }
     let r_stops = match spec.stop_count {
         StopCount::Engaged => trace.stops.len(),
         StopCount::BetaEdges => beta_falling_edges(&trace.ticks),
@@ -217,7 +220,7 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         saturated_steps: trace.saturated_steps,
         max_tracking_error_rad: trace.max_tracking_error(),
         reduced_speed_pct: if n > 0 { 100.0 * slowed as f64 / n as f64 } else { 0.0 },
-        mean_path_speed: (!progressing.is_empty()).then(|| progressing.iter().sum::<f64>() / progressing.len() as f64),
+        mean_path_speed: (progressing > 0).then(|| speed_sum / progressing as f64),
         fault: trace.fault,
     }
 }

@@ -13,7 +13,7 @@
 //! along the same path (a cubic κ(τ) from the current κ and κ̇ to κ = κ̇ = 0, which ends at rest
 //! with zero acceleration), and a restart from it resumes the path with κ rising again.
 
-use crate::math::{JointVec, N_JOINTS};
+use crate::math::N_JOINTS;
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
@@ -22,15 +22,6 @@ use super::params::SupervisorParams;
 /// The state of `piece` at path time `sigma` traversed at path speed `kappa` changing at
 /// `kappa_rate`: (q(σ), q'(σ) κ, q''(σ) κ² + q'(σ) κ̇).
 pub fn scaled_state(piece: &Quintic, sigma: f64, kappa: f64, kappa_rate: f64) -> JointState {
-    if sigma.is_nan() {
-        // Not clamped into the piece (the quintic holds its start for a NaN time): a path time
-        // that is not a number is a reference that is not a number.
-        return JointState {
-            q: JointVec::repeat(f64::NAN),
-            dq: JointVec::repeat(f64::NAN),
-            ddq: JointVec::repeat(f64::NAN),
-        };
-    }
     let s = piece.eval(sigma);
     JointState { q: s.q, dq: s.dq * kappa, ddq: s.ddq * (kappa * kappa) + s.dq * kappa_rate }
 }
@@ -296,11 +287,7 @@ impl Ahead<'_> {
     pub fn tangent(&self, t: f64) -> (JointState, f64) {
         let p = self.plan.at(self.segments, t);
         let (sigma, kappa, _) = p.timing_at(t);
-        let nominal = match p.clock {
-            Clock::Nominal { start } => p.active.eval(t - start),
-            Clock::Scaled(_) => p.active.eval(sigma),
-        };
-        (nominal, kappa)
+        (p.active.eval(sigma), kappa)
     }
 
     /// The reaction states at t0, t0 + t_r/2 and t0 + t_r.
@@ -352,6 +339,7 @@ impl Ahead<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::JointVec;
 
     fn piece() -> Quintic {
         Quintic::rest_to_rest(&JointVec::zeros(), &JointVec::repeat(1.0), 2.0)

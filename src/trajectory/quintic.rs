@@ -64,10 +64,11 @@ impl Quintic {
     }
 
     /// State at time `t` \[s\] from the start (clamped to [0, T]). A non-finite duration (a
-    /// faulty strategy's stop time) yields a non-finite state, which the episode records as a
-    /// divergence, rather than a panic.
+    /// faulty strategy's stop time) or a time that is not a number (a faulty path speed) yields
+    /// a non-finite state, which the episode records as a divergence, rather than a panic or the
+    /// start state (`max` alone would drop the NaN).
     pub fn eval(&self, t: f64) -> JointState {
-        let t = t.max(0.0).min(self.duration);
+        let t = if t.is_nan() { t } else { t.max(0.0).min(self.duration) };
         let c = &self.coeffs;
         let q = c[0] + (c[1] + (c[2] + (c[3] + (c[4] + c[5] * t) * t) * t) * t) * t;
         let dq = c[1] + (c[2] * 2.0 + (c[3] * 3.0 + (c[4] * 4.0 + c[5] * (5.0 * t)) * t) * t) * t;

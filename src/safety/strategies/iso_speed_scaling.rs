@@ -28,7 +28,7 @@ use crate::math::Vec3;
 use crate::robot::RobotModel;
 use crate::safety::params::SupervisorParams;
 use crate::safety::stop::StopFamily;
-use crate::safety::zones::{end_caps, min_clearance};
+use crate::safety::zones::{end_caps, min_clearance, EndCaps};
 use crate::trajectory::JointState;
 
 /// Registry entry.
@@ -80,7 +80,11 @@ pub fn allowed_speed(d: f64, v_h: f64, a: f64, t_r: f64, c: f64) -> f64 {
 /// `state`: per extreme point, its velocity's component along the direction to the nearest
 /// point of the human's capsule axes (the nearest by surface distance); 0 if all move away.
 pub fn speed_towards(model: &RobotModel, state: &JointState, human: &HumanState) -> f64 {
-    let caps = end_caps(model, &state.q, &state.dq);
+    caps_speed_towards(model, &end_caps(model, &state.q, &state.dq), human)
+}
+
+/// [`speed_towards`] for end caps already computed.
+fn caps_speed_towards(model: &RobotModel, caps: &EndCaps, human: &HumanState) -> f64 {
     let mut fastest: f64 = 0.0;
     for (k, segment) in caps.segments.iter().enumerate() {
         let axis = segment.b - segment.a;
@@ -124,11 +128,11 @@ impl IsoSpeedScaling {
         nominal: &JointState,
         human: &HumanState,
     ) -> f64 {
-        let robot = crate::robot::capsule_segments(model, &crate::robot::forward_kinematics(model, &nominal.q));
-        let d = min_clearance(model, &robot, human);
+        let caps = end_caps(model, &nominal.q, &nominal.dq);
+        let d = min_clearance(model, &caps.segments, human);
         let a = self.deceleration_mps2;
         let allowed = allowed_speed(d, params.human_speed_mps, a, params.reaction_time_s, params.xi_m);
-        let v_nom = speed_towards(model, nominal, human);
+        let v_nom = caps_speed_towards(model, &caps, human);
         if v_nom > 0.0 {
             (allowed / v_nom).min(1.0)
         } else {
@@ -145,8 +149,9 @@ impl StopStrategy for IsoSpeedScaling {
             let p = ctx.params;
             let v_s = speed_towards(ctx.model, ctx.stop_start(), ctx.human);
             let t_iso = (v_s / a).clamp(p.stop_time_min_s, p.stop_time_worst_case_s);
-            let (stop, feasible) = if ctx.feasible_in(StopFamily::AlongPath, t_iso) {
-                (ctx.stop(StopFamily::AlongPath, t_iso), true)
+            let iso = ctx.stop(StopFamily::AlongPath, t_iso);
+            let (stop, feasible) = if ctx.stop_feasible(&iso) {
+                (iso, true)
             } else {
                 let search = Optimal { family: StopFamily::AlongPath, ..Optimal::default() };
                 match search.minimise(ctx, p.stop_time_worst_case_s) {

@@ -101,7 +101,9 @@ impl DecisionContext<'_> {
     /// zones are those of the slowed (or resumed) motion, and the decisions it makes carry the
     /// command. Without [`Self::ahead`] it decides in this context.
     pub fn at_speed<R>(&mut self, speed: f64, decide: impl FnOnce(&mut DecisionContext<'_>) -> R) -> R {
-        let Some(ahead) = self.ahead else {
+        // The command this context was predicted under (commanding it again gives the same
+        // motion to the bit), or no motion ahead to command: decide here.
+        let Some(ahead) = self.ahead.filter(|_| speed != self.speed) else {
             return decide(self);
         };
         let ahead = ahead.commanded(self.model, self.rnea, self.params, speed);
