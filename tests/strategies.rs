@@ -7,7 +7,9 @@ use common::{dense_scan_with, with_ctx};
 
 use safezones::human::HumanModel;
 use safezones::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
-use safezones::safety::stop::{joint_limit_intervals, stop_is_feasible, stop_trajectory, StopFamily};
+use safezones::safety::stop::{
+    check_stop, joint_limit_intervals, sample_load, stop_is_feasible, stop_trajectory, StopFamily,
+};
 use safezones::safety::strategies::iso_static::IsoStatic;
 use safezones::safety::strategies::optimal::Optimal;
 use safezones::safety::strategies::tentative::Tentative;
@@ -69,6 +71,62 @@ fn optimal_finds_the_smallest_feasible_stop_time() {
         }
     }
     assert!(compared > 900, "{compared} states with a feasible stop, {none} without");
+}
+
+/// The search a run makes: warm-started from the previous tick's stop time, just below, just
+/// above and farther from the answer on either side (the secant from t_s,prev, its
+/// certification and its fallbacks), against the same dense scan; every stop it returns is
+/// feasible.
+#[test]
+fn optimal_warm_started_near_the_answer_finds_the_smallest_feasible_stop_time() {
+    let params = SupervisorParams::default();
+    let optimal = Optimal::default();
+    let robot = RobotModel::panda();
+    let mut rnea = RneaData::default();
+    let states = sample_states(20, 20);
+    let offsets = [-2e-2, -3e-3, -6e-4, -5e-5, 5e-5, 7e-4, 3e-3, 2e-2];
+    let mut compared = 0;
+    for reaction in &states {
+        let Some(truth) = dense_scan(&reaction[2], &params) else { continue };
+        for off in offsets {
+            let t_prev = (truth + off).clamp(params.stop_time_min_s, params.stop_time_worst_case_s);
+            let found = with_ctx(reaction, 0.0, &params, |ctx| optimal.minimise(ctx, t_prev))
+                .unwrap_or_else(|| panic!("nothing found from t_prev {t_prev}, dense scan {truth}"));
+            assert!((found - truth).abs() <= 1.5e-4, "optimal {found} from t_prev {t_prev} vs dense scan {truth}");
+            let stop = stop_trajectory(&reaction[2], found);
+            assert!(stop_is_feasible(&robot, &mut rnea, &stop, params.feasibility_samples, params.torque_margin));
+            compared += 1;
+        }
+    }
+    assert!(compared > 2500, "{compared} searches compared");
+}
+
+/// `check_stop` gives `stop_is_feasible`'s verdict whichever sample it starts from, and the
+/// violation it reports is one: that sample's load exceeds 1.
+#[test]
+fn the_stop_check_names_a_violating_sample_and_its_verdict_ignores_the_order() {
+    let params = SupervisorParams::default();
+    let robot = RobotModel::panda();
+    let mut rnea = RneaData::default();
+    let n = params.feasibility_samples;
+    let (mut violations, mut feasible) = (0, 0);
+    for reaction in sample_states(10, 10) {
+        for t_s in [0.01, 0.03, 0.06, 0.1, 0.2, 0.4] {
+            let stop = stop_trajectory(&reaction[2], t_s);
+            let verdict = stop_is_feasible(&robot, &mut rnea, &stop, n, params.torque_margin);
+            for first in [None, Some(0), Some(7), Some(n - 1), Some(n + 3)] {
+                let r = check_stop(&robot, &mut rnea, &stop, n, params.torque_margin, first);
+                assert_eq!(r.is_ok(), verdict, "t_s {t_s} first {first:?}");
+                if let Err(v) = r {
+                    let load = sample_load(&robot, &mut rnea, &stop, v.sample, n, params.torque_margin);
+                    assert!(load.violated && load.ratio > 1.0 && load.ratio == v.load, "{v:?} vs {load:?}");
+                    violations += 1;
+                }
+            }
+            feasible += verdict as usize;
+        }
+    }
+    assert!(violations > 100 && feasible > 50, "{violations} violations, {feasible} feasible stops");
 }
 
 #[test]

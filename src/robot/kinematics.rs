@@ -3,7 +3,7 @@
 
 use super::model::{Attachment, RobotModel, FLANGE, N_ROBOT_CAPSULES};
 use crate::geometry::Segment;
-use crate::math::{rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{mul_rot_z, JointVec, Mat3, Vec3, N_JOINTS};
 
 /// Poses of frames 0..7 and the flange (index [`FLANGE`]) in the base frame.
 #[derive(Debug, Clone, Copy)]
@@ -39,7 +39,7 @@ pub fn forward_kinematics(model: &RobotModel, q: &JointVec) -> FramePoses {
         let j = &model.joints[i];
         let parent_rot = poses.rot[i];
         poses.pos[i + 1] = poses.pos[i] + parent_rot * j.origin;
-        poses.rot[i + 1] = parent_rot * j.rot_alpha * rot_z(q[i] + j.theta_offset);
+        poses.rot[i + 1] = mul_rot_z(&(parent_rot * j.rot_alpha), q[i] + j.theta_offset);
     }
     poses.pos[FLANGE] = poses.pos[N_JOINTS] + poses.rot[N_JOINTS] * model.flange_origin;
     poses.rot[FLANGE] = poses.rot[N_JOINTS] * model.flange_rot;
@@ -66,17 +66,28 @@ pub fn capsule_segments(model: &RobotModel, poses: &FramePoses) -> [Segment; N_R
     })
 }
 
-/// Velocities [m/s] of the four capsules' end points (a, b) in the base frame.
+/// Velocities [m/s] of the four capsules' end points (a, b) in the base frame: those of
+/// [`point_velocity`], from each frame's ω_f = Σ_j dq_j z_j and c_f = Σ_j dq_j z_j × o_j over the
+/// joints that move it, a point p attached to it moving at ω_f × p − c_f (one cross product per
+/// point instead of one per joint; equal to rounding).
 pub fn capsule_endpoint_velocities(
     model: &RobotModel,
     poses: &FramePoses,
     dq: &JointVec,
 ) -> [(Vec3, Vec3); N_ROBOT_CAPSULES] {
+    let mut omega = [Vec3::zeros(); N_JOINTS + 1];
+    let mut moment = [Vec3::zeros(); N_JOINTS + 1];
+    for j in 0..N_JOINTS {
+        let w = poses.rot[j + 1].column(2) * dq[j];
+        omega[j + 1] = omega[j] + w;
+        moment[j + 1] = moment[j] + w.cross(&poses.pos[j + 1]);
+    }
+    let velocity = |at: &Attachment| {
+        let f = at.frame.min(N_JOINTS);
+        omega[f].cross(&poses.point(at)) - moment[f]
+    };
     std::array::from_fn(|k| {
         let c = &model.capsules[k];
-        (
-            point_velocity(poses, c.a.frame, &poses.point(&c.a), dq),
-            point_velocity(poses, c.b.frame, &poses.point(&c.b), dq),
-        )
+        (velocity(&c.a), velocity(&c.b))
     })
 }

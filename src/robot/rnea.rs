@@ -3,7 +3,7 @@
 
 use super::friction::friction_torque;
 use super::model::RobotModel;
-use crate::math::{rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{mul_rot_z, JointVec, Mat3, Vec3, N_JOINTS};
 
 /// Which terms of `tau = M ddq + C dq + g + tau_f` an RNEA call includes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,7 +69,7 @@ pub fn rnea<'a>(
     let mut dv = if terms.gravity { Vec3::new(0.0, 0.0, model.gravity) } else { Vec3::zeros() };
     for i in 0..N_JOINTS {
         let j = &model.joints[i];
-        let rot = j.rot_alpha * rot_z(q[i] + j.theta_offset); // R_{i-1,i}
+        let rot = mul_rot_z(&j.rot_alpha, q[i] + j.theta_offset); // R_{i-1,i}
         let rt = rot.transpose();
         let p = &j.origin;
         let dv_next = rt * (domega.cross(p) + omega.cross(&omega.cross(p)) + dv);

@@ -231,17 +231,73 @@ pub fn stop_is_feasible(
     samples: usize,
     torque_margin: f64,
 ) -> bool {
-    let t_s = stop.duration();
-    let tau_max = model.limits.tau_max * (1.0 - torque_margin);
-    let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
-    sample_order(samples, stop.braking_peak()).all(|k| {
-        let s = stop.eval(t_s * k as f64 / (samples - 1) as f64);
-        if !within(&s.q, lo, hi) {
-            return false;
+    check_stop(model, rnea_data, stop, samples, torque_margin, None).is_ok()
+}
+
+/// Where a stop first failed its check: a sample that violates eq. (7) or a joint limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// Index of the sample (0..samples, at t_s·k/(samples − 1)).
+    pub sample: usize,
+    /// Its load, max_i |tau_i| / ((1 − torque_margin)·tau_max,i) (> 1 for a torque violation;
+    /// infinite outside a joint limit).
+    pub load: f64,
+}
+
+/// [`stop_is_feasible`] with the violation it found. The samples are visited in [`sample_order`]
+/// from `first` when given (a sample that violated in a similar stop: the one that binds moves
+/// to its neighbours as t_s changes), else from the stop's braking peak. The verdict never
+/// depends on the order.
+pub fn check_stop(
+    model: &RobotModel,
+    rnea_data: &mut RneaData,
+    stop: &StopTrajectory,
+    samples: usize,
+    torque_margin: f64,
+    first: Option<usize>,
+) -> Result<(), Violation> {
+    let peak = first.filter(|&k| k < samples).map_or(stop.braking_peak(), |k| k as f64 / (samples - 1) as f64);
+    for k in sample_order(samples, peak) {
+        let load = sample_load(model, rnea_data, stop, k, samples, torque_margin);
+        if load.violated {
+            return Err(Violation { sample: k, load: load.ratio });
         }
-        let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
-        (0..N_JOINTS).all(|i| tau[i].abs() <= tau_max[i])
-    })
+    }
+    Ok(())
+}
+
+/// The load of one sample of a stop ([`sample_load`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleLoad {
+    /// max_i |tau_i| / ((1 − torque_margin)·tau_max,i); infinite outside a joint limit.
+    pub ratio: f64,
+    /// Whether the sample violates eq. (7) or a joint limit (decided on the torques
+    /// themselves, not on the rounded ratio).
+    pub violated: bool,
+}
+
+/// The load at sample `k` of `samples` of `stop`: one dynamics evaluation.
+pub fn sample_load(
+    model: &RobotModel,
+    rnea_data: &mut RneaData,
+    stop: &StopTrajectory,
+    k: usize,
+    samples: usize,
+    torque_margin: f64,
+) -> SampleLoad {
+    let s = stop.eval(stop.duration() * k as f64 / (samples - 1) as f64);
+    if !within(&s.q, &model.limits.q_min, &model.limits.q_max) {
+        return SampleLoad { ratio: f64::INFINITY, violated: true };
+    }
+    let tau_max = model.limits.tau_max * (1.0 - torque_margin);
+    let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
+    let mut load = SampleLoad { ratio: 0.0, violated: false };
+    for i in 0..N_JOINTS {
+        load.ratio = load.ratio.max(tau[i].abs() / tau_max[i]);
+        // A torque that is not a number violates.
+        load.violated |= tau[i].abs() > tau_max[i] || tau[i].is_nan();
+    }
+    load
 }
 
 /// Sample indices 0..samples ordered by distance from `peak` (a share of t_s), where the stop

@@ -1,6 +1,6 @@
 //! Safety-zone radii (eq. 1–5, 9) and the intersection test against the human.
 
-use crate::geometry::{closest_points, segment_distance, Segment};
+use crate::geometry::{closest_points_direct, segment_distance, Segment};
 use crate::human::{HumanState, N_HUMAN_CAPSULES};
 use crate::math::{JointVec, Vec3};
 use crate::robot::{capsule_endpoint_velocities, capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES};
@@ -149,22 +149,54 @@ pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f
     integral.finish()
 }
 
+/// A segment's bounding ball: its midpoint and half its length.
+#[derive(Debug, Clone, Copy)]
+struct Ball {
+    centre: Vec3,
+    radius: f64,
+}
+
+impl Ball {
+    fn of(s: &Segment) -> Self {
+        Ball { centre: (s.a + s.b) * 0.5, radius: 0.5 * (s.b - s.a).norm() }
+    }
+}
+
 /// Unit vector from the human's closest point to the robot capsule's closest point, over the
-/// six human capsules shifted by `shift`; `None` when they touch.
-fn direction(robot: &Segment, human: &[Segment; N_HUMAN_CAPSULES], shift: &Vec3) -> Option<Vec3> {
+/// six human capsules shifted by `shift`; `None` when they touch. `balls` bound the human's
+/// segments: a human capsule whose ball lies farther than the closest distance found so far
+/// cannot be the closest and is not computed (with a relative margin of 1e-9, far above the
+/// rounding of either distance), and the one whose ball's centre is nearest is computed first.
+/// Of equal distances the first capsule's wins, as in a plain scan, so the result is the plain
+/// scan's.
+fn direction(
+    robot: &Segment,
+    human: &[Segment; N_HUMAN_CAPSULES],
+    balls: &[Ball; N_HUMAN_CAPSULES],
+    shift: &Vec3,
+) -> Option<Vec3> {
     // Shifting the human by `shift` is shifting the robot segment by −shift.
     let moved = Segment::new(robot.a - shift, robot.b - shift);
-    let mut best = (f64::INFINITY, Vec3::zeros());
-    for h in human {
-        let (cr, ch) = closest_points(&moved, h);
+    let own = Ball::of(&moved);
+    let centres: [f64; N_HUMAN_CAPSULES] = std::array::from_fn(|h| (own.centre - balls[h].centre).norm_squared());
+    let nearest = (1..N_HUMAN_CAPSULES).fold(0, |m, h| if centres[h] < centres[m] { h } else { m });
+    // (squared distance, capsule, vector, distance within which a capsule may still win)
+    let mut best = (f64::INFINITY, usize::MAX, Vec3::zeros(), f64::INFINITY);
+    for h in std::iter::once(nearest).chain((0..N_HUMAN_CAPSULES).filter(|&h| h != nearest)) {
+        // The balls' distance |c − c_h| − r − r_h bounds the segments' from below.
+        let reach = best.3 + own.radius + balls[h].radius;
+        if centres[h] > reach * reach {
+            continue;
+        }
+        let (cr, ch) = closest_points_direct(&moved, &human[h]);
         let d = cr - ch;
         let n2 = d.norm_squared();
-        if n2 < best.0 {
-            best = (n2, d);
+        if n2 < best.0 || (n2 == best.0 && h < best.1) {
+            best = (n2, h, d, n2.sqrt() * (1.0 + 1e-9) + 1e-12);
         }
     }
     let n = best.0.sqrt();
-    (n > 1e-9).then(|| best.1 / n)
+    (n > 1e-9).then(|| best.2 / n)
 }
 
 /// S_s,k (eq. 3): distance covered by each capsule during the stop, the conservative integral
@@ -194,6 +226,7 @@ pub fn stop_distances(
         return integral.finish();
     };
     let human = human.segments();
+    let balls = human.map(|s| Ball::of(&s));
     let v_h = params.human_speed_mps;
     // Per capsule, the direction of the human's approach, fixed at t0: its copy walks straight
     // towards the capsule at v_h, so where it is depends on the time alone, not on the sampling.
@@ -201,8 +234,10 @@ pub fn stop_distances(
     let mut first: [Option<Vec3>; N_ROBOT_CAPSULES] = [None; N_ROBOT_CAPSULES];
     // δ can jump between samples (the closest human capsule changes, or the copy touches the
     // capsule and δ is undefined), so each sample's speed is the largest with its own δ and
-    // its neighbours': a sample is pushed once the next one is known.
+    // its neighbours' and the bisectors between them: a sample is pushed once the next one is
+    // known.
     let mut previous: Option<Directions> = None;
+    let mut before: Directions = [None; N_ROBOT_CAPSULES];
     let mut current: Option<(EndCaps, Directions)> = None;
     // The directed distance never exceeds the undirected one, so that bound caps it too.
     let mut undirected = UpperIntegral::new(dt);
@@ -212,12 +247,12 @@ pub fn stop_distances(
             let caps = end_caps(model, &s.q, &s.dq);
             let deltas: Directions = std::array::from_fn(|k| {
                 if j == 0 {
-                    approach[k] = direction(&caps.segments[k], &human, &Vec3::zeros());
+                    approach[k] = direction(&caps.segments[k], &human, &balls, &Vec3::zeros());
                 }
                 let shift = approach[k].map_or(Vec3::zeros(), |d| d * (v_h * (params.reaction_time_s + dt * j as f64)));
                 let d = match params.delta {
                     DeltaMode::Constant if j > 0 => first[k],
-                    _ => direction(&caps.segments[k], &human, &shift),
+                    _ => direction(&caps.segments[k], &human, &balls, &shift),
                 };
                 if j == 0 {
                     first[k] = d;
@@ -228,28 +263,31 @@ pub fn stop_distances(
         });
         if let Some((caps, deltas)) = current.take() {
             let after = next.as_ref().map(|n| n.1);
+            // δ turns from one sample's to the next in between: their bisectors count too (each
+            // shared by the two samples of its interval).
+            let towards_next: Directions = std::array::from_fn(|k| match (deltas[k], after.and_then(|a| a[k])) {
+                (Some(a), Some(b)) => {
+                    let mid = a + b;
+                    let m = mid.norm();
+                    (m > 1e-9).then(|| mid / m)
+                }
+                _ => None,
+            });
             let speed = std::array::from_fn(|k| {
                 let v = &caps.velocities[k];
-                let along = |d: &Vec3| v.0.dot(d).abs().max(v.1.dot(d).abs());
-                let own = deltas[k];
-                let mut best: f64 = 0.0;
-                for other in [previous.map(|p| p[k]), Some(own), after.map(|a| a[k])].into_iter().flatten() {
-                    match (own, other) {
-                        // Touching: no direction is defined, so take the full speed.
-                        (None, _) | (_, None) => best = best.max(max_speed(v)),
-                        (Some(a), Some(b)) => {
-                            // δ turns from one to the other in between: its bisector too.
-                            let mid = a + b;
-                            let m = mid.norm();
-                            best = best.max(along(&b));
-                            if m > 1e-9 {
-                                best = best.max(along(&(mid / m)));
-                            }
-                        }
-                    }
-                }
-                best
+                let (previous, after) = (previous.map(|p| p[k]), after.map(|a| a[k]));
+                // Touching, here or at a neighbour: no direction is defined, so the full speed.
+                let touching = [previous, after].contains(&Some(None));
+                let Some(own) = deltas[k].filter(|_| !touching) else {
+                    return max_speed(v);
+                };
+                let along = |d: Vec3| v.0.dot(&d).abs().max(v.1.dot(&d).abs());
+                [Some(own), previous.flatten(), after.flatten(), before[k], towards_next[k]]
+                    .into_iter()
+                    .flatten()
+                    .fold(0.0, |best, d| best.max(along(d)))
             });
+            before = towards_next;
             integral.push(speed);
             undirected.push(caps.velocities.map(|v| max_speed(&v)));
             previous = Some(deltas);

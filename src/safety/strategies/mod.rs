@@ -14,7 +14,7 @@ use crate::trajectory::JointState;
 
 use super::params::{Fallback, SupervisorParams};
 use super::scaling::Ahead;
-use super::stop::{stop_is_feasible, StopFamily, StopTrajectory};
+use super::stop::{check_stop, sample_load, stop_is_feasible, SampleLoad, StopFamily, StopTrajectory, Violation};
 use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
 
 pub mod fixed_time;
@@ -155,6 +155,21 @@ impl DecisionContext<'_> {
     pub fn feasible_in(&mut self, family: StopFamily, t_s: f64) -> bool {
         let stop = self.stop(family, t_s);
         self.stop_feasible(&stop)
+    }
+
+    /// [`Self::feasible_in`] with the violation found ([`check_stop`]), visiting sample `first`
+    /// first when given.
+    pub fn check_in(&mut self, family: StopFamily, t_s: f64, first: Option<usize>) -> Result<(), Violation> {
+        let stop = self.stop(family, t_s);
+        let p = self.params;
+        check_stop(self.model, self.rnea, &stop, p.feasibility_samples, p.torque_margin, first)
+    }
+
+    /// The load at sample `k` of the stop of `family` and duration `t_s` ([`sample_load`]).
+    pub fn load_in(&mut self, family: StopFamily, t_s: f64, k: usize) -> SampleLoad {
+        let stop = self.stop(family, t_s);
+        let p = self.params;
+        sample_load(self.model, self.rnea, &stop, k, p.feasibility_samples, p.torque_margin)
     }
 
     /// The stop a searching strategy of `family` engages when its search found nothing

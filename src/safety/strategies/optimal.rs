@@ -6,8 +6,10 @@
 //! `tolerance_s`: the stop times whose stop keeps the joints within their limits are computed
 //! exactly first (a union of intervals, no dynamics needed); inside each, torque feasibility
 //! is evaluated on a bracketing grid of `bracket_points`; every change between infeasible and
-//! feasible is refined by bisection; the convex, piecewise-linear objective is then minimised
-//! over the resulting intervals. Assumption, checked against a dense scan in
+//! feasible is located to within the tolerance (by a secant on the load of the sample that
+//! violates, certified by one feasible and one infeasible stop `tolerance_s` apart, with
+//! bisection as the fallback); the convex, piecewise-linear objective is then minimised over
+//! the resulting intervals. Assumption, checked against a dense scan in
 //! `tests/strategies.rs`: no island of *torque* feasibility is narrower than the grid spacing
 //! (the joint limits, which do make narrow islands, are handled exactly).
 //!
@@ -19,6 +21,21 @@ use serde::Deserialize;
 
 use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
 use crate::safety::stop::{joint_limit_intervals, StopFamily};
+
+/// Rounds of the secant search before it falls back to bisection.
+const SECANT_ROUNDS: usize = 8;
+
+/// A stop time whose stop is infeasible, with a sample that violates there and its load.
+#[derive(Debug, Clone, Copy)]
+struct Infeasible {
+    t: f64,
+    sample: usize,
+    load: f64,
+}
+
+/// What an unfinished secant search knows: the infeasible stop time nearest the change and the
+/// nearest feasible one, if it found one.
+type Bracket = (Infeasible, Option<f64>);
 
 /// Registry entry.
 pub const ENTRY: StrategyEntry = StrategyEntry {
@@ -115,6 +132,93 @@ impl Optimal {
         ctx.feasible_in(self.family, t_s)
     }
 
+    /// The feasibility check of `t_s`, visiting sample `first` first when given.
+    fn check(&self, ctx: &mut DecisionContext<'_>, t_s: f64, first: Option<usize>) -> Result<(), Infeasible> {
+        ctx.check_in(self.family, t_s, first).map_err(|v| Infeasible { t: t_s, sample: v.sample, load: v.load })
+    }
+
+    /// The feasibility change next to the infeasible `a`, on the side of `limit` and not beyond
+    /// it (nor beyond `b`, a feasible stop time, when known): a feasible stop time with an
+    /// infeasible one within the tolerance towards `a`. Each round takes the load of `a`'s
+    /// violating sample at `x` (a first guess, then the known stop time nearest the change) and
+    /// at a second stop time a few tolerances from it, and finds where the secant through the
+    /// two reaches 1 in 1/t_s, in which a stop's torques are nearly linear (its accelerations
+    /// scale with 1/t_s and 1/t_s²): one or two dynamics evaluations. It then certifies the
+    /// estimate by checking a stop time a quarter tolerance beyond it (feasible, expected) and
+    /// one just under a tolerance before that (infeasible, expected: usually one evaluation,
+    /// the samples visited from the one that violated). An estimate that misses moves `a` (to
+    /// the sample that binds there, often a neighbour) or `b`; after [`SECANT_ROUNDS`] rounds it
+    /// returns what it knows.
+    fn secant(
+        &self,
+        ctx: &mut DecisionContext<'_>,
+        mut a: Infeasible,
+        mut b: Option<f64>,
+        mut x: f64,
+        limit: f64,
+    ) -> Result<f64, Bracket> {
+        let tol = self.tolerance_s;
+        let dir = if limit > a.t { 1.0 } else { -1.0 };
+        let beyond = |t: f64, from: f64| (t - from) * dir > 0.0;
+        // The last load of `a`'s violating sample evaluated, (t_s, load).
+        let mut last = (a.t, a.load);
+        for _ in 0..SECANT_ROUNDS {
+            if let Some(b) = b.filter(|b| (b - a.t).abs() <= tol) {
+                return Ok(b);
+            }
+            let far = b.unwrap_or(limit);
+            let rho = if x == last.0 { last.1 } else { ctx.load_in(self.family, x, a.sample).ratio };
+            if !(0.5 * tol..=8.0 * tol).contains(&(x - last.0).abs()) {
+                let near = if beyond(x, a.t + dir * 4.0 * tol) { x - dir * 4.0 * tol } else { x + dir * 4.0 * tol };
+                last = (near, ctx.load_in(self.family, near, a.sample).ratio);
+            }
+            if !(rho.is_finite() && last.1.is_finite()) || rho == last.1 {
+                break;
+            }
+            let (u_last, u_x) = (1.0 / last.0, 1.0 / x);
+            let guess = 1.0 / (u_x + (1.0 - rho) * (u_last - u_x) / (last.1 - rho));
+            last = (x, rho);
+            if !(guess.is_finite() && beyond(guess, a.t)) {
+                break;
+            }
+            let p_f = if beyond(guess + dir * 0.25 * tol, far) { far } else { guess + dir * 0.25 * tol };
+            if Some(p_f) != b {
+                // b becomes p_f, or p_i below if that is feasible too.
+                if let Err(v) = self.check(ctx, p_f, Some(a.sample)) {
+                    if p_f == limit {
+                        // Infeasible up to the limit: the change is not on this side.
+                        return Err((v, b));
+                    }
+                    a = v;
+                    (x, last) = (v.t, (v.t, v.load));
+                    continue;
+                }
+            }
+            let p_i = p_f - dir * 0.99 * tol;
+            if !beyond(p_i, a.t) {
+                return Ok(p_f);
+            }
+            match self.check(ctx, p_i, Some(a.sample)) {
+                Err(_) => return Ok(p_f),
+                Ok(()) => {
+                    b = Some(p_i);
+                    x = p_i;
+                }
+            }
+        }
+        Err((a, b))
+    }
+
+    /// The feasible end of a feasibility change between the infeasible `a` and the feasible
+    /// `b`, within the tolerance of the change: the secant search, bisection if it does not
+    /// finish.
+    fn refine(&self, ctx: &mut DecisionContext<'_>, a: Infeasible, b: f64) -> f64 {
+        match self.secant(ctx, a, Some(b), b, b) {
+            Ok(t) => t,
+            Err((a, b_found)) => self.bisect(ctx, a.t, b_found.unwrap_or(b), true),
+        }
+    }
+
     fn objective(&self, t: f64, t_prev: f64) -> f64 {
         self.w0 * t + self.w1 * (t - t_prev).abs()
     }
@@ -204,36 +308,48 @@ impl Optimal {
     }
 
     /// The smallest feasible t_s in [lo, hi]. Scans the grid upwards; in the cell that holds
-    /// t_s,prev, probes t_s,prev first (it moves little from tick to tick).
+    /// t_s,prev, first searches the change from the cell's infeasible end with t_s,prev as the
+    /// secant's first guess (t_s moves little from tick to tick), then probes t_s,prev.
     fn smallest_in(&self, ctx: &mut DecisionContext<'_>, lo: f64, hi: f64, t_prev: f64) -> Option<f64> {
-        let mut below: Option<f64> = None;
+        let mut below: Option<Infeasible> = None;
         for t in self.grid(ctx, lo, hi) {
-            let Some(lo) = below else {
-                if self.feasible(ctx, t) {
-                    return Some(t);
+            let Some(a) = below else {
+                match self.check(ctx, t, None) {
+                    Ok(()) => return Some(t),
+                    Err(v) => below = Some(v),
                 }
-                below = Some(t);
                 continue;
             };
-            if lo < t_prev && t_prev < t {
+            if a.t < t_prev && t_prev < t {
+                match self.secant(ctx, a, None, t_prev, t) {
+                    Ok(found) => return Some(found),
+                    Err((a, Some(b))) => return Some(self.bisect(ctx, a.t, b, true)),
+                    Err((a, None)) if a.t == t => {
+                        below = Some(a);
+                        continue;
+                    }
+                    Err((_, None)) => {}
+                }
                 let (lo, hi) = if self.feasible(ctx, t_prev) {
-                    self.gallop(ctx, lo, t_prev, -1.0)
+                    self.gallop(ctx, a.t, t_prev, -1.0)
                 } else {
                     match self.gallop(ctx, t_prev, t, 1.0) {
                         (lo, hi) if hi < t => (lo, hi),
-                        (lo, _) if self.feasible(ctx, t) => (lo, t),
-                        (_, _) => {
-                            below = Some(t);
-                            continue;
-                        }
+                        (lo, _) => match self.check(ctx, t, None) {
+                            Ok(()) => (lo, t),
+                            Err(v) => {
+                                below = Some(v);
+                                continue;
+                            }
+                        },
                     }
                 };
                 return Some(self.bisect(ctx, lo, hi, true));
             }
-            if self.feasible(ctx, t) {
-                return Some(self.bisect(ctx, lo, t, true));
+            match self.check(ctx, t, Some(a.sample)) {
+                Ok(()) => return Some(self.refine(ctx, a, t)),
+                Err(v) => below = Some(v),
             }
-            below = Some(t);
         }
         None
     }
@@ -246,17 +362,23 @@ impl Optimal {
         if let Err(at) = points.binary_search_by(|p| p.total_cmp(&prev)) {
             points.insert(at, prev);
         }
-        let feasible: Vec<bool> = points.iter().map(|&t| self.feasible(ctx, t)).collect();
+        let checks: Vec<Result<(), Infeasible>> = points.iter().map(|&t| self.check(ctx, t, None)).collect();
         let mut best: Option<(f64, f64)> = None;
         let mut start = None;
         for i in 0..points.len() {
-            if feasible[i] && start.is_none() {
-                start = Some(if i == 0 { points[0] } else { self.bisect(ctx, points[i - 1], points[i], true) });
+            let feasible = |j: usize| checks[j].is_ok();
+            if feasible(i) && start.is_none() {
+                start = Some(match i {
+                    0 => points[0],
+                    _ => self.refine(ctx, checks[i - 1].expect_err("infeasible before"), points[i]),
+                });
             }
-            let closes = feasible[i] && (i + 1 == points.len() || !feasible[i + 1]);
+            let closes = feasible(i) && (i + 1 == points.len() || !feasible(i + 1));
             if closes {
-                let end =
-                    if i + 1 == points.len() { points[i] } else { self.bisect(ctx, points[i + 1], points[i], true) };
+                let end = match checks.get(i + 1) {
+                    Some(&Err(after)) => self.refine(ctx, after, points[i]),
+                    _ => points[i],
+                };
                 let lo = start.take().expect("an interval opened before it closes");
                 let t = prev.clamp(lo, end);
                 let f = self.objective(t, t_prev);
