@@ -153,8 +153,7 @@ impl DecisionContext<'_> {
 
     /// Whether the stop of `family` and duration `t_s` is feasible.
     pub fn feasible_in(&mut self, family: StopFamily, t_s: f64) -> bool {
-        let stop = self.stop(family, t_s);
-        self.stop_feasible(&stop)
+        self.check_in(family, t_s, None).is_ok()
     }
 
     /// [`Self::feasible_in`] with the violation found ([`check_stop`]), visiting sample `first`

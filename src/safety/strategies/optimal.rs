@@ -363,10 +363,10 @@ impl Optimal {
             points.insert(at, prev);
         }
         let checks: Vec<Result<(), Infeasible>> = points.iter().map(|&t| self.check(ctx, t, None)).collect();
+        let feasible = |j: usize| checks[j].is_ok();
         let mut best: Option<(f64, f64)> = None;
         let mut start = None;
         for i in 0..points.len() {
-            let feasible = |j: usize| checks[j].is_ok();
             if feasible(i) && start.is_none() {
                 start = Some(match i {
                     0 => points[0],
