@@ -4,7 +4,10 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use safezones::geometry::{segment_distance, Segment};
-use safezones::robot::{capsule_segments, crba, forward_kinematics, inverse_dynamics, CrbaData, RneaData, RobotModel};
+use safezones::robot::lanes::{rnea_lanes, LANES};
+use safezones::robot::{
+    capsule_segments, crba, forward_kinematics, inverse_dynamics, CrbaData, RneaData, RobotModel, Terms,
+};
 use safezones::{JointVec, Vec3};
 
 fn state() -> (JointVec, JointVec, JointVec) {
@@ -21,6 +24,17 @@ fn bench(c: &mut Criterion) {
     let mut data = RneaData::default();
     c.bench_function("rnea (eq. 8, with gravity and friction)", |b| {
         b.iter(|| inverse_dynamics(&model, &mut data, black_box(&q), black_box(&dq), black_box(&ddq)))
+    });
+    let lanes = |v: &JointVec| -> [JointVec; LANES] { std::array::from_fn(|l| v * (1.0 + 0.01 * l as f64)) };
+    let (ql, dql, ddql) = (lanes(&q), lanes(&dq), lanes(&ddq));
+    c.bench_function("rnea at 4 states, one by one", |b| {
+        b.iter(|| {
+            let (q, dq, ddq) = (black_box(&ql), black_box(&dql), black_box(&ddql));
+            std::array::from_fn::<_, LANES, _>(|l| inverse_dynamics(&model, &mut data, &q[l], &dq[l], &ddq[l]))
+        })
+    });
+    c.bench_function("rnea at 4 states, in lanes", |b| {
+        b.iter(|| rnea_lanes(&model, black_box(&ql), black_box(&dql), black_box(&ddql), Terms::ALL))
     });
     let mut cd = CrbaData::default();
     c.bench_function("crba", |b| b.iter(|| *crba(&model, &mut cd, black_box(&q))));

@@ -8,7 +8,7 @@ use common::{dense_scan_with, with_ctx};
 use safezones::human::HumanModel;
 use safezones::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
 use safezones::safety::stop::{
-    check_stop, joint_limit_intervals, sample_load, stop_is_feasible, stop_trajectory, StopFamily,
+    check_stop, joint_limit_intervals, sample_load, sample_order, stop_is_feasible, stop_trajectory, StopFamily,
 };
 use safezones::safety::strategies::iso_static::IsoStatic;
 use safezones::safety::strategies::optimal::Optimal;
@@ -102,31 +102,45 @@ fn optimal_warm_started_near_the_answer_finds_the_smallest_feasible_stop_time() 
 }
 
 /// `check_stop` gives `stop_is_feasible`'s verdict whichever sample it starts from, and the
-/// violation it reports is one: that sample's load exceeds 1.
+/// violation it reports is the one a sample-by-sample scan in its order finds first (the
+/// samples after the first are evaluated four at a time): the same sample and the same load to
+/// the bit, for sample counts that leave every remainder of four.
 #[test]
-fn the_stop_check_names_a_violating_sample_and_its_verdict_ignores_the_order() {
+fn the_stop_check_names_the_first_violating_sample_and_its_verdict_ignores_the_order() {
     let params = SupervisorParams::default();
     let robot = RobotModel::panda();
     let mut rnea = RneaData::default();
-    let n = params.feasibility_samples;
-    let (mut violations, mut feasible) = (0, 0);
+    let (mut violations, mut later, mut feasible) = (0, 0, 0);
     for reaction in sample_states(10, 10) {
         for t_s in [0.01, 0.03, 0.06, 0.1, 0.2, 0.4] {
             let stop = stop_trajectory(&reaction[2], t_s);
-            let verdict = stop_is_feasible(&robot, &mut rnea, &stop, n, params.torque_margin);
-            for first in [None, Some(0), Some(7), Some(n - 1), Some(n + 3)] {
-                let r = check_stop(&robot, &mut rnea, &stop, n, params.torque_margin, first);
-                assert_eq!(r.is_ok(), verdict, "t_s {t_s} first {first:?}");
-                if let Err(v) = r {
-                    let load = sample_load(&robot, &mut rnea, &stop, v.sample, n, params.torque_margin);
-                    assert!(load.violated && load.ratio > 1.0 && load.ratio == v.load, "{v:?} vs {load:?}");
-                    violations += 1;
+            for n in [2, 3, 4, 5, 20, 23] {
+                let verdict = stop_is_feasible(&robot, &mut rnea, &stop, n, params.torque_margin);
+                for first in [None, Some(0), Some(7), Some(n - 1), Some(n + 3)] {
+                    let r = check_stop(&robot, &mut rnea, &stop, n, params.torque_margin, first);
+                    assert_eq!(r.is_ok(), verdict, "t_s {t_s} n {n} first {first:?}");
+                    let peak = first.filter(|&k| k < n).map_or(stop.braking_peak(), |k| k as f64 / (n - 1) as f64);
+                    let scan = sample_order(n, peak).enumerate().find_map(|(i, k)| {
+                        let load = sample_load(&robot, &mut rnea, &stop, k, n, params.torque_margin);
+                        load.violated.then_some((i, k, load.ratio))
+                    });
+                    let found = r.err().map(|v| (v.sample, v.load.to_bits()));
+                    assert_eq!(found, scan.map(|(_, k, x)| (k, x.to_bits())), "t_s {t_s} n {n} first {first:?}");
+                    if let Some((i, _, ratio)) = scan {
+                        assert!(ratio > 1.0);
+                        violations += 1;
+                        later += (i > 0) as usize;
+                    }
                 }
+                feasible += verdict as usize;
             }
-            feasible += verdict as usize;
         }
     }
-    assert!(violations > 100 && feasible > 50, "{violations} violations, {feasible} feasible stops");
+    // Violations beyond the first sample visited are the ones evaluated in lanes.
+    assert!(
+        violations > 500 && later > 50 && feasible > 300,
+        "{violations} violations ({later} later), {feasible} feasible"
+    );
 }
 
 #[test]

@@ -3,6 +3,7 @@
 pub mod crba;
 pub mod friction;
 pub mod kinematics;
+pub mod lanes;
 pub mod model;
 pub mod rnea;
 

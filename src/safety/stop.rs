@@ -18,6 +18,7 @@
 //! tick, which is what bounds the density (SPEC §11).
 
 use crate::math::{JointVec, N_JOINTS};
+use crate::robot::lanes::{rnea_lanes, LANES};
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
@@ -257,13 +258,48 @@ pub fn check_stop(
     first: Option<usize>,
 ) -> Result<(), Violation> {
     let peak = first.filter(|&k| k < samples).map_or(stop.braking_peak(), |k| k as f64 / (samples - 1) as f64);
-    for k in sample_order(samples, peak) {
-        let load = sample_load(model, rnea_data, stop, k, samples, torque_margin);
-        if load.violated {
-            return Err(Violation { sample: k, load: load.ratio });
+    let mut order = sample_order(samples, peak);
+    // The first sample alone (where an infeasible stop usually violates), then the others
+    // LANES at a time in the same order: the first violation among them is the one a sample by
+    // sample loop would find, and their torques are the scalar RNEA's to the bit.
+    let Some(k) = order.next() else {
+        return Ok(());
+    };
+    let load = sample_load(model, rnea_data, stop, k, samples, torque_margin);
+    if load.violated {
+        return Err(Violation { sample: k, load: load.ratio });
+    }
+    let tau_max = model.limits.tau_max * (1.0 - torque_margin);
+    let mut tau = [JointVec::zeros(); LANES];
+    let (mut q, mut dq, mut ddq) = ([JointVec::zeros(); LANES], [JointVec::zeros(); LANES], [JointVec::zeros(); LANES]);
+    loop {
+        let mut ks = [0; LANES];
+        let mut n = 0;
+        while n < LANES {
+            let Some(k) = order.next() else { break };
+            ks[n] = k;
+            n += 1;
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        // Lanes beyond the last sample repeat it (evaluated, not read).
+        for l in 0..LANES {
+            let s = sample_state(stop, ks[l.min(n - 1)], samples);
+            (q[l], dq[l], ddq[l]) = (s.q, s.dq, s.ddq);
+        }
+        rnea_lanes(model, q.each_ref(), dq.each_ref(), ddq.each_ref(), Terms::ALL, &mut tau);
+        for l in 0..n {
+            let load = if within(&q[l], &model.limits.q_min, &model.limits.q_max) {
+                torque_load(&tau[l], &tau_max)
+            } else {
+                SampleLoad { ratio: f64::INFINITY, violated: true }
+            };
+            if load.violated {
+                return Err(Violation { sample: ks[l], load: load.ratio });
+            }
         }
     }
-    Ok(())
 }
 
 /// The load of one sample of a stop ([`sample_load`]).
@@ -285,12 +321,21 @@ pub fn sample_load(
     samples: usize,
     torque_margin: f64,
 ) -> SampleLoad {
-    let s = stop.eval(stop.duration() * k as f64 / (samples - 1) as f64);
+    let s = sample_state(stop, k, samples);
     if !within(&s.q, &model.limits.q_min, &model.limits.q_max) {
         return SampleLoad { ratio: f64::INFINITY, violated: true };
     }
     let tau_max = model.limits.tau_max * (1.0 - torque_margin);
-    let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
+    torque_load(rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL), &tau_max)
+}
+
+/// The state at sample `k` of `samples` of `stop`, at t_s·k/(samples − 1).
+fn sample_state(stop: &StopTrajectory, k: usize, samples: usize) -> JointState {
+    stop.eval(stop.duration() * k as f64 / (samples - 1) as f64)
+}
+
+/// The load of the torques `tau` against the reduced limits `tau_max`.
+fn torque_load(tau: &JointVec, tau_max: &JointVec) -> SampleLoad {
     let mut load = SampleLoad { ratio: 0.0, violated: false };
     for i in 0..N_JOINTS {
         load.ratio = load.ratio.max(tau[i].abs() / tau_max[i]);
