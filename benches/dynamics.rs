@@ -34,7 +34,12 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("rnea at 4 states, in lanes", |b| {
-        b.iter(|| rnea_lanes(&model, black_box(&ql), black_box(&dql), black_box(&ddql), Terms::ALL))
+        let mut tau = [JointVec::zeros(); LANES];
+        b.iter(|| {
+            let (q, dq, ddq) = (black_box(&ql), black_box(&dql), black_box(&ddql));
+            rnea_lanes(&model, q.each_ref(), dq.each_ref(), ddq.each_ref(), Terms::ALL, &mut tau);
+            tau
+        })
     });
     let mut cd = CrbaData::default();
     c.bench_function("crba", |b| b.iter(|| *crba(&model, &mut cd, black_box(&q))));

@@ -61,6 +61,31 @@ pub fn rnea<'a>(
     ddq: &JointVec,
     terms: Terms,
 ) -> &'a JointVec {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, the only requirement of the function.
+        unsafe { rnea_avx2(model, data, q, dq, ddq, terms) };
+        return &data.tau;
+    }
+    rnea_impl(model, data, q, dq, ddq, terms);
+    &data.tau
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rnea_avx2(
+    model: &RobotModel,
+    data: &mut RneaData,
+    q: &JointVec,
+    dq: &JointVec,
+    ddq: &JointVec,
+    terms: Terms,
+) {
+    rnea_impl(model, data, q, dq, ddq, terms)
+}
+
+#[inline(always)]
+fn rnea_impl(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVec, ddq: &JointVec, terms: Terms) {
     let z = Vec3::z();
     // Forward pass: velocities and accelerations of each frame, in that frame. The base's
     // acceleration is +g along z, which adds gravity to every link (fictitious upward accel.).
@@ -110,7 +135,6 @@ pub fn rnea<'a>(
     if terms.friction {
         data.tau += friction_torque(model, dq);
     }
-    &data.tau
 }
 
 /// Eq. (8) of the paper: `tau = M(q) ddq + C(q,dq) dq + g(q) + tau_f(dq)` [N·m].

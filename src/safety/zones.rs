@@ -59,8 +59,12 @@ fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option
     // Lines as (value at 0, slope): the chord, then the secants that exist.
     let mut lines = [(a, (b - a) / h); 3];
     let mut n = 1;
-    for secant in [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))].into_iter().flatten() {
-        lines[n] = secant;
+    if let Some(l) = left {
+        lines[n] = (a, (a - l) / h);
+        n += 1;
+    }
+    if let Some(r) = right {
+        lines[n] = (2.0 * b - r, (r - b) / h);
         n += 1;
     }
     if n == 1 {
@@ -71,9 +75,12 @@ fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option
     // the window and neither bound is guaranteed: there the larger secant is taken.
     let inflection = matches!((left, right), (Some(l), Some(r)) if (b - 2.0 * a + l) * (r - 2.0 * b + a) < 0.0);
     let envelope = |x: f64| {
-        let secants = lines[1..n].iter().map(|&l| at(l, x));
-        let cap =
-            if inflection { secants.fold(f64::NEG_INFINITY, f64::max) } else { secants.fold(f64::INFINITY, f64::min) };
+        let secants = &lines[1..n];
+        let cap = if inflection {
+            secants.iter().fold(f64::NEG_INFINITY, |c, &l| c.max(at(l, x)))
+        } else {
+            secants.iter().fold(f64::INFINITY, |c, &l| c.min(at(l, x)))
+        };
         at(lines[0], x).max(cap)
     };
     // The envelope is linear between the pairwise crossings of the lines (at most three).
@@ -91,9 +98,19 @@ fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option
             }
         }
     }
-    let xs = &mut xs[..m];
-    xs.sort_unstable_by(f64::total_cmp);
-    xs.windows(2).map(|w| 0.5 * (w[1] - w[0]) * (envelope(w[0]) + envelope(w[1]))).sum()
+    // Sorted by insertion (at most five points; the order `total_cmp` gives, which is unique).
+    for i in 1..m {
+        let mut k = i;
+        while k > 0 && xs[k - 1].total_cmp(&xs[k]).is_gt() {
+            xs.swap(k - 1, k);
+            k -= 1;
+        }
+    }
+    let mut e = [0.0; 5];
+    for (e, &x) in e.iter_mut().zip(&xs[..m]) {
+        *e = envelope(x);
+    }
+    (1..m).map(|i| 0.5 * (xs[i] - xs[i - 1]) * (e[i - 1] + e[i])).sum()
 }
 
 /// A conservative integral of per-capsule values sampled every `h`, accumulated one sample at
@@ -341,4 +358,76 @@ pub fn min_clearance(model: &RobotModel, robot: &[Segment; N_ROBOT_CAPSULES], hu
         }
     }
     min
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The bound as first written (sorting every point, the envelope evaluated at both ends of
+    /// each piece): the reference the faster routine must reproduce to the bit.
+    fn reference_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
+        let mut lines = [(a, (b - a) / h); 3];
+        let mut n = 1;
+        for secant in [left.map(|l| (a, (a - l) / h)), right.map(|r| (2.0 * b - r, (r - b) / h))].into_iter().flatten()
+        {
+            lines[n] = secant;
+            n += 1;
+        }
+        if n == 1 {
+            return 0.5 * h * (a + b);
+        }
+        let at = |line: (f64, f64), x: f64| line.0 + line.1 * x;
+        let inflection = matches!((left, right), (Some(l), Some(r)) if (b - 2.0 * a + l) * (r - 2.0 * b + a) < 0.0);
+        let envelope = |x: f64| {
+            let secants = lines[1..n].iter().map(|&l| at(l, x));
+            let cap = if inflection {
+                secants.fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                secants.fold(f64::INFINITY, f64::min)
+            };
+            at(lines[0], x).max(cap)
+        };
+        let mut xs = [0.0, h, h, h, h];
+        let mut m = 2;
+        for i in 0..n {
+            for j in i + 1..n {
+                let ds = lines[i].1 - lines[j].1;
+                if ds != 0.0 {
+                    let x = (lines[j].0 - lines[i].0) / ds;
+                    if x > 0.0 && x < h {
+                        xs[m] = x;
+                        m += 1;
+                    }
+                }
+            }
+        }
+        let xs = &mut xs[..m];
+        xs.sort_unstable_by(f64::total_cmp);
+        xs.windows(2).map(|w| 0.5 * (w[1] - w[0]) * (envelope(w[0]) + envelope(w[1]))).sum()
+    }
+
+    /// The interval bound equals the reference to the bit on random windows: smooth, kinked,
+    /// with repeated values, one-sided, and with negative and tiny intervals.
+    #[test]
+    fn the_interval_bound_is_the_reference_to_the_bit() {
+        let mut rng = Rng::new(5);
+        let mut crossings = 0;
+        for case in 0..200_000 {
+            let h = [0.01, 1e-9, 0.3, -0.02][case % 4] * rng.uniform(0.5, 1.5);
+            let mut v = || match rng.next_u64() % 8 {
+                0 => 1.0,
+                1 => 0.0,
+                _ => rng.uniform(-0.5, 2.0),
+            };
+            let (l, a, b, r) = (v(), v(), v(), v());
+            let sides = rng.next_u64() % 4;
+            let (left, right) = ((sides & 1 == 0).then_some(l), (sides & 2 == 0).then_some(r));
+            let (fast, slow) = (interval_upper_bound(h, left, a, b, right), reference_bound(h, left, a, b, right));
+            assert_eq!(fast.to_bits(), slow.to_bits(), "h {h} {left:?} {a} {b} {right:?}: {fast} vs {slow}");
+            crossings += (left.is_some() && right.is_some() && (a - l) * (r - b) < 0.0) as usize;
+        }
+        assert!(crossings > 10_000, "{crossings} windows with turning secants");
+    }
 }
