@@ -163,3 +163,27 @@ pub fn coriolis_vector(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq
 pub fn bias_torque(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVec) -> JointVec {
     *rnea(model, data, q, dq, &JointVec::zeros(), Terms::RIGID)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The AVX2 build of RNEA (taken where the CPU has it) and the portable one agree to the bit:
+    /// the committed results do not depend on the machine's instruction set.
+    #[test]
+    fn the_avx2_and_the_portable_rnea_agree_to_the_bit() {
+        let model = RobotModel::panda();
+        let mut rng = Rng::new(3);
+        let (mut dispatched, mut portable) = (RneaData::default(), RneaData::default());
+        for case in 0..20_000 {
+            let mut draw = |s: f64| JointVec::from_fn(|_, _| s * rng.uniform(-1.0, 1.0));
+            let (q, dq, ddq) = (draw(4.0), draw([0.0, 3.0][case % 2]), draw(40.0));
+            for terms in [Terms::ALL, Terms::RIGID, Terms::INERTIAL] {
+                let fast = *rnea(&model, &mut dispatched, &q, &dq, &ddq, terms);
+                rnea_impl(&model, &mut portable, &q, &dq, &ddq, terms);
+                assert_eq!(fast.map(f64::to_bits), portable.tau.map(f64::to_bits), "case {case}");
+            }
+        }
+    }
+}
