@@ -467,15 +467,35 @@ pub fn joint_limit_intervals(
         return Vec::new();
     }
     let mut set = Pieces::one(t_lo, t_hi);
+    // Over [t_lo, t_hi] ⊂ [0, t_hi] the excursion T(a + bT) below, as computed, is at most
+    // t_hi(|a| + |b| t_hi) in magnitude times a few roundings, which the factor 1 + 1e-9 covers
+    // (and |a| ≤ |dq|·max|p₁|, |b| ≤ |ddq|·max|p₂| over the samples, to one rounding);
+    // floating-point addition is monotonic, so a joint whose q ± that reach lies within its
+    // limits passes both limit tests as computed, and is skipped with the same outcome: at every
+    // sample when the bound over all samples clears it, else sample by sample.
+    let bounded = (0.0..=t_hi).contains(&t_lo);
+    let fraction = |k: usize| k as f64 / (samples - 1) as f64;
+    let (mut p1_max, mut p2_max) = (0.0_f64, 0.0_f64);
+    for (p1, p2) in (1..samples).map_while(|k| family.position_polynomials(fraction(k))) {
+        (p1_max, p2_max) = (p1_max.max(p1.abs()), p2_max.max(p2.abs()));
+    }
+    let clear = |i: usize, reach: f64| bounded && start.q[i] + reach <= hi[i] && start.q[i] - reach >= lo[i];
+    let mut near = [false; N_JOINTS];
+    for (i, near) in near.iter_mut().enumerate() {
+        let reach = t_hi * (start.dq[i].abs() * p1_max + start.ddq[i].abs() * p2_max * t_hi) * (1.0 + 1e-9);
+        *near = !clear(i, reach);
+    }
     for k in 1..samples {
-        let s = k as f64 / (samples - 1) as f64;
-        let Some((p1, p2)) = family.position_polynomials(s) else {
+        let Some((p1, p2)) = family.position_polynomials(fraction(k)) else {
             // Along the path: the task's pieces stay within the limits (the feasibility check
             // tests the positions at its samples all the same).
             break;
         };
-        for i in 0..N_JOINTS {
+        for i in (0..N_JOINTS).filter(|&i| near[i]) {
             let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
+            if clear(i, t_hi * (a.abs() + b.abs() * t_hi) * (1.0 + 1e-9)) {
+                continue;
+            }
             // The excursion a T + b T² over [t_lo, t_hi] lies between its values at the ends and
             // at the vertex: most joints cannot reach a limit at all, and need no set algebra.
             let e = |t: f64| t * (a + b * t);
@@ -496,4 +516,86 @@ pub fn joint_limit_intervals(
         }
     }
     set.as_slice().to_vec()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The joint-limit intervals as first written, every joint at every sample through the
+    /// vertex test: the reference the routine with its shortcuts must reproduce to the bit.
+    fn reference_intervals(
+        model: &RobotModel,
+        family: StopFamily,
+        start: &JointState,
+        t_lo: f64,
+        t_hi: f64,
+        samples: usize,
+    ) -> Intervals {
+        let (lo, hi) = (&model.limits.q_min, &model.limits.q_max);
+        if !within(&start.q, lo, hi) {
+            return Vec::new();
+        }
+        let mut set = Pieces::one(t_lo, t_hi);
+        for k in 1..samples {
+            let Some((p1, p2)) = family.position_polynomials(k as f64 / (samples - 1) as f64) else {
+                break;
+            };
+            for i in 0..N_JOINTS {
+                let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
+                let e = |t: f64| t * (a + b * t);
+                let vertex = if b != 0.0 { (-a / (2.0 * b)).clamp(t_lo, t_hi) } else { t_lo };
+                let (e_min, e_max) = [e(t_lo), e(t_hi), e(vertex)]
+                    .into_iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(m, x), v| (m.min(v), x.max(v)));
+                if start.q[i] + e_max > hi[i] {
+                    set.keep_at_most_zero(b, a, start.q[i] - hi[i]);
+                }
+                if start.q[i] + e_min < lo[i] {
+                    set.keep_at_most_zero(-b, -a, lo[i] - start.q[i]);
+                }
+                if set.len == 0 {
+                    return Vec::new();
+                }
+            }
+        }
+        set.as_slice().to_vec()
+    }
+
+    /// The intervals equal the reference's to the bit on random start states from deep inside
+    /// the joint ranges to a hair from their limits, for the three quintic families and windows
+    /// of stop times that do and do not start at 0.
+    #[test]
+    fn the_joint_limit_intervals_are_the_reference_to_the_bit() {
+        let model = RobotModel::panda();
+        let (q_min, q_max) = (model.limits.q_min, model.limits.q_max);
+        let mut rng = Rng::new(9);
+        let (mut cut, mut empty) = (0, 0);
+        for case in 0..100_000 {
+            let inset = [0.3, 0.05, 1e-3, 1e-9][case % 4];
+            let q = JointVec::from_fn(|i, _| {
+                let (lo, hi) = (q_min[i] + inset, q_max[i] - inset);
+                match rng.next_u64() % 3 {
+                    0 => lo,
+                    1 => hi,
+                    _ => rng.uniform(lo, hi),
+                }
+            });
+            let scale = [0.1, 1.0, 3.0][case % 3];
+            let dq = JointVec::from_fn(|_, _| scale * rng.uniform(-2.5, 2.5));
+            let ddq = JointVec::from_fn(|_, _| scale * rng.uniform(-20.0, 20.0));
+            let start = JointState { q, dq, ddq };
+            let family = [StopFamily::ReturnToStart, StopFamily::Glide, StopFamily::Brake][case % 3];
+            let (t_lo, t_hi) = [(0.01, 0.4), (0.0, 0.25), (0.05, 0.06), (-0.1, 0.3)][case % 4];
+            let samples = [20, 10, 3][case % 3];
+            let fast = joint_limit_intervals(&model, family, &start, t_lo, t_hi, samples);
+            let slow = reference_intervals(&model, family, &start, t_lo, t_hi, samples);
+            let bits = |v: &Intervals| v.iter().map(|(a, b)| (a.to_bits(), b.to_bits())).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&slow), "case {case}: {fast:?} vs {slow:?}");
+            cut += (slow.len() == 1 && slow[0] != (t_lo, t_hi) || slow.len() > 1) as usize;
+            empty += slow.is_empty() as usize;
+        }
+        assert!(cut > 5_000 && empty > 1_000, "{cut} cut by a limit, {empty} empty");
+    }
 }
