@@ -52,9 +52,41 @@ pub fn segment_distance(a: &Segment, b: &Segment) -> f64 {
 /// distance uses it, where it runs a few hundred times per tick.
 #[inline]
 pub fn closest_points_direct(a: &Segment, b: &Segment) -> (Vec3, Vec3) {
+    closest_points_prepared(&Prepared::of(a), &Prepared::of(b))
+}
+
+/// A segment with its direction d = b − a and |d|², the parts of [`closest_points_direct`]
+/// that depend on one segment alone, for a segment met many times.
+#[derive(Debug, Clone, Copy)]
+pub struct Prepared {
+    /// The segment.
+    pub segment: Segment,
+    d: Vec3,
+    dd: f64,
+}
+
+impl Prepared {
+    /// `segment` prepared.
+    #[inline]
+    pub fn of(segment: &Segment) -> Self {
+        let d = segment.b - segment.a;
+        Prepared { segment: *segment, d, dd: d.norm_squared() }
+    }
+
+    /// |b − a|², as `(b - a).norm_squared()` computes it.
+    #[inline]
+    pub fn length_squared(&self) -> f64 {
+        self.dd
+    }
+}
+
+/// [`closest_points_direct`] of two prepared segments: the same points to the bit.
+#[inline]
+pub fn closest_points_prepared(pa: &Prepared, pb: &Prepared) -> (Vec3, Vec3) {
     const EPS: f64 = 1e-18;
-    let (d1, d2, r) = (a.b - a.a, b.b - b.a, a.a - b.a);
-    let (aa, ee, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    let (a, b) = (&pa.segment, &pb.segment);
+    let (d1, d2, r) = (pa.d, pb.d, a.a - b.a);
+    let (aa, ee, f) = (pa.dd, pb.dd, d2.dot(&r));
     let (s, t) = if aa <= EPS && ee <= EPS {
         (0.0, 0.0)
     } else if aa <= EPS {

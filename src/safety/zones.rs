@@ -1,6 +1,6 @@
 //! Safety-zone radii (eq. 1–5, 9) and the intersection test against the human.
 
-use crate::geometry::{closest_points_direct, segment_distance, Segment};
+use crate::geometry::{closest_points_prepared, segment_distance, Prepared, Segment};
 use crate::human::{HumanState, N_HUMAN_CAPSULES};
 use crate::math::{JointVec, Vec3};
 use crate::robot::{capsule_endpoint_velocities, capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES};
@@ -159,11 +159,34 @@ impl UpperIntegral {
 /// the conservative integral (`UpperIntegral`, see [`stop_distances`]) of their speed over the states at t0,
 /// t0 + t_r/2, t0 + t_r.
 pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f64) -> CapsuleValues {
+    reaction_distances_and_end(model, reaction, t_r).0
+}
+
+/// [`reaction_distances`] and the end caps at the last reaction state (where a stop starts).
+fn reaction_distances_and_end(model: &RobotModel, reaction: &[JointState; 3], t_r: f64) -> (CapsuleValues, EndCaps) {
     let mut integral = UpperIntegral::new(t_r / 2.0);
+    let mut last = None;
     for s in reaction {
-        integral.push(end_caps(model, &s.q, &s.dq).velocities.map(|v| max_speed(&v)));
+        let caps = end_caps(model, &s.q, &s.dq);
+        integral.push(caps.velocities.map(|v| max_speed(&v)));
+        last = Some(caps);
     }
-    integral.finish()
+    (integral.finish(), last.expect("three reaction states"))
+}
+
+/// S_r (eq. 2) along `reaction` and S_s (eq. 3) along `stop`, which starts at its last state,
+/// as [`reaction_distances`] and [`stop_distances`] give them: the end caps at the stop's
+/// start are computed once where its first sample is that state to the bit.
+pub fn reaction_and_stop_distances(
+    model: &RobotModel,
+    reaction: &[JointState; 3],
+    t_r: f64,
+    stop: &StopTrajectory,
+    samples: usize,
+    directed: Option<(&HumanState, &SupervisorParams)>,
+) -> (CapsuleValues, CapsuleValues) {
+    let (s_r, end) = reaction_distances_and_end(model, reaction, t_r);
+    (s_r, stop_distances_from(model, stop, samples, directed, Some((&reaction[2], &end))))
 }
 
 /// A segment's bounding ball: its midpoint and half its length.
@@ -188,24 +211,37 @@ impl Ball {
 /// scan's.
 fn direction(
     robot: &Segment,
-    human: &[Segment; N_HUMAN_CAPSULES],
+    human: &[Prepared; N_HUMAN_CAPSULES],
     balls: &[Ball; N_HUMAN_CAPSULES],
     shift: &Vec3,
 ) -> Option<Vec3> {
     // Shifting the human by `shift` is shifting the robot segment by −shift.
-    let moved = Segment::new(robot.a - shift, robot.b - shift);
-    let own = Ball::of(&moved);
-    let centres: [f64; N_HUMAN_CAPSULES] = std::array::from_fn(|h| (own.centre - balls[h].centre).norm_squared());
-    let nearest = (1..N_HUMAN_CAPSULES).fold(0, |m, h| if centres[h] < centres[m] { h } else { m });
+    let moved = Prepared::of(&Segment::new(robot.a - shift, robot.b - shift));
+    // Its ball, as Ball::of computes it (|b − a| is the square root of |b − a|²).
+    let (centre, radius) = ((moved.segment.a + moved.segment.b) * 0.5, 0.5 * moved.length_squared().sqrt());
+    let mut centres = [0.0; N_HUMAN_CAPSULES];
+    let mut nearest = 0;
+    for h in 0..N_HUMAN_CAPSULES {
+        centres[h] = (centre - balls[h].centre).norm_squared();
+        if centres[h] < centres[nearest] {
+            nearest = h;
+        }
+    }
     // (squared distance, capsule, vector, distance within which a capsule may still win)
     let mut best = (f64::INFINITY, usize::MAX, Vec3::zeros(), f64::INFINITY);
-    for h in std::iter::once(nearest).chain((0..N_HUMAN_CAPSULES).filter(|&h| h != nearest)) {
+    for step in 0..N_HUMAN_CAPSULES {
+        // The nearest ball's capsule first, then the others in order.
+        let h = match step {
+            0 => nearest,
+            _ if step <= nearest => step - 1,
+            _ => step,
+        };
         // The balls' distance |c − c_h| − r − r_h bounds the segments' from below.
-        let reach = best.3 + own.radius + balls[h].radius;
+        let reach = best.3 + radius + balls[h].radius;
         if centres[h] > reach * reach {
             continue;
         }
-        let (cr, ch) = closest_points_direct(&moved, &human[h]);
+        let (cr, ch) = closest_points_prepared(&moved, &human[h]);
         let d = cr - ch;
         let n2 = d.norm_squared();
         if n2 < best.0 || (n2 == best.0 && h < best.1) {
@@ -233,17 +269,37 @@ pub fn stop_distances(
     samples: usize,
     directed: Option<(&HumanState, &SupervisorParams)>,
 ) -> CapsuleValues {
+    stop_distances_from(model, stop, samples, directed, None)
+}
+
+/// [`stop_distances`], given the end caps at a `known` state: taken for the first sample where
+/// it is that state to the bit (q and dq; the same inputs give the same end caps).
+fn stop_distances_from(
+    model: &RobotModel,
+    stop: &StopTrajectory,
+    samples: usize,
+    directed: Option<(&HumanState, &SupervisorParams)>,
+    known: Option<(&JointState, &EndCaps)>,
+) -> CapsuleValues {
     let dt = stop.duration() / (samples - 1) as f64;
+    let bits = |v: &JointVec| v.map(f64::to_bits);
+    let caps_at = |j: usize| {
+        let s = stop.eval(dt * j as f64);
+        match known {
+            Some((k, caps)) if j == 0 && bits(&k.q) == bits(&s.q) && bits(&k.dq) == bits(&s.dq) => *caps,
+            _ => end_caps(model, &s.q, &s.dq),
+        }
+    };
     let mut integral = UpperIntegral::new(dt);
     let Some((human, params)) = directed else {
         for j in 0..samples {
-            let s = stop.eval(dt * j as f64);
-            integral.push(end_caps(model, &s.q, &s.dq).velocities.map(|v| max_speed(&v)));
+            integral.push(caps_at(j).velocities.map(|v| max_speed(&v)));
         }
         return integral.finish();
     };
     let human = human.segments();
     let balls = human.map(|s| Ball::of(&s));
+    let human = human.map(|s| Prepared::of(&s));
     let v_h = params.human_speed_mps;
     // Per capsule, the direction of the human's approach, fixed at t0: its copy walks straight
     // towards the capsule at v_h, so where it is depends on the time alone, not on the sampling.
@@ -260,8 +316,7 @@ pub fn stop_distances(
     let mut undirected = UpperIntegral::new(dt);
     for j in 0..=samples {
         let next = (j < samples).then(|| {
-            let s = stop.eval(dt * j as f64);
-            let caps = end_caps(model, &s.q, &s.dq);
+            let caps = caps_at(j);
             let deltas: Directions = std::array::from_fn(|k| {
                 if j == 0 {
                     approach[k] = direction(&caps.segments[k], &human, &balls, &Vec3::zeros());

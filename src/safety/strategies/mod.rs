@@ -15,7 +15,7 @@ use crate::trajectory::JointState;
 use super::params::{Fallback, SupervisorParams};
 use super::scaling::Ahead;
 use super::stop::{check_stop, sample_load, stop_is_feasible, SampleLoad, StopFamily, StopTrajectory, Violation};
-use super::zones::{radii, reaction_distances, stop_distances, CapsuleValues};
+use super::zones::{radii, reaction_and_stop_distances, CapsuleValues};
 
 pub mod fixed_time;
 pub mod free_final;
@@ -130,8 +130,14 @@ impl DecisionContext<'_> {
     /// the human (eq. 9) or undirected.
     pub fn zone_radii(&self, stop: &StopTrajectory, directed: bool) -> CapsuleValues {
         let p = self.params;
-        let s_r = reaction_distances(self.model, self.reaction, p.reaction_time_s);
-        let s_s = stop_distances(self.model, stop, p.zone_samples, directed.then_some((self.human, p)));
+        let (s_r, s_s) = reaction_and_stop_distances(
+            self.model,
+            self.reaction,
+            p.reaction_time_s,
+            stop,
+            p.zone_samples,
+            directed.then_some((self.human, p)),
+        );
         radii(self.model, p, stop.duration(), &s_r, &s_s)
     }
 
