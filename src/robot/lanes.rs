@@ -3,7 +3,7 @@
 //! commute, so only the grouping matters, and it is nalgebra's), so its torques are those of a
 //! scalar call to the bit (tested below); the lanes only share the instructions, laid out so
 //! that the compiler can keep them in SIMD registers. The feasibility check of a stop evaluates
-//! its samples this way ([`check_stop`](crate::safety::stop::check_stop)).
+//! its samples this way (`safety::stop::check_stop`).
 
 use std::ops::{Add, Mul, Sub};
 
