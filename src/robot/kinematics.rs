@@ -75,6 +75,17 @@ pub fn capsule_endpoint_velocities(
     poses: &FramePoses,
     dq: &JointVec,
 ) -> [(Vec3, Vec3); N_ROBOT_CAPSULES] {
+    capsule_endpoint_velocities_at(model, poses, &capsule_segments(model, poses), dq)
+}
+
+/// [`capsule_endpoint_velocities`] given the capsules' segments at `poses` (their end points,
+/// as [`capsule_segments`] computes them, are not computed again).
+pub fn capsule_endpoint_velocities_at(
+    model: &RobotModel,
+    poses: &FramePoses,
+    segments: &[Segment; N_ROBOT_CAPSULES],
+    dq: &JointVec,
+) -> [(Vec3, Vec3); N_ROBOT_CAPSULES] {
     let mut omega = [Vec3::zeros(); N_JOINTS + 1];
     let mut moment = [Vec3::zeros(); N_JOINTS + 1];
     for j in 0..N_JOINTS {
@@ -82,12 +93,12 @@ pub fn capsule_endpoint_velocities(
         omega[j + 1] = omega[j] + w;
         moment[j + 1] = moment[j] + w.cross(&poses.pos[j + 1]);
     }
-    let velocity = |at: &Attachment| {
+    let velocity = |at: &Attachment, p: &Vec3| {
         let f = at.frame.min(N_JOINTS);
-        omega[f].cross(&poses.point(at)) - moment[f]
+        omega[f].cross(p) - moment[f]
     };
     std::array::from_fn(|k| {
         let c = &model.capsules[k];
-        (velocity(&c.a), velocity(&c.b))
+        (velocity(&c.a, &segments[k].a), velocity(&c.b, &segments[k].b))
     })
 }

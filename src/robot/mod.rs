@@ -9,6 +9,9 @@ pub mod rnea;
 
 pub use crba::{crba, CrbaData};
 pub use friction::friction_torque;
-pub use kinematics::{capsule_endpoint_velocities, capsule_segments, forward_kinematics, point_velocity, FramePoses};
+pub use kinematics::{
+    capsule_endpoint_velocities, capsule_endpoint_velocities_at, capsule_segments, forward_kinematics, point_velocity,
+    FramePoses,
+};
 pub use model::{RobotModel, FLANGE, N_ROBOT_CAPSULES};
 pub use rnea::{bias_torque, coriolis_vector, gravity_vector, inverse_dynamics, rnea, RneaData, Terms};
