@@ -31,7 +31,7 @@ impl Add for X {
     #[inline(always)]
     fn add(mut self, o: X) -> X {
         for l in 0..LANES {
-            self.0[l] = self.0[l] + o.0[l];
+            self.0[l] += o.0[l];
         }
         self
     }
@@ -42,7 +42,7 @@ impl Sub for X {
     #[inline(always)]
     fn sub(mut self, o: X) -> X {
         for l in 0..LANES {
-            self.0[l] = self.0[l] - o.0[l];
+            self.0[l] -= o.0[l];
         }
         self
     }
@@ -53,7 +53,7 @@ impl Mul for X {
     #[inline(always)]
     fn mul(mut self, o: X) -> X {
         for l in 0..LANES {
-            self.0[l] = self.0[l] * o.0[l];
+            self.0[l] *= o.0[l];
         }
         self
     }
@@ -64,7 +64,7 @@ impl Mul<f64> for X {
     #[inline(always)]
     fn mul(mut self, o: f64) -> X {
         for l in 0..LANES {
-            self.0[l] = self.0[l] * o;
+            self.0[l] *= o;
         }
         self
     }
@@ -215,8 +215,8 @@ fn rnea_lanes_impl(
     let zero = X::splat(0.0);
     let lane = |v: &States<'_>, i: usize| {
         let mut x = zero;
-        for l in 0..LANES {
-            x.0[l] = v[l][i];
+        for (x, v) in x.0.iter_mut().zip(v) {
+            *x = v[i];
         }
         x
     };
@@ -229,10 +229,9 @@ fn rnea_lanes_impl(
     let mut links = [(Rot { c0: nothing, c1: nothing, c2: Vec3::zeros() }, nothing, nothing); N_JOINTS];
     for (i, link) in links.iter_mut().enumerate() {
         let j = &model.joints[i];
-        let mut sin = zero;
-        let mut cos = zero;
-        for l in 0..LANES {
-            (sin.0[l], cos.0[l]) = (q[l][i] + j.theta_offset).sin_cos();
+        let (mut sin, mut cos) = (zero, zero);
+        for ((s, c), q) in sin.0.iter_mut().zip(&mut cos.0).zip(&q) {
+            (*s, *c) = (q[i] + j.theta_offset).sin_cos();
         }
         let r = Rot::new(&j.rot_alpha, sin, cos);
         let p = &j.origin;
