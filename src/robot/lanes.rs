@@ -26,45 +26,32 @@ impl X {
     }
 }
 
-impl Add for X {
-    type Output = X;
-    #[inline(always)]
-    fn add(mut self, o: X) -> X {
-        for l in 0..LANES {
-            self.0[l] += o.0[l];
+/// `impl $op for X`: the operation lane by lane.
+macro_rules! lane_op {
+    ($op:ident, $method:ident, $assign:tt) => {
+        impl $op for X {
+            type Output = X;
+            #[inline(always)]
+            fn $method(mut self, o: X) -> X {
+                for (x, o) in self.0.iter_mut().zip(o.0) {
+                    *x $assign o;
+                }
+                self
+            }
         }
-        self
-    }
+    };
 }
 
-impl Sub for X {
-    type Output = X;
-    #[inline(always)]
-    fn sub(mut self, o: X) -> X {
-        for l in 0..LANES {
-            self.0[l] -= o.0[l];
-        }
-        self
-    }
-}
-
-impl Mul for X {
-    type Output = X;
-    #[inline(always)]
-    fn mul(mut self, o: X) -> X {
-        for l in 0..LANES {
-            self.0[l] *= o.0[l];
-        }
-        self
-    }
-}
+lane_op!(Add, add, +=);
+lane_op!(Sub, sub, -=);
+lane_op!(Mul, mul, *=);
 
 impl Mul<f64> for X {
     type Output = X;
     #[inline(always)]
     fn mul(mut self, o: f64) -> X {
-        for l in 0..LANES {
-            self.0[l] *= o;
+        for x in &mut self.0 {
+            *x *= o;
         }
         self
     }

@@ -397,6 +397,25 @@ impl Pieces {
         &self.items[..self.len]
     }
 
+    /// Keeps the stop times T in `window` at which q + a T + b T² (a joint along a stop at
+    /// one sample) stays within `limits`. The excursion over the window lies between its values
+    /// at the ends and at the vertex: most joints cannot reach a limit at all, and need no set
+    /// algebra.
+    fn keep_within_limits(&mut self, q: f64, (lo, hi): (f64, f64), a: f64, b: f64, (t_lo, t_hi): (f64, f64)) {
+        let e = |t: f64| t * (a + b * t);
+        let vertex = if b != 0.0 { (-a / (2.0 * b)).clamp(t_lo, t_hi) } else { t_lo };
+        let (e_min, e_max) = [e(t_lo), e(t_hi), e(vertex)]
+            .into_iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(m, x), v| (m.min(v), x.max(v)));
+        // q + a T + b T² ≤ q_max  and  q + a T + b T² ≥ q_min.
+        if q + e_max > hi {
+            self.keep_at_most_zero(b, a, q - hi);
+        }
+        if q + e_min < lo {
+            self.keep_at_most_zero(-b, -a, lo - q);
+        }
+    }
+
     /// Keeps the parts where b·T² + a·T + c ≤ 0.
     fn keep_at_most_zero(&mut self, b: f64, a: f64, c: f64) {
         let allowed = quadratic_at_most_zero(b, a, c);
@@ -496,20 +515,7 @@ pub fn joint_limit_intervals(
             if clear(i, t_hi * (a.abs() + b.abs() * t_hi) * (1.0 + 1e-9)) {
                 continue;
             }
-            // The excursion a T + b T² over [t_lo, t_hi] lies between its values at the ends and
-            // at the vertex: most joints cannot reach a limit at all, and need no set algebra.
-            let e = |t: f64| t * (a + b * t);
-            let vertex = if b != 0.0 { (-a / (2.0 * b)).clamp(t_lo, t_hi) } else { t_lo };
-            let (e_min, e_max) = [e(t_lo), e(t_hi), e(vertex)]
-                .into_iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(m, x), v| (m.min(v), x.max(v)));
-            // q_i + a T + b T² ≤ q_max  and  q_i + a T + b T² ≥ q_min.
-            if start.q[i] + e_max > hi[i] {
-                set.keep_at_most_zero(b, a, start.q[i] - hi[i]);
-            }
-            if start.q[i] + e_min < lo[i] {
-                set.keep_at_most_zero(-b, -a, lo[i] - start.q[i]);
-            }
+            set.keep_within_limits(start.q[i], (lo[i], hi[i]), a, b, (t_lo, t_hi));
             if set.len == 0 {
                 return Vec::new();
             }
@@ -523,7 +529,7 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
-    /// The joint-limit intervals as first written, every joint at every sample through the
+    /// The joint-limit intervals without the shortcuts, every joint at every sample through the
     /// vertex test: the reference the routine with its shortcuts must reproduce to the bit.
     fn reference_intervals(
         model: &RobotModel,
@@ -544,17 +550,7 @@ mod tests {
             };
             for i in 0..N_JOINTS {
                 let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
-                let e = |t: f64| t * (a + b * t);
-                let vertex = if b != 0.0 { (-a / (2.0 * b)).clamp(t_lo, t_hi) } else { t_lo };
-                let (e_min, e_max) = [e(t_lo), e(t_hi), e(vertex)]
-                    .into_iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(m, x), v| (m.min(v), x.max(v)));
-                if start.q[i] + e_max > hi[i] {
-                    set.keep_at_most_zero(b, a, start.q[i] - hi[i]);
-                }
-                if start.q[i] + e_min < lo[i] {
-                    set.keep_at_most_zero(-b, -a, lo[i] - start.q[i]);
-                }
+                set.keep_within_limits(start.q[i], (lo[i], hi[i]), a, b, (t_lo, t_hi));
                 if set.len == 0 {
                     return Vec::new();
                 }

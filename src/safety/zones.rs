@@ -166,14 +166,12 @@ pub fn reaction_distances(model: &RobotModel, reaction: &[JointState; 3], t_r: f
 
 /// [`reaction_distances`] and the end caps at the last reaction state (where a stop starts).
 fn reaction_distances_and_end(model: &RobotModel, reaction: &[JointState; 3], t_r: f64) -> (CapsuleValues, EndCaps) {
+    let caps = reaction.map(|s| end_caps(model, &s.q, &s.dq));
     let mut integral = UpperIntegral::new(t_r / 2.0);
-    let mut last = None;
-    for s in reaction {
-        let caps = end_caps(model, &s.q, &s.dq);
-        integral.push(caps.velocities.map(|v| max_speed(&v)));
-        last = Some(caps);
+    for c in &caps {
+        integral.push(c.velocities.map(|v| max_speed(&v)));
     }
-    (integral.finish(), last.expect("three reaction states"))
+    (integral.finish(), caps[2])
 }
 
 /// S_r (eq. 2) along `reaction` and S_s (eq. 3) along `stop`, which starts at its last state,
@@ -199,8 +197,11 @@ struct Ball {
 }
 
 impl Ball {
-    fn of(s: &Segment) -> Self {
-        Ball { centre: (s.a + s.b) * 0.5, radius: 0.5 * (s.b - s.a).norm() }
+    /// The ball of a prepared segment (|b − a| as `norm()` computes it: the square root of
+    /// |b − a|²).
+    fn of(p: &Prepared) -> Self {
+        let s = &p.segment;
+        Ball { centre: (s.a + s.b) * 0.5, radius: 0.5 * p.length_squared().sqrt() }
     }
 }
 
@@ -219,12 +220,11 @@ fn direction(
 ) -> Option<Vec3> {
     // Shifting the human by `shift` is shifting the robot segment by −shift.
     let moved = Prepared::of(&Segment::new(robot.a - shift, robot.b - shift));
-    // Its ball, as Ball::of computes it (|b − a| is the square root of |b − a|²).
-    let (centre, radius) = ((moved.segment.a + moved.segment.b) * 0.5, 0.5 * moved.length_squared().sqrt());
+    let own = Ball::of(&moved);
     let mut centres = [0.0; N_HUMAN_CAPSULES];
     let mut nearest = 0;
     for h in 0..N_HUMAN_CAPSULES {
-        centres[h] = (centre - balls[h].centre).norm_squared();
+        centres[h] = (own.centre - balls[h].centre).norm_squared();
         if centres[h] < centres[nearest] {
             nearest = h;
         }
@@ -239,7 +239,7 @@ fn direction(
             _ => step,
         };
         // The balls' distance |c − c_h| − r − r_h bounds the segments' from below.
-        let reach = best.3 + radius + balls[h].radius;
+        let reach = best.3 + own.radius + balls[h].radius;
         if centres[h] > reach * reach {
             continue;
         }
@@ -299,9 +299,8 @@ fn stop_distances_from(
         }
         return integral.finish();
     };
-    let human = human.segments();
-    let balls = human.map(|s| Ball::of(&s));
-    let human = human.map(|s| Prepared::of(&s));
+    let human = human.segments().map(|s| Prepared::of(&s));
+    let balls = human.map(|p| Ball::of(&p));
     let v_h = params.human_speed_mps;
     // Per capsule, the direction of the human's approach, fixed at t0: its copy walks straight
     // towards the capsule at v_h, so where it is depends on the time alone, not on the sampling.
