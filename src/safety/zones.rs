@@ -57,16 +57,25 @@ fn max_speed(v: &(Vec3, Vec3)) -> f64 {
 /// is convex on the interval the chord lies above it; where f is concave on the four-sample
 /// window each extended secant does; so the bound holds wherever f does not change curvature
 /// within the window (a speed's kinks, where an arm part reverses, are convex).
+#[cfg(test)]
 fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
+    let slope = |from: f64, to: f64| (to - from) / h;
+    bound_from_slopes(h, left.map(|l| (l, slope(l, a))), a, b, slope(a, b), right.map(|r| (r, slope(b, r))))
+}
+
+/// [`interval_upper_bound`] given the slopes of the sample intervals, (to − from)/h, each of
+/// which three neighbouring intervals share: `chord` of this one, and with `left` and `right`
+/// the neighbouring sample and the slope of the interval between it and this one.
+fn bound_from_slopes(h: f64, left: Option<(f64, f64)>, a: f64, b: f64, chord: f64, right: Option<(f64, f64)>) -> f64 {
     // Lines as (value at 0, slope): the chord, then the secants that exist.
-    let mut lines = [(a, (b - a) / h); 3];
+    let mut lines = [(a, chord); 3];
     let mut n = 1;
-    if let Some(l) = left {
-        lines[n] = (a, (a - l) / h);
+    if let Some((_, slope)) = left {
+        lines[n] = (a, slope);
         n += 1;
     }
-    if let Some(r) = right {
-        lines[n] = (2.0 * b - r, (r - b) / h);
+    if let Some((r, slope)) = right {
+        lines[n] = (2.0 * b - r, slope);
         n += 1;
     }
     if n == 1 {
@@ -75,7 +84,8 @@ fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option
     let at = |line: (f64, f64), x: f64| line.0 + line.1 * x;
     // Where the second differences on the two sides have opposite signs, f has an inflection in
     // the window and neither bound is guaranteed: there the larger secant is taken.
-    let inflection = matches!((left, right), (Some(l), Some(r)) if (b - 2.0 * a + l) * (r - 2.0 * b + a) < 0.0);
+    let inflection =
+        matches!((left, right), (Some((l, _)), Some((r, _))) if (b - 2.0 * a + l) * (r - 2.0 * b + a) < 0.0);
     let envelope = |x: f64| {
         let secants = &lines[1..n];
         let cap = if inflection {
@@ -85,11 +95,16 @@ fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option
         };
         at(lines[0], x).max(cap)
     };
-    // The envelope is linear between the pairwise crossings of the lines (at most three).
+    // The envelope is linear between the pairwise crossings of the lines (at most three). The
+    // chord and the left secant both pass through (0, a): they cross at x = 0 (or nowhere), never
+    // inside the interval, and are not intersected.
     let mut xs = [0.0, h, h, h, h];
     let mut m = 2;
     for i in 0..n {
         for j in i + 1..n {
+            if left.is_some() && (i, j) == (0, 1) {
+                continue;
+            }
             let ds = lines[i].1 - lines[j].1;
             if ds != 0.0 {
                 let x = (lines[j].0 - lines[i].0) / ds;
@@ -118,40 +133,48 @@ fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option
 /// A conservative integral of per-capsule values sampled every `h`, accumulated one sample at
 /// a time: the sum of [`interval_upper_bound`] over the intervals (each computed once its right
 /// neighbour is known, the last at [`UpperIntegral::finish`]). With two samples it is the
-/// trapezoid.
+/// trapezoid. Each interval's slope is computed once, for the three bounds that use it.
 struct UpperIntegral {
     h: f64,
     window: [CapsuleValues; 4],
+    /// `slopes[i]`: (window[i + 1] − window[i])/h.
+    slopes: [CapsuleValues; 3],
     count: usize,
     sum: CapsuleValues,
 }
 
 impl UpperIntegral {
     fn new(h: f64) -> Self {
-        UpperIntegral { h, window: [[0.0; N_ROBOT_CAPSULES]; 4], count: 0, sum: [0.0; N_ROBOT_CAPSULES] }
+        let zeros = [0.0; N_ROBOT_CAPSULES];
+        UpperIntegral { h, window: [zeros; 4], slopes: [zeros; 3], count: 0, sum: zeros }
     }
 
-    fn add(&mut self, left: Option<usize>, a: usize, b: usize, right: Option<usize>) {
-        let w = &self.window;
+    /// Adds the bound of the interval from sample `a` to `a + 1` of the window.
+    fn add(&mut self, left: bool, a: usize, right: bool) {
+        let (w, s) = (&self.window, &self.slopes);
         for k in 0..N_ROBOT_CAPSULES {
-            self.sum[k] +=
-                interval_upper_bound(self.h, left.map(|i| w[i][k]), w[a][k], w[b][k], right.map(|i| w[i][k]));
+            let l = left.then(|| (w[a - 1][k], s[a - 1][k]));
+            let r = right.then(|| (w[a + 2][k], s[a + 1][k]));
+            self.sum[k] += bound_from_slopes(self.h, l, w[a][k], w[a + 1][k], s[a][k], r);
         }
     }
 
     fn push(&mut self, v: CapsuleValues) {
         self.window.rotate_left(1);
         self.window[3] = v;
+        self.slopes.rotate_left(1);
+        let (w, h) = (&self.window, self.h);
+        self.slopes[2] = std::array::from_fn(|k| (w[3][k] - w[2][k]) / h);
         self.count += 1;
         // With samples …, j − 1, j, j + 1, j + 2 in the window, interval j is complete.
         if self.count >= 3 {
-            self.add((self.count >= 4).then_some(0), 1, 2, Some(3));
+            self.add(self.count >= 4, 1, true);
         }
     }
 
     fn finish(mut self) -> CapsuleValues {
         if self.count >= 2 {
-            self.add((self.count >= 3).then_some(1), 2, 3, None);
+            self.add(self.count >= 3, 2, false);
         }
         self.sum
     }
@@ -485,5 +508,31 @@ mod tests {
             crossings += (left.is_some() && right.is_some() && (a - l) * (r - b) < 0.0) as usize;
         }
         assert!(crossings > 10_000, "{crossings} windows with turning secants");
+    }
+
+    /// The running integral, which shares each interval's slope among the three bounds that use
+    /// it, is the sum of the reference bounds over its intervals, to the bit, for 2–12 samples.
+    #[test]
+    fn the_running_integral_is_the_sum_of_the_reference_bounds() {
+        let mut rng = Rng::new(8);
+        for case in 0..20_000 {
+            let (n, h) = (2 + case % 11, rng.uniform(1e-4, 0.05));
+            let values: Vec<CapsuleValues> = (0..n)
+                .map(|_| std::array::from_fn(|_| if rng.next_u64() % 5 == 0 { 0.0 } else { rng.uniform(0.0, 2.0) }))
+                .collect();
+            let mut integral = UpperIntegral::new(h);
+            for v in &values {
+                integral.push(*v);
+            }
+            let sum = integral.finish();
+            for k in 0..N_ROBOT_CAPSULES {
+                let f = |j: usize| values[j][k];
+                let expected = (0..n - 1).fold(0.0, |acc, j| {
+                    let (left, right) = ((j > 0).then(|| f(j - 1)), (j + 2 < n).then(|| f(j + 2)));
+                    acc + reference_bound(h, left, f(j), f(j + 1), right)
+                });
+                assert_eq!(sum[k].to_bits(), expected.to_bits(), "case {case}, {n} samples, capsule {k}");
+            }
+        }
     }
 }
