@@ -102,3 +102,120 @@ pub fn capsule_endpoint_velocities_at(
         (velocity(&c.a, &segments[k].a), velocity(&c.b, &segments[k].b))
     })
 }
+
+/// The four capsules' segments ([`capsule_segments`]) and their end points' velocities
+/// ([`capsule_endpoint_velocities_at`]) at (`q`, `dq`) from the poses at `q`
+/// ([`forward_kinematics`]): those routines' values to the bit, in one pass, compiled for AVX2
+/// where the CPU has it (the zones compute them at every sample of a stop).
+pub fn capsule_points_and_velocities(
+    model: &RobotModel,
+    q: &JointVec,
+    dq: &JointVec,
+) -> ([Segment; N_ROBOT_CAPSULES], [(Vec3, Vec3); N_ROBOT_CAPSULES]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, the only requirement of the function.
+        return unsafe { capsule_points_and_velocities_avx2(model, q, dq) };
+    }
+    capsule_points_and_velocities_portable(model, q, dq)
+}
+
+fn capsule_points_and_velocities_portable(
+    model: &RobotModel,
+    q: &JointVec,
+    dq: &JointVec,
+) -> ([Segment; N_ROBOT_CAPSULES], [(Vec3, Vec3); N_ROBOT_CAPSULES]) {
+    let poses = forward_kinematics(model, q);
+    let segments = capsule_segments(model, &poses);
+    (segments, capsule_endpoint_velocities_at(model, &poses, &segments, dq))
+}
+
+/// [`capsule_points_and_velocities_portable`] with each 3-vector in one AVX register (see
+/// `robot::avx`), every joint's sine and cosine first.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn capsule_points_and_velocities_avx2(
+    model: &RobotModel,
+    q: &JointVec,
+    dq: &JointVec,
+) -> ([Segment; N_ROBOT_CAPSULES], [(Vec3, Vec3); N_ROBOT_CAPSULES]) {
+    use super::avx::*;
+    let zero = splat(0.0);
+    let angles: [(f64, f64); N_JOINTS] = std::array::from_fn(|i| (q[i] + model.joints[i].theta_offset).sin_cos());
+    // forward_kinematics: rotations as columns.
+    let mut rot = [[zero; 3]; N_JOINTS + 2];
+    let mut pos = [zero; N_JOINTS + 2];
+    rot[0] = columns(&Mat3::identity());
+    let product = |r: &[P; 3], m: &Mat3| columns(m).map(|c| mat_mul(r, c));
+    for i in 0..N_JOINTS {
+        let j = &model.joints[i];
+        pos[i + 1] = add(pos[i], mat_mul(&rot[i], load(&j.origin)));
+        // mul_rot_z_by: (m₀ c + m₁ s, m₀ (−s) + m₁ c, m₂).
+        let [m0, m1, m2] = product(&rot[i], &j.rot_alpha);
+        let (sin, cos) = angles[i];
+        rot[i + 1] =
+            [add(mul(m0, splat(cos)), mul(m1, splat(sin))), add(mul(m0, splat(-sin)), mul(m1, splat(cos))), m2];
+    }
+    pos[FLANGE] = add(pos[N_JOINTS], mat_mul(&rot[N_JOINTS], load(&model.flange_origin)));
+    rot[FLANGE] = product(&rot[N_JOINTS], &model.flange_rot);
+    // capsule_segments: FramePoses::point.
+    let point = |at: &Attachment| add(pos[at.frame], mat_mul(&rot[at.frame], load(&at.offset)));
+    // capsule_endpoint_velocities_at.
+    let mut omega = [zero; N_JOINTS + 1];
+    let mut moment = [zero; N_JOINTS + 1];
+    for j in 0..N_JOINTS {
+        let w = mul(rot[j + 1][2], splat(dq[j]));
+        omega[j + 1] = add(omega[j], w);
+        moment[j + 1] = add(moment[j], cross(w, pos[j + 1]));
+    }
+    let velocity = |at: &Attachment, p: P| {
+        let f = at.frame.min(N_JOINTS);
+        sub(cross(omega[f], p), moment[f])
+    };
+    let mut segments = [Segment::new(Vec3::zeros(), Vec3::zeros()); N_ROBOT_CAPSULES];
+    let mut velocities = [(Vec3::zeros(), Vec3::zeros()); N_ROBOT_CAPSULES];
+    for (k, c) in model.capsules.iter().enumerate() {
+        let (a, b) = (point(&c.a), point(&c.b));
+        segments[k] = Segment::new(vec3(a), vec3(b));
+        velocities[k] = (vec3(velocity(&c.a, a)), vec3(velocity(&c.b, b)));
+    }
+    (segments, velocities)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The one-pass capsule points and velocities (AVX2 where the CPU has it) are forward
+    /// kinematics, capsule_segments and capsule_endpoint_velocities_at to the bit: the Panda's
+    /// capsules, and capsules on random frames with random offsets (the Panda's lie on axes).
+    #[test]
+    fn the_capsule_points_and_velocities_are_the_portable_routines_to_the_bit() {
+        let mut model = RobotModel::panda();
+        let mut rng = Rng::new(21);
+        let bits = |v: &Vec3| v.map(f64::to_bits);
+        for case in 0..20_000 {
+            if case >= 1_000 {
+                for c in &mut model.capsules {
+                    for at in [&mut c.a, &mut c.b] {
+                        at.frame = (rng.next_u64() % (FLANGE as u64 + 1)) as usize;
+                        at.offset = Vec3::from_fn(|_, _| rng.uniform(-0.2, 0.2));
+                    }
+                }
+            }
+            let mut draw = |s: f64| JointVec::from_fn(|_, _| s * rng.uniform(-1.0, 1.0));
+            let (q, dq) = (draw(4.0), draw([0.0, 0.1, 3.0][case % 3]));
+            let (segments, velocities) = capsule_points_and_velocities(&model, &q, &dq);
+            let (s, v) = capsule_points_and_velocities_portable(&model, &q, &dq);
+            for k in 0..N_ROBOT_CAPSULES {
+                assert_eq!((bits(&segments[k].a), bits(&segments[k].b)), (bits(&s[k].a), bits(&s[k].b)), "case {case}");
+                assert_eq!(
+                    (bits(&velocities[k].0), bits(&velocities[k].1)),
+                    (bits(&v[k].0), bits(&v[k].1)),
+                    "case {case}"
+                );
+            }
+        }
+    }
+}

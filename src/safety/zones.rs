@@ -3,9 +3,7 @@
 use crate::geometry::{closest_points_prepared, segment_distance, Prepared, Segment};
 use crate::human::{HumanState, N_HUMAN_CAPSULES};
 use crate::math::{JointVec, Vec3};
-use crate::robot::{
-    capsule_endpoint_velocities_at, capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES,
-};
+use crate::robot::{capsule_points_and_velocities, RobotModel, N_ROBOT_CAPSULES};
 use crate::trajectory::JointState;
 
 use super::stop::StopTrajectory;
@@ -27,9 +25,7 @@ pub struct EndCaps {
 
 /// End-cap extreme points' velocities of the four capsules at (q, dq).
 pub fn end_caps(model: &RobotModel, q: &JointVec, dq: &JointVec) -> EndCaps {
-    let poses = forward_kinematics(model, q);
-    let segments = capsule_segments(model, &poses);
-    let ends = capsule_endpoint_velocities_at(model, &poses, &segments, dq);
+    let (segments, ends) = capsule_points_and_velocities(model, q, dq);
     let velocities = std::array::from_fn(|k| {
         let (a, b) = (segments[k].a, segments[k].b);
         let (va, vb) = ends[k];
