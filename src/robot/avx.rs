@@ -7,7 +7,8 @@
 
 use std::arch::x86_64::*;
 
-use crate::math::{Mat3, Vec3};
+use super::model::RobotModel;
+use crate::math::{JointVec, Mat3, Vec3, N_JOINTS};
 
 pub(crate) type P = __m256d;
 
@@ -26,7 +27,10 @@ pub(crate) fn load(v: &Vec3) -> P {
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(crate) fn columns(m: &Mat3) -> [P; 3] {
-    std::array::from_fn(|c| _mm256_setr_pd(m[(0, c)], m[(1, c)], m[(2, c)], 0.0))
+    // No closures here or below: they would not be compiled for AVX2 and not be inlined.
+    let c = |j: usize| [m[(0, j)], m[(1, j)], m[(2, j)]];
+    let ([a0, a1, a2], [b0, b1, b2], [c0, c1, c2]) = (c(0), c(1), c(2));
+    [_mm256_setr_pd(a0, a1, a2, 0.0), _mm256_setr_pd(b0, b1, b2, 0.0), _mm256_setr_pd(c0, c1, c2, 0.0)]
 }
 
 #[inline]
@@ -75,6 +79,26 @@ pub(crate) fn mat_mul(c: &[P; 3], v: P) -> P {
     let y = _mm256_permute4x64_pd::<0b01_01_01_01>(v);
     let z = _mm256_permute4x64_pd::<0b10_10_10_10>(v);
     add(add(mul(c[0], x), mul(c[1], y)), mul(c[2], z))
+}
+
+/// The product of the matrices with columns `a` and `m`'s, as nalgebra forms it: column by
+/// column, `a` times each column of `m`.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn mat_mat(a: &[P; 3], m: &Mat3) -> [P; 3] {
+    let [m0, m1, m2] = columns(m);
+    [mat_mul(a, m0), mat_mul(a, m1), mat_mul(a, m2)]
+}
+
+/// The sines and cosines of q_i + θ_i, joint by joint.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn joint_sin_cos(model: &RobotModel, q: &JointVec) -> [(f64, f64); N_JOINTS] {
+    let mut angles = [(0.0, 0.0); N_JOINTS];
+    for i in 0..N_JOINTS {
+        angles[i] = (q[i] + model.joints[i].theta_offset).sin_cos();
+    }
+    angles
 }
 
 /// The columns of the transpose of the matrix with columns `c` (its rows).

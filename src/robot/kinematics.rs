@@ -141,26 +141,22 @@ unsafe fn capsule_points_and_velocities_avx2(
 ) -> ([Segment; N_ROBOT_CAPSULES], [(Vec3, Vec3); N_ROBOT_CAPSULES]) {
     use super::avx::*;
     let zero = splat(0.0);
-    let angles: [(f64, f64); N_JOINTS] = std::array::from_fn(|i| (q[i] + model.joints[i].theta_offset).sin_cos());
+    let angles = joint_sin_cos(model, q);
     // forward_kinematics: rotations as columns.
     let mut rot = [[zero; 3]; N_JOINTS + 2];
     let mut pos = [zero; N_JOINTS + 2];
     rot[0] = columns(&Mat3::identity());
-    let product = |r: &[P; 3], m: &Mat3| columns(m).map(|c| mat_mul(r, c));
     for i in 0..N_JOINTS {
         let j = &model.joints[i];
         pos[i + 1] = add(pos[i], mat_mul(&rot[i], load(&j.origin)));
         // mul_rot_z_by: (m₀ c + m₁ s, m₀ (−s) + m₁ c, m₂).
-        let [m0, m1, m2] = product(&rot[i], &j.rot_alpha);
+        let [m0, m1, m2] = mat_mat(&rot[i], &j.rot_alpha);
         let (sin, cos) = angles[i];
-        rot[i + 1] =
-            [add(mul(m0, splat(cos)), mul(m1, splat(sin))), add(mul(m0, splat(-sin)), mul(m1, splat(cos))), m2];
+        rot[i + 1] = [add(mul(m0, splat(cos)), mul(m1, splat(sin))), add(mul(m0, splat(-sin)), mul(m1, splat(cos))), m2];
     }
     pos[FLANGE] = add(pos[N_JOINTS], mat_mul(&rot[N_JOINTS], load(&model.flange_origin)));
-    rot[FLANGE] = product(&rot[N_JOINTS], &model.flange_rot);
-    // capsule_segments: FramePoses::point.
-    let point = |at: &Attachment| add(pos[at.frame], mat_mul(&rot[at.frame], load(&at.offset)));
-    // capsule_endpoint_velocities_at.
+    rot[FLANGE] = mat_mat(&rot[N_JOINTS], &model.flange_rot);
+    // capsule_endpoint_velocities_at: ω_f and c_f per frame.
     let mut omega = [zero; N_JOINTS + 1];
     let mut moment = [zero; N_JOINTS + 1];
     for j in 0..N_JOINTS {
@@ -168,16 +164,19 @@ unsafe fn capsule_points_and_velocities_avx2(
         omega[j + 1] = add(omega[j], w);
         moment[j + 1] = add(moment[j], cross(w, pos[j + 1]));
     }
-    let velocity = |at: &Attachment, p: P| {
-        let f = at.frame.min(N_JOINTS);
-        sub(cross(omega[f], p), moment[f])
-    };
     let mut segments = [Segment::new(Vec3::zeros(), Vec3::zeros()); N_ROBOT_CAPSULES];
     let mut velocities = [(Vec3::zeros(), Vec3::zeros()); N_ROBOT_CAPSULES];
     for (k, c) in model.capsules.iter().enumerate() {
-        let (a, b) = (point(&c.a), point(&c.b));
+        // FramePoses::point, and the point's velocity ω_f × p − c_f.
+        let mut ends = [(zero, zero); 2];
+        for (end, at) in ends.iter_mut().zip([&c.a, &c.b]) {
+            let p = add(pos[at.frame], mat_mul(&rot[at.frame], load(&at.offset)));
+            let f = at.frame.min(N_JOINTS);
+            *end = (p, sub(cross(omega[f], p), moment[f]));
+        }
+        let [(a, va), (b, vb)] = ends;
         segments[k] = Segment::new(vec3(a), vec3(b));
-        velocities[k] = (vec3(velocity(&c.a, a)), vec3(velocity(&c.b, b)));
+        velocities[k] = (vec3(va), vec3(vb));
     }
     (segments, velocities)
 }

@@ -94,7 +94,7 @@ unsafe fn rnea_avx2(
     let mut dv = if terms.gravity { load(&Vec3::new(0.0, 0.0, model.gravity)) } else { zero };
     // Per joint: the columns of R_{i−1,i} (the backward pass) and the link's force and moment.
     let mut links = [([zero; 3], zero, zero); N_JOINTS];
-    let angles: [(f64, f64); N_JOINTS] = std::array::from_fn(|i| (q[i] + model.joints[i].theta_offset).sin_cos());
+    let angles = joint_sin_cos(model, q);
     for (i, link) in links.iter_mut().enumerate() {
         let j = &model.joints[i];
         // mul_rot_z: (m₀ c + m₁ s, m₀ (−s) + m₁ c, m₂).
