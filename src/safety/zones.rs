@@ -424,12 +424,36 @@ pub fn zones_intersect_with_margin(
         .any(|(r, rz)| human.capsules.iter().any(|h| segment_distance(r, &h.segment) < rz + h.radius + margin))
 }
 
-/// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules.
+/// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules: the least
+/// of the 24 pairs' `segment_distance − r_robot − r_human`. A pair's clearance is at least its
+/// segments' bounding balls' (|c − c'| − ρ − ρ' less the radii): the pair with the smallest
+/// such bound is computed first, and a pair whose bound exceeds the least clearance found (by
+/// 1e-9 m for rounding, far above it) is not computed at all, so the value is the full scan's
+/// with a few of its distance computations.
 pub fn min_clearance(model: &RobotModel, robot: &[Segment; N_ROBOT_CAPSULES], human: &HumanState) -> f64 {
-    let mut min = f64::INFINITY;
+    let ball = |s: &Segment| ((s.a + s.b) * 0.5, 0.5 * (s.b - s.a).norm());
+    let humans = human.capsules.map(|h| ball(&h.segment));
+    let mut bounds = [[0.0; N_HUMAN_CAPSULES]; N_ROBOT_CAPSULES];
+    let mut first = (0, 0);
     for (k, r) in robot.iter().enumerate() {
-        for h in &human.capsules {
-            min = min.min(segment_distance(r, &h.segment) - model.capsules[k].radius - h.radius);
+        let (centre, rho) = ball(r);
+        for (j, (c, rho_h)) in humans.iter().enumerate() {
+            bounds[k][j] = (centre - c).norm() - rho - rho_h - model.capsules[k].radius - human.capsules[j].radius;
+            if bounds[k][j] < bounds[first.0][first.1] {
+                first = (k, j);
+            }
+        }
+    }
+    let clearance = |(k, j): (usize, usize)| {
+        let h = &human.capsules[j];
+        segment_distance(&robot[k], &h.segment) - model.capsules[k].radius - h.radius
+    };
+    let mut min = clearance(first);
+    for k in 0..N_ROBOT_CAPSULES {
+        for j in 0..N_HUMAN_CAPSULES {
+            if (k, j) != first && bounds[k][j] - 1e-9 <= min {
+                min = min.min(clearance((k, j)));
+            }
         }
     }
     min
@@ -439,6 +463,31 @@ pub fn min_clearance(model: &RobotModel, robot: &[Segment; N_ROBOT_CAPSULES], hu
 mod tests {
     use super::*;
     use crate::rng::Rng;
+
+    /// The pruned least clearance is the full scan's to the bit, on the Panda in random
+    /// configurations against the operator at random times (near, touching and far).
+    #[test]
+    fn the_least_clearance_is_the_full_scans() {
+        let model = RobotModel::panda();
+        let human_model = crate::human::HumanModel::operator_p95();
+        let mut rng = Rng::new(17);
+        let mut near = 0;
+        for case in 0..20_000 {
+            let q = JointVec::from_fn(|i, _| rng.uniform(model.limits.q_min[i], model.limits.q_max[i]));
+            let robot = crate::robot::capsule_segments(&model, &crate::robot::forward_kinematics(&model, &q));
+            let human = human_model.state_at(rng.uniform(0.0, 60.0));
+            let mut full = f64::INFINITY;
+            for (k, r) in robot.iter().enumerate() {
+                for h in &human.capsules {
+                    full = full.min(segment_distance(r, &h.segment) - model.capsules[k].radius - h.radius);
+                }
+            }
+            let pruned = min_clearance(&model, &robot, &human);
+            assert_eq!(pruned.to_bits(), full.to_bits(), "case {case}: {pruned} vs {full}");
+            near += (full < 0.2) as usize;
+        }
+        assert!(near > 1_000, "{near} configurations within 0.2 m");
+    }
 
     /// The bound as first written (sorting every point, the envelope evaluated at both ends of
     /// each piece): the reference the faster routine must reproduce to the bit.
