@@ -3,7 +3,7 @@
 use crate::human::HumanModel;
 use crate::math::N_JOINTS;
 use crate::robot::{capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES};
-use crate::safety::zones::min_clearance;
+use crate::safety::zones::clearance_below;
 use crate::safety::Mode;
 use crate::sim::{RunStatus, Trace};
 
@@ -165,8 +165,16 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         if !(matters(min_sep_all) || (moving && matters(min_sep)) || (!active[i] && bound <= 0.0)) {
             continue;
         }
+        // Only a clearance below every minimum it could lower (and 0 at rest) changes anything.
+        let mut threshold = min_sep_all.unwrap_or(f64::INFINITY);
+        if moving {
+            threshold = threshold.max(min_sep.unwrap_or(f64::INFINITY));
+        }
+        if !active[i] {
+            threshold = threshold.max(0.0);
+        }
         let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
-        let c = min_clearance(robot, &segs, &h);
+        let c = clearance_below(robot, &segs, &h, threshold);
         min_sep_all = lower(min_sep_all, c);
         if moving {
             min_sep = lower(min_sep, c);

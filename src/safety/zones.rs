@@ -425,12 +425,23 @@ pub fn zones_intersect_with_margin(
 }
 
 /// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules: the least
-/// of the 24 pairs' `segment_distance − r_robot − r_human`. A pair's clearance is at least its
-/// segments' bounding balls' (|c − c'| − ρ − ρ' less the radii): the pair with the smallest
-/// such bound is computed first, and a pair whose bound exceeds the least clearance found (by
-/// 1e-9 m for rounding, far above it) is not computed at all, so the value is the full scan's
-/// with a few of its distance computations.
+/// of the 24 pairs' `segment_distance − r_robot − r_human` ([`clearance_below`] with no
+/// threshold).
 pub fn min_clearance(model: &RobotModel, robot: &[Segment; N_ROBOT_CAPSULES], human: &HumanState) -> f64 {
+    clearance_below(model, robot, human, f64::INFINITY)
+}
+
+/// [`min_clearance`] where it is below `threshold`, to the bit; otherwise some value at least
+/// `threshold` (for a caller to whom only clearances below it matter). A pair's clearance is at
+/// least its segments' bounding balls' (|c − c'| − ρ − ρ' less the radii): the pair with the
+/// smallest such bound is computed first, and a pair whose bound exceeds the least clearance
+/// found, or the threshold, by 1e-9 m (for rounding, far above it) is not computed at all.
+pub fn clearance_below(
+    model: &RobotModel,
+    robot: &[Segment; N_ROBOT_CAPSULES],
+    human: &HumanState,
+    threshold: f64,
+) -> f64 {
     let ball = |s: &Segment| ((s.a + s.b) * 0.5, 0.5 * (s.b - s.a).norm());
     let humans = human.capsules.map(|h| ball(&h.segment));
     let mut bounds = [[0.0; N_HUMAN_CAPSULES]; N_ROBOT_CAPSULES];
@@ -448,13 +459,14 @@ pub fn min_clearance(model: &RobotModel, robot: &[Segment; N_ROBOT_CAPSULES], hu
         let h = &human.capsules[j];
         segment_distance(&robot[k], &h.segment) - model.capsules[k].radius - h.radius
     };
-    let mut min = clearance(first);
-    for k in 0..N_ROBOT_CAPSULES {
-        for j in 0..N_HUMAN_CAPSULES {
-            if (k, j) != first && bounds[k][j] - 1e-9 <= min {
-                min = min.min(clearance((k, j)));
-            }
+    let mut min = f64::INFINITY;
+    for pair in
+        std::iter::once(first).chain((0..N_ROBOT_CAPSULES).flat_map(|k| (0..N_HUMAN_CAPSULES).map(move |j| (k, j))))
+    {
+        if (pair == first && min < f64::INFINITY) || bounds[pair.0][pair.1] - 1e-9 > min.min(threshold) {
+            continue;
         }
+        min = min.min(clearance(pair));
     }
     min
 }
@@ -465,7 +477,8 @@ mod tests {
     use crate::rng::Rng;
 
     /// The pruned least clearance is the full scan's to the bit, on the Panda in random
-    /// configurations against the operator at random times (near, touching and far).
+    /// configurations against the operator at random times (near, touching and far), and so is
+    /// the clearance below a threshold where the full scan's is below it.
     #[test]
     fn the_least_clearance_is_the_full_scans() {
         let model = RobotModel::panda();
@@ -484,6 +497,14 @@ mod tests {
             }
             let pruned = min_clearance(&model, &robot, &human);
             assert_eq!(pruned.to_bits(), full.to_bits(), "case {case}: {pruned} vs {full}");
+            // Below a threshold: exact there, at least the threshold elsewhere.
+            let threshold = rng.uniform(-0.1, 0.5);
+            let below = clearance_below(&model, &robot, &human, threshold);
+            if full < threshold {
+                assert_eq!(below.to_bits(), full.to_bits(), "case {case}: below {threshold}: {below} vs {full}");
+            } else {
+                assert!(below >= threshold, "case {case}: {below} under the threshold {threshold} (full {full})");
+            }
             near += (full < 0.2) as usize;
         }
         assert!(near > 1_000, "{near} configurations within 0.2 m");
