@@ -7,7 +7,7 @@ use safezones::human::HumanModel;
 use safezones::robot::{RneaData, RobotModel};
 use safezones::safety::strategies::{DecisionContext, Registry};
 use safezones::safety::SupervisorParams;
-use safezones::sim::{run_episode, ControllerSpec, EpisodeSetup, PlantSpec};
+use safezones::sim::{run_episode, EpisodeSetup};
 use safezones::trajectory::{random_task, TaskSpec};
 
 fn bench(c: &mut Criterion) {
