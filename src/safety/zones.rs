@@ -48,20 +48,13 @@ fn max_speed(v: &(Vec3, Vec3)) -> f64 {
 }
 
 /// Upper bound of ∫ f over one sample interval [0, h] from f(0) = `a`, f(h) = `b` and, where
-/// they exist, the neighbouring samples `left` = f(−h) and `right` = f(2h): the integral of
-/// max(chord, min(left secant, right secant)), each secant extended over the interval. Where f
-/// is convex on the interval the chord lies above it; where f is concave on the four-sample
-/// window each extended secant does; so the bound holds wherever f does not change curvature
-/// within the window (a speed's kinks, where an arm part reverses, are convex).
-#[cfg(test)]
-fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
-    let slope = |from: f64, to: f64| (to - from) / h;
-    bound_from_slopes(h, left.map(|l| (l, slope(l, a))), a, b, slope(a, b), right.map(|r| (r, slope(b, r))))
-}
-
-/// [`interval_upper_bound`] given the slopes of the sample intervals, (to − from)/h, each of
-/// which three neighbouring intervals share: `chord` of this one, and with `left` and `right`
-/// the neighbouring sample and the slope of the interval between it and this one.
+/// they exist, the neighbouring samples and the slopes of the intervals between them and this
+/// one, `left` = (f(−h), (a − f(−h))/h) and `right` = (f(2h), (f(2h) − b)/h), with `chord` =
+/// (b − a)/h: the integral of max(chord, min(left secant, right secant)), each secant extended
+/// over the interval. Where f is convex on the interval the chord lies above it; where f is
+/// concave on the four-sample window each extended secant does; so the bound holds wherever f
+/// does not change curvature within the window (a speed's kinks, where an arm part reverses,
+/// are convex). The slopes are given because three neighbouring intervals share each.
 fn bound_from_slopes(h: f64, left: Option<(f64, f64)>, a: f64, b: f64, chord: f64, right: Option<(f64, f64)>) -> f64 {
     // Lines as (value at 0, slope): the chord, then the secants that exist.
     let mut lines = [(a, chord); 3];
@@ -127,7 +120,7 @@ fn bound_from_slopes(h: f64, left: Option<(f64, f64)>, a: f64, b: f64, chord: f6
 }
 
 /// A conservative integral of per-capsule values sampled every `h`, accumulated one sample at
-/// a time: the sum of [`interval_upper_bound`] over the intervals (each computed once its right
+/// a time: the sum of [`bound_from_slopes`] over the intervals (each computed once its right
 /// neighbour is known, the last at [`UpperIntegral::finish`]). With two samples it is the
 /// trapezoid. Each interval's slope is computed once, for the three bounds that use it.
 struct UpperIntegral {
@@ -459,14 +452,18 @@ pub fn clearance_below(
         let h = &human.capsules[j];
         segment_distance(&robot[k], &h.segment) - model.capsules[k].radius - h.radius
     };
-    let mut min = f64::INFINITY;
-    for pair in
-        std::iter::once(first).chain((0..N_ROBOT_CAPSULES).flat_map(|k| (0..N_HUMAN_CAPSULES).map(move |j| (k, j))))
-    {
-        if (pair == first && min < f64::INFINITY) || bounds[pair.0][pair.1] - 1e-9 > min.min(threshold) {
-            continue;
+    let skip = |(k, j): (usize, usize), min: f64| bounds[k][j] - 1e-9 > min.min(threshold);
+    if skip(first, f64::INFINITY) {
+        // Every pair's bound is at least this one's, beyond the threshold.
+        return f64::INFINITY;
+    }
+    let mut min = clearance(first);
+    for k in 0..N_ROBOT_CAPSULES {
+        for j in 0..N_HUMAN_CAPSULES {
+            if (k, j) != first && !skip((k, j), min) {
+                min = min.min(clearance((k, j)));
+            }
         }
-        min = min.min(clearance(pair));
     }
     min
 }
@@ -508,6 +505,13 @@ mod tests {
             near += (full < 0.2) as usize;
         }
         assert!(near > 1_000, "{near} configurations within 0.2 m");
+    }
+
+    /// [`bound_from_slopes`] from the four samples, the slopes formed as the running integral
+    /// forms them.
+    fn interval_upper_bound(h: f64, left: Option<f64>, a: f64, b: f64, right: Option<f64>) -> f64 {
+        let slope = |from: f64, to: f64| (to - from) / h;
+        bound_from_slopes(h, left.map(|l| (l, slope(l, a))), a, b, slope(a, b), right.map(|r| (r, slope(b, r))))
     }
 
     /// The bound as first written (sorting every point, the envelope evaluated at both ends of
@@ -584,7 +588,9 @@ mod tests {
         for case in 0..20_000 {
             let (n, h) = (2 + case % 11, rng.uniform(1e-4, 0.05));
             let values: Vec<CapsuleValues> = (0..n)
-                .map(|_| std::array::from_fn(|_| if rng.next_u64() % 5 == 0 { 0.0 } else { rng.uniform(0.0, 2.0) }))
+                .map(|_| {
+                    std::array::from_fn(|_| if rng.next_u64().is_multiple_of(5) { 0.0 } else { rng.uniform(0.0, 2.0) })
+                })
                 .collect();
             let mut integral = UpperIntegral::new(h);
             for v in &values {
