@@ -157,21 +157,20 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         }
         let moving =
             active[i] && matches!(trace.mode[i], Mode::Tracking | Mode::Restarting | Mode::Stopping | Mode::Braking);
-        // The clearance is at least this (no robot point lies farther than `extent` from the
-        // axis; 1e-9 m covers rounding): a step whose bound already exceeds every minimum it
-        // could lower, and 0, changes nothing and is skipped, so the results are exact.
-        let bound = nearest - extent - 1e-9;
-        let matters = |m: Option<f64>| m.is_none_or(|m| bound <= m);
-        if !(matters(min_sep_all) || (moving && matters(min_sep)) || (!active[i] && bound <= 0.0)) {
-            continue;
-        }
-        // Only a clearance below every minimum it could lower (and 0 at rest) changes anything.
+        // Only a clearance below every minimum it could lower (and below 0 at rest, a contact)
+        // changes anything. The clearance is at least nearest − extent (no robot point lies
+        // farther than `extent` from the axis; 1e-9 m covers rounding): a step where that bound
+        // exceeds the threshold is skipped, and `clearance_below` computes only the pairs that can go under
+        // it, so the results are exact.
         let mut threshold = min_sep_all.unwrap_or(f64::INFINITY);
         if moving {
             threshold = threshold.max(min_sep.unwrap_or(f64::INFINITY));
         }
         if !active[i] {
             threshold = threshold.max(0.0);
+        }
+        if nearest - extent - 1e-9 > threshold {
+            continue;
         }
         let segs = capsule_segments(robot, &forward_kinematics(robot, &trace.q[i]));
         let c = clearance_below(robot, &segs, &h, threshold);

@@ -27,7 +27,8 @@ pub(crate) fn load(v: &Vec3) -> P {
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(crate) fn columns(m: &Mat3) -> [P; 3] {
-    // No closures here or below: they would not be compiled for AVX2 and not be inlined.
+    // No closure here or below takes or returns a register: it would be compiled without AVX2
+    // and not inlined.
     let c = |j: usize| [m[(0, j)], m[(1, j)], m[(2, j)]];
     let ([a0, a1, a2], [b0, b1, b2], [c0, c1, c2]) = (c(0), c(1), c(2));
     [_mm256_setr_pd(a0, a1, a2, 0.0), _mm256_setr_pd(b0, b1, b2, 0.0), _mm256_setr_pd(c0, c1, c2, 0.0)]
@@ -88,6 +89,15 @@ pub(crate) fn mat_mul(c: &[P; 3], v: P) -> P {
 pub(crate) fn mat_mat(a: &[P; 3], m: &Mat3) -> [P; 3] {
     let [m0, m1, m2] = columns(m);
     [mat_mul(a, m0), mat_mul(a, m1), mat_mul(a, m2)]
+}
+
+/// [`mul_rot_z`](crate::math::mul_rot_z) for the matrix with columns `m`, given the angle's
+/// (sin, cos): (m₀ c + m₁ s, m₀ (−s) + m₁ c, m₂).
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn times_rot_z(m: [P; 3], (sin, cos): (f64, f64)) -> [P; 3] {
+    let [m0, m1, m2] = m;
+    [add(mul(m0, splat(cos)), mul(m1, splat(sin))), add(mul(m0, splat(-sin)), mul(m1, splat(cos))), m2]
 }
 
 /// The sines and cosines of q_i + θ_i, joint by joint.

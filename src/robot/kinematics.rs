@@ -149,11 +149,7 @@ unsafe fn capsule_points_and_velocities_avx2(
     for i in 0..N_JOINTS {
         let j = &model.joints[i];
         pos[i + 1] = add(pos[i], mat_mul(&rot[i], load(&j.origin)));
-        // mul_rot_z_by: (m₀ c + m₁ s, m₀ (−s) + m₁ c, m₂).
-        let [m0, m1, m2] = mat_mat(&rot[i], &j.rot_alpha);
-        let (sin, cos) = angles[i];
-        rot[i + 1] =
-            [add(mul(m0, splat(cos)), mul(m1, splat(sin))), add(mul(m0, splat(-sin)), mul(m1, splat(cos))), m2];
+        rot[i + 1] = times_rot_z(mat_mat(&rot[i], &j.rot_alpha), angles[i]);
     }
     pos[FLANGE] = add(pos[N_JOINTS], mat_mul(&rot[N_JOINTS], load(&model.flange_origin)));
     rot[FLANGE] = mat_mat(&rot[N_JOINTS], &model.flange_rot);

@@ -97,10 +97,7 @@ unsafe fn rnea_avx2(
     let angles = joint_sin_cos(model, q);
     for (i, link) in links.iter_mut().enumerate() {
         let j = &model.joints[i];
-        // mul_rot_z: (m₀ c + m₁ s, m₀ (−s) + m₁ c, m₂).
-        let (sin, cos) = angles[i];
-        let [m0, m1, m2] = columns(&j.rot_alpha);
-        let cols = [add(mul(m0, splat(cos)), mul(m1, splat(sin))), add(mul(m0, splat(-sin)), mul(m1, splat(cos))), m2];
+        let cols = times_rot_z(columns(&j.rot_alpha), angles[i]);
         // Rᵀ v = Σ_j (row j of R) v_j: the rows are the columns of Rᵀ.
         let rows = transpose(&cols);
         let p = load(&j.origin);
