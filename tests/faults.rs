@@ -135,10 +135,10 @@ fn a_full_disk_is_a_clear_error() {
     assert!(!err.contains("panicked"), "{err}");
 }
 
-/// A strategy that breaks the supervisor's contract (its stop starts at t0, not at t0 + t_r)
-/// panics with the approach, strategy and simulation named.
+/// A strategy that breaks the supervisor's contract (its stop starts at t0, not at t0 + t_r) ends
+/// its run `diverged`, the supervisor's message as the cause, at the tick it broke it.
 #[test]
-fn a_strategy_breaking_the_contract_is_named_in_the_panic() {
+fn a_strategy_breaking_the_contract_ends_its_run_diverged_with_the_cause() {
     use safezones::safety::stop::{StopFamily, StopTrajectory};
     use safezones::safety::strategies::{no_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
     struct Elsewhere;
@@ -159,12 +159,9 @@ fn a_strategy_breaking_the_contract_is_named_in_the_panic() {
     std::fs::write(&file, smoke_with("\n[[approach]]\nname = \"wrong\"\nstrategy = \"elsewhere\"\n")).unwrap();
     let registry = safezones::safety::Registry::builtin().with(ELSEWHERE);
     let Experiment::Single(plan) = Experiment::load_with(&file, &registry).unwrap() else { panic!("one experiment") };
-    let err = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| safezones::experiment::run_one(&plan, 1, 3)))
-        .err()
-        .expect("the run panics");
-    let msg = err.downcast_ref::<String>().cloned().unwrap_or_default();
-    assert!(
-        msg.contains("approach wrong (strategy elsewhere), simulation 1 of ") && msg.contains("does not start"),
-        "{msg}"
-    );
+    let one = safezones::experiment::run_one(&plan, 1, 3).unwrap();
+    assert_eq!(one.row.status, safezones::sim::RunStatus::Diverged);
+    let cause = one.row.diverged_cause.unwrap();
+    assert!(cause.contains("the supervisor tick panicked") && cause.contains("does not start"), "{cause}");
+    assert!(cause.ends_with("(t = 0 s)"), "at the first tick: {cause}");
 }

@@ -245,7 +245,7 @@ fn a_users_strategy_with_its_own_stop_is_engaged_rested_at_its_final_configurati
 }
 
 /// A strategy whose stop starts at t0 instead of t0 + t_r: a programming error the supervisor
-/// refuses.
+/// refuses (the run ends `diverged` with the message).
 struct Elsewhere;
 
 impl StopStrategy for Elsewhere {
@@ -256,7 +256,9 @@ impl StopStrategy for Elsewhere {
 }
 
 #[test]
-#[should_panic(expected = "the strategy chose a stop that does not start at the predicted state")]
 fn a_stop_that_does_not_start_at_the_predicted_state_is_refused() {
-    table1_episode(&Elsewhere, 5.0);
+    let trace = table1_episode(&Elsewhere, 5.0);
+    assert_eq!(trace.status, safezones::sim::RunStatus::Diverged);
+    let cause = trace.diverged_cause.unwrap();
+    assert!(cause.contains("the strategy chose a stop that does not start at the predicted state"), "{cause}");
 }

@@ -404,11 +404,13 @@ fn the_carrying_human_is_the_literal_one_with_the_first_identifications_values()
     assert_eq!(default.floor_z, literal().floor_z);
 }
 
-/// `validate` warns when the human moves faster than the supervisor's v_h, naming both files,
-/// the keys and the two speeds: an arm swinging at 1 Hz (hand ~2.9 m/s) does, the literal
-/// human walking at v_h with hanging arms does not (the 0.1 % resolution).
+/// The v_h contract: `validate` refuses a human who moves faster than the supervisor's v_h (an arm
+/// swinging at 1 Hz, hand ~2.9 m/s), naming both files, the keys, the speed, the capsule and when;
+/// with `motion.exceeds_v_h` saying why, the same human is accepted with a warning carrying the
+/// reason; the literal human walking at v_h with hanging arms passes silently (the 0.1 %
+/// resolution). The manifest records the check.
 #[test]
-fn validate_warns_of_a_human_faster_than_v_h() {
+fn validate_refuses_a_human_faster_than_v_h_unless_his_file_says_why() {
     let dir = common::temp_dir("fast-arms");
     let literal =
         std::fs::read_to_string(std::path::Path::new(common::ROOT).join("humans/operator-p95-literal.toml")).unwrap();
@@ -417,7 +419,9 @@ fn validate_warns_of_a_human_faster_than_v_h() {
         "left = { shoulder_flexion = { offset_rad = 0.0, amplitude_rad = 0.6, period_s = 1.0 },",
     );
     assert_ne!(swinging, literal);
-    for (name, text, warns) in [("literal", &literal, false), ("swinging", &swinging, true)] {
+    let declared = swinging.replace("lap_time_s = 10.0\n", "lap_time_s = 10.0\nexceeds_v_h = \"a test's swinging arm\"\n");
+    assert_ne!(declared, swinging);
+    for (name, text, outcome) in [("literal", &literal, "silent"), ("swinging", &swinging, "refused"), ("declared", &declared, "warns")] {
         let human = dir.join(format!("{name}.toml"));
         std::fs::write(&human, text).unwrap();
         let experiment = dir.join(format!("exp-{name}.toml"));
@@ -427,27 +431,132 @@ fn validate_warns_of_a_human_faster_than_v_h() {
         std::fs::write(&experiment, exp).unwrap();
         let o = common::bin().arg("validate").arg(&experiment).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(o.status.success(), "{err}");
-        let warning = err.lines().find(|l| l.starts_with("warning:"));
-        assert_eq!(warning.is_some(), warns, "{name}: {err}");
-        if let Some(w) = warning {
-            let speed: f64 =
-                w.split(" moves a capsule point at ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-            assert!(speed > 2.5, "{w}");
+        if outcome == "refused" {
+            assert_eq!(o.status.code(), Some(2), "{name}: {err}");
             for part in [
                 &human.display().to_string(),
                 &experiment.display().to_string(),
+                "key `motion.exceeds_v_h`",
                 "supervisor.human_speed_mps = 1.6 m/s",
-                "motion.speed_mps = 1.6 m/s",
+                "forearm-hand-left capsule",
+                "s of his lap",
             ] {
+                assert!(err.contains(part), "{part} missing from {err}");
+            }
+            let speed: f64 = err.split(" capsule at ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+            assert!(speed > 2.5, "{err}");
+            continue;
+        }
+        assert!(o.status.success(), "{name}: {err}");
+        let warning = err.lines().find(|l| l.starts_with("warning:"));
+        assert_eq!(warning.is_some(), outcome == "warns", "{name}: {err}");
+        if let Some(w) = warning {
+            for part in [&human.display().to_string(), "supervisor.human_speed_mps = 1.6 m/s", "a test's swinging arm"] {
                 assert!(w.contains(part), "{part} missing from {w}");
             }
         }
         // The manifest (validate prints it) records the check either way.
         let manifest: toml::Table = toml::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap();
         let record = manifest["human_speed"].as_table().unwrap_or_else(|| panic!("{name}: no [human_speed]"));
-        assert_eq!(record["faster_than_v_h"].as_bool(), Some(warns), "{name}: {record:?}");
+        assert_eq!(record["faster_than_v_h"].as_bool(), Some(outcome == "warns"), "{name}: {record:?}");
         assert_eq!(record["v_h_mps"].as_float(), Some(1.6));
-        assert_eq!(record["fastest_point_mps"].as_float().unwrap() > 2.5, warns, "{name}: {record:?}");
+        assert_eq!(record.get("exceeds_v_h").and_then(|v| v.as_str()).is_some(), outcome == "warns", "{record:?}");
     }
+}
+
+/// Every human file the project ships obeys the v_h contract (1.6 m/s) over a lap, or declares
+/// why not (`motion.exceeds_v_h`).
+#[test]
+fn every_shipped_human_obeys_v_h_or_says_why() {
+    let files = common::files_with_extension(&std::path::Path::new(common::ROOT).join("humans"), "toml");
+    assert!(files.len() >= 9, "{files:?}");
+    for f in files {
+        let m = HumanModel::from_file(&f).unwrap();
+        let (fastest, at) = m.fastest_point_over_lap();
+        assert!(fastest <= 1.6 * 1.001 || m.exceeds_v_h.is_some(), "{}: {fastest} m/s at {at} s, undeclared", f.display());
+        if m.exceeds_v_h.is_some() {
+            assert!(fastest > 1.6 * 1.001, "{}: declared faster than v_h but is not ({fastest} m/s)", f.display());
+        }
+    }
+}
+
+/// A `within-speed` turn keeps every body point within the walking speed and is the shortest
+/// such turn in whole milliseconds: a millisecond less, with any of the heading-rate shapes
+/// tried, is too fast somewhere; where the file's 0.6 s already keeps within it, it is kept.
+#[test]
+fn a_within_speed_turn_is_the_shortest_that_keeps_every_point_within_the_speed() {
+    use safezones::human::TurnShape;
+    let reaching = literal_text_with(&[
+        ("preset = \"custom\"", "preset = \"reaching\""),
+        ("lap_time_s = 10.0\n", "lap_time_s = 10.0\nheading_offset_rad = 0.5235987755982988\n"),
+    ]);
+    let within = reaching.replace("turn_time_s = 0.6\n", "turn_time_s = 0.6\nturn = \"within-speed\"\n");
+    assert_ne!(within, reaching);
+    let fixed = HumanModel::from_toml_str(Path::new("reaching.toml"), &reaching).unwrap();
+    assert!(fixed.fastest_point_over_lap().0 > 2.0, "reaching arms in 0.6 s turns outrun v_h");
+    let m = HumanModel::from_toml_str(Path::new("within.toml"), &within).unwrap();
+    let p = path_of(&m);
+    let turn = p.turn_time;
+    assert!(turn > 0.6 && turn <= 2.0 * p.ramp_time(), "turn {turn}");
+    assert_eq!((turn * 1000.0).round() / 1000.0, turn, "whole milliseconds: {turn}");
+    let (fastest, _) = m.fastest_point_over_lap();
+    assert!(fastest <= 1.6 * (1.0 + 1e-6), "{fastest}");
+    for beta in [0.0, 0.25, 0.5, 0.75, 1.0] {
+        let mut shorter = m.clone();
+        if let Motion::Path(q) = &mut shorter.motion {
+            (q.turn_time, q.turn_shape) = (turn - 1e-3, TurnShape::Headroom(beta));
+        }
+        assert!(shorter.fastest_point_over_lap().0 > 1.6 * (1.0 + 1e-6), "beta {beta}: a shorter turn keeps within");
+    }
+    // Hanging arms already keep within v_h in the literal 0.6 s turn: it is kept.
+    let hanging = literal_text_with(&[]).replace("turn_time_s = 0.6\n", "turn_time_s = 0.6\nturn = \"within-speed\"\n");
+    let h = HumanModel::from_toml_str(Path::new("hanging.toml"), &hanging).unwrap();
+    assert_eq!(path_of(&h).turn_time, 0.6);
+    // Reaching arms facing the direction of travel cannot turn within v_h inside the ramps: a
+    // clear error naming the key.
+    let ahead = within.replace("heading_offset_rad = 0.5235987755982988", "heading_offset_rad = 0.0");
+    let err = HumanModel::from_toml_str(Path::new("ahead.toml"), &ahead).unwrap_err().to_string();
+    assert!(err.contains("key `motion.turn`") && err.contains("no turn from turn_time_s = 0.6 s") && err.contains("m/s at best"), "{err}");
+}
+
+/// The gait swing: the arms swing in opposition, by the walking speed's coupling: `within-speed`
+/// swings most at rest and not at all at full speed (and keeps every point within 1.6 m/s at
+/// 0.25 rad), `with-speed` the other way round (and outruns v_h); the phase advances a whole
+/// number of cycles per lap.
+#[test]
+fn the_gait_swing_follows_the_walking_speed() {
+    let suite = |f: &str| HumanModel::from_file(&Path::new(common::ROOT).join("humans/suite").join(f)).unwrap();
+    let (within, with) = (suite("arm-swing.toml"), suite("arm-swing-gait.toml"));
+    let (gw, gs) = (within.swing.unwrap(), with.swing.unwrap());
+    // The amplitude over a cycle of the phase, at a walking speed.
+    let amplitude = |g: &safezones::human::model::GaitSwing, v: f64| {
+        let cycle = 2.0 * PI / g.phase_per_m;
+        (0..=400).map(|i| g.angle(cycle * i as f64 / 400.0, v).abs()).fold(0.0, f64::max)
+    };
+    assert!((amplitude(&gw, 0.0) - 0.25).abs() < 1e-4 && amplitude(&gw, 1.6) == 0.0);
+    assert!((amplitude(&gw, 0.8) - 0.25 * 0.25).abs() < 1e-4, "(1 - v/v_peak)^2");
+    assert!(amplitude(&gs, 0.0) == 0.0 && (amplitude(&gs, 1.6) - 0.35).abs() < 1e-4);
+    assert!((amplitude(&gs, 0.8) - 0.35 * 0.5).abs() < 1e-4, "v/v_peak");
+    // Seven cycles per 11.42 m lap (1.6 m strides, rounded): the swing repeats every lap.
+    let perimeter = 2.0 * (4.0 + 1.71);
+    assert!((gs.phase_per_m * perimeter - 7.0 * 2.0 * PI).abs() < 1e-9);
+    assert!(within.fastest_point_over_lap().0 <= 1.6 * 1.001);
+    assert!(with.fastest_point_over_lap().0 > 2.5);
+    // In opposition: the left hand forward while the right is back (mid-side, at full speed).
+    let s = with.state_at(2.6);
+    assert!(s.body.walk_speed_mps > 1.59);
+    let (l, r) = (s.capsules[4].segment.b - s.capsules[2].segment.a, s.capsules[5].segment.b - s.capsules[3].segment.a);
+    let fwd = |d: safezones::Vec3| d.x * s.body.heading.cos() + d.y * s.body.heading.sin();
+    let bent = 0.4325 * 0.2f64.sin();
+    assert!((fwd(l) - bent) * (fwd(r) - bent) < 0.0, "{} {}", fwd(l), fwd(r));
+}
+
+/// The literal file with text replacements.
+fn literal_text_with(edits: &[(&str, &str)]) -> String {
+    let mut text = P95.to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replace(from, to);
+    }
+    text
 }

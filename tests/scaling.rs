@@ -110,13 +110,14 @@ fn supervise(
     mut sample: impl FnMut(f64, Mode, &JointState, f64),
     mut tick: impl FnMut(&safezones::safety::TickRecord, &JointState, f64),
 ) -> Supervisor {
-    let mut sup = Supervisor::new(task.waypoints.clone(), task.segments(), params);
+    let mut sup = Supervisor::new(task.waypoints.clone(), task.segments(), params, 1e-3);
     let mut q = task.waypoints[0];
     let every = (params.reaction_time_s / 1e-3).round() as usize;
     for k in 0..(t_max / 1e-3) as usize {
         let t = k as f64 * 1e-3;
-        let record = (k % every == 0 && sup.mode() != Mode::Done).then(|| sup.tick(robot, strategy, t, &q, &human(t)));
-        let r = sup.reference(t);
+        let record = (k % every == 0 && sup.mode() != Mode::Done)
+            .then(|| sup.tick(robot, strategy, k as u64, &q, &human(t)).expect("finite decisions"));
+        let r = sup.reference(k as u64);
         if let Some(record) = record {
             tick(&record, &r, sup.speed());
         }
@@ -386,9 +387,10 @@ fn the_committed_scaling_results_regenerate_and_keep_their_clearance() {
     }
 }
 
-/// Commands a path speed that is not a number once the robot is under way (before the fix the
-/// NaN end time of the piece sent the supervisor through every remaining segment to `done`, and
-/// the safety layer faulted the arm for straying 2.7 rad from that reference).
+/// Commands a path speed that is not a number once the robot is under way (before the first fix
+/// the NaN end time of the piece sent the supervisor through every remaining segment to `done`
+/// and the safety layer faulted the arm for straying 2.7 rad from that reference; before the
+/// second, the NaN reference ran on until the plant broke, as `fault` or `diverged`).
 struct NanSpeed;
 
 impl StopStrategy for NanSpeed {
@@ -399,14 +401,14 @@ impl StopStrategy for NanSpeed {
 }
 
 #[test]
-fn a_path_speed_that_is_not_a_number_is_a_reference_that_is_not_a_number() {
+fn a_path_speed_that_is_not_a_number_ends_the_run_diverged_at_once() {
     let plan = table2();
     let task = task_for(&plan, 0).unwrap();
     let trace = safezones::sim::run_episode(&plan.setup(), &task, &NanSpeed);
-    assert_eq!(trace.reference_done_s, None, "the supervisor ran through the task's segments");
-    let from = trace.t.iter().position(|&t| t > 1.005).unwrap();
-    let nan = (from..trace.t.len()).take_while(|&i| trace.mode[i] == Mode::Tracking).count();
-    assert!(nan > 500 && (from..from + nan).all(|i| trace.q_d[i].iter().all(|v| v.is_nan())), "{nan} NaN samples");
-    // rapier drops the NaN torques: the arm falls until the safety layer faults it.
-    assert!(matches!(trace.status, safezones::sim::RunStatus::Fault | safezones::sim::RunStatus::Diverged));
+    assert_eq!(trace.status, safezones::sim::RunStatus::Diverged);
+    assert_eq!(trace.diverged_at, Some(1005.0 * 1e-3), "the first tick after 1 s (step 1005)");
+    let cause = trace.diverged_cause.as_deref().unwrap();
+    assert!(cause.contains("the strategy's decision: path speed is NaN"), "{cause}");
+    assert!(trace.q_d.iter().all(|q| q.iter().all(|v| v.is_finite())), "no reference that is not a number was followed");
+    assert_eq!(trace.fault, None);
 }

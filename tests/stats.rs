@@ -18,6 +18,7 @@ fn row(sim: usize, approach: &str, status: &str, t_time: Option<f64>, stops: f64
         seed: 7,
         status: safezones::sim::RunStatus::parse(status).unwrap(),
         fault: (status == "fault").then_some((safezones::sim::FaultReason::JointVelocity, 2, 1.5)),
+        diverged_cause: (status == "diverged").then(|| "test".to_string()),
         values,
     }
 }

@@ -51,6 +51,9 @@ pub struct Plan {
     pub approaches: Vec<Approach>,
     /// The sweep point this plan is, if it is one.
     pub point: Option<PointRecord>,
+    /// The human's fastest capsule point over a lap against the supervisor's v_h (computed once
+    /// when the plan is validated; [`Self::set_human_speed_mps`] keeps it in step).
+    pub human_speed: HumanSpeedRecord,
 }
 
 /// Which point of a sweep a plan is: written into its manifest.
@@ -82,16 +85,22 @@ pub struct Manifest<'a> {
 
 /// `[human_speed]` of a manifest: the human model's fastest capsule point over one lap and
 /// whether it is faster than the v_h the supervisor's zones assume.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct HumanSpeedRecord {
     /// Speed of the fastest point \[m/s\].
     pub fastest_point_mps: f64,
     /// When in the lap \[s\].
     pub at_s: f64,
+    /// Which capsule it is a point of.
+    pub capsule: String,
     /// `supervisor.human_speed_mps` \[m/s\].
     pub v_h_mps: f64,
-    /// Faster than v_h by more than the sampling resolves (`run` and `validate` warn).
+    /// Faster than v_h by more than the sampling resolves (0.1 %): `run` and `validate` refuse
+    /// such a human unless his file says why (`motion.exceeds_v_h`).
     pub faster_than_v_h: bool,
+    /// The human file's reason for exceeding v_h, if it gives one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exceeds_v_h: Option<String>,
 }
 
 /// Where a result came from.
@@ -137,7 +146,24 @@ impl Plan {
     /// `registry`. The robot and human come from `robot` and `human` when given (a sweep
     /// point's edited files, whose own errors are returned as the loaders give them), else from
     /// the files the experiment names.
+    ///
+    /// A human faster than the supervisor's v_h is refused unless his file says why
+    /// ([`Self::check_human_contract`]).
     pub fn from_spec(
+        file: &Path,
+        spec: ExperimentFile,
+        robot: Option<RobotFile>,
+        human: Option<HumanFile>,
+        registry: &Registry,
+    ) -> Result<Plan> {
+        let plan = Self::from_spec_any_human(file, spec, robot, human, registry)?;
+        plan.check_human_contract()?;
+        Ok(plan)
+    }
+
+    /// [`Self::from_spec`] without the v_h contract (a sweep decides per point whether a human
+    /// outside it is refused or skipped).
+    pub(super) fn from_spec_any_human(
         file: &Path,
         mut spec: ExperimentFile,
         robot: Option<RobotFile>,
@@ -260,6 +286,7 @@ impl Plan {
             Some(h) => HumanModel::from_spec(&human_file, h)?,
             None => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
         };
+        let mut rnea = crate::robot::RneaData::default();
         for (key, w) in &explicit {
             for (i, q) in w.iter().enumerate() {
                 if !robot.within_position_limits(&crate::JointVec::from(*q)) {
@@ -269,9 +296,73 @@ impl Plan {
                     ));
                 }
             }
+            // A given task is checked as a random one is (torque, self-collision and table at the
+            // check samples; and the velocity limits), unless the file opts out.
+            if !t.check_explicit {
+                continue;
+            }
+            for (i, pair) in w.windows(2).enumerate() {
+                let (q0, q1) = (crate::JointVec::from(pair[0]), crate::JointVec::from(pair[1]));
+                let n = t.check_samples;
+                if let Some((k, why)) =
+                    crate::trajectory::task::segment_problem(&robot, &mut rnea, &q0, &q1, t.segment_time_s, n)
+                {
+                    return Err(bad(
+                        key,
+                        format!(
+                            "segment {i} (configurations {i} -> {}) fails at check sample {k} of {n} (t = {:.3} s into \
+                             it): {why} ({}); allowed: segments a random task would accept, or [task] \
+                             check_explicit = false to run it unchecked",
+                            i + 1,
+                            t.segment_time_s * k as f64 / (n - 1) as f64,
+                            robot_file.display()
+                        ),
+                    ));
+                }
+            }
         }
-        Ok(Plan { file: file.to_path_buf(), spec, robot, human, robot_file, human_file, approaches, point: None })
+        let human_speed = human_speed_record(&human, spec.supervisor.human_speed_mps);
+        Ok(Plan {
+            file: file.to_path_buf(),
+            spec,
+            robot,
+            human,
+            robot_file,
+            human_file,
+            approaches,
+            point: None,
+            human_speed,
+        })
     }
+
+    /// The v_h contract: the human's fastest capsule point over a lap is no faster than the
+    /// supervisor's v_h (eq. 4; within the 0.1 % the sampling resolves), or his file says why
+    /// (`motion.exceeds_v_h`). The error names both files, both keys, the speed, the capsule and
+    /// when in the lap.
+    pub fn check_human_contract(&self) -> Result<()> {
+        let r = &self.human_speed;
+        if !r.faster_than_v_h || r.exceeds_v_h.is_some() {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            &self.human_file,
+            "motion.exceeds_v_h",
+            format!(
+                "is not given, and the human moves a point of his {} capsule at {:.3} m/s (t = {:.3} s of his lap), \
+                 faster than the v_h the zones assume (supervisor.human_speed_mps = {} m/s in {}); allowed: a human \
+                 within v_h (a `within-speed` turn keeps the body's turns within speed_mps: [motion] turn = \
+                 \"within-speed\"), supervisor.human_speed_mps of at least {:.3}, or [motion] exceeds_v_h = \"why he \
+                 may\" in the human file",
+                r.capsule,
+                r.fastest_point_mps,
+                r.at_s,
+                r.v_h_mps,
+                self.file.display(),
+                r.fastest_point_mps
+            ),
+        ))
+    }
+
 
     /// Adds an approach after the file's, as one more `[[approach]]` of the file would be: it is
     /// validated the same way, recorded in the manifest, runs on the same tasks and is paired
@@ -286,28 +377,18 @@ impl Plan {
 
     /// The human's fastest capsule point over one lap, (speed \[m/s\], t \[s\]), when it is
     /// faster than the supervisor's v_h (`supervisor.human_speed_mps`, eq. 3) by more than the
-    /// 1 ms sampling resolves (0.1 %): the zones then do not bound where the human can be
-    /// within t_r + t_s, and a run can touch while the robot moves.
+    /// 1 ms sampling resolves (0.1 %) and his file says why (a plan with such a human and no
+    /// reason is refused): the zones then do not bound where the human can be within t_r + t_s,
+    /// and a run can touch while the robot moves.
     pub fn human_faster_than_assumed(&self) -> Option<(f64, f64)> {
-        let r = self.human_speed();
+        let r = &self.human_speed;
         r.faster_than_v_h.then_some((r.fastest_point_mps, r.at_s))
     }
 
-    /// The human's fastest capsule point over one lap against v_h (the manifest's record).
-    pub fn human_speed(&self) -> HumanSpeedRecord {
-        let v_h = self.spec.supervisor.human_speed_mps;
-        let (fastest, at) = self.human.fastest_point_over_lap();
-        HumanSpeedRecord {
-            fastest_point_mps: fastest,
-            at_s: at,
-            v_h_mps: v_h,
-            faster_than_v_h: fastest > v_h * (1.0 + HUMAN_SPEED_RESOLUTION),
-        }
-    }
-
     /// The warning for the human's fastest point (speed \[m/s\], t \[s\]) that
-    /// [`Self::human_faster_than_assumed`] found, naming both files, the keys and the two
-    /// speeds; `scope` says which plans it holds for (a sweep's points).
+    /// [`Self::human_faster_than_assumed`] found, naming both files, the keys, the two
+    /// speeds and the human file's reason; `scope` says which plans it holds for (a sweep's
+    /// points).
     pub fn speed_warning_text(&self, scope: &str, (fastest, at): (f64, f64)) -> String {
         let walking = match &self.human.spec.motion {
             crate::human::model::spec::Motion::Path { speed_mps, .. } => format!("motion.speed_mps = {speed_mps} m/s"),
@@ -316,10 +397,11 @@ impl Plan {
         format!(
             "{scope}the human of {} ({walking}, its [pose]) moves a capsule point at {fastest:.2} m/s (t = {at:.3} s \
              of its lap), faster than the supervisor's v_h in {}: supervisor.human_speed_mps = {} m/s; the zones \
-             do not cover how far he can move within t_r + t_s",
+             do not cover how far he can move within t_r + t_s (his file: exceeds_v_h = {:?})",
             self.human_file.display(),
             self.file.display(),
-            self.spec.supervisor.human_speed_mps
+            self.spec.supervisor.human_speed_mps,
+            self.human_speed.exceeds_v_h.as_deref().unwrap_or("")
         )
     }
 
@@ -355,9 +437,23 @@ impl Plan {
             experiment: &resolved,
             robot: &self.robot.spec,
             human: &self.human.spec,
-            human_speed: self.human_speed(),
+            human_speed: self.human_speed.clone(),
         };
         toml::to_string(&manifest).expect("the manifest serialises")
+    }
+}
+
+/// The fastest capsule point of `human` over one lap against `v_h` \[m/s\].
+pub fn human_speed_record(human: &HumanModel, v_h: f64) -> HumanSpeedRecord {
+    let (fastest, at) = human.fastest_point_over_lap();
+    let capsule = crate::human::HUMAN_CAPSULE_NAMES[human.fastest_capsule_at(at)].to_string();
+    HumanSpeedRecord {
+        fastest_point_mps: fastest,
+        at_s: at,
+        capsule,
+        v_h_mps: v_h,
+        faster_than_v_h: fastest > v_h * (1.0 + HUMAN_SPEED_RESOLUTION),
+        exceeds_v_h: human.exceeds_v_h.clone(),
     }
 }
 

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::folder::ResultsFolder as F;
 use crate::io::write_atomic;
 use crate::metrics::run_metrics;
-use crate::report::csv::{read_runs, runs_header, runs_text, RunRow};
+use crate::report::csv::{read_runs_exact, runs_header, runs_text, RunRow};
 use crate::rng::run_seed;
 use crate::sim::{run_episode, Trace};
 use crate::trajectory::{random_task, Task};
@@ -125,21 +125,21 @@ pub struct OneRun {
 pub fn run_one(plan: &Plan, sim: usize, approach: usize) -> Result<OneRun> {
     let a = &plan.approaches[approach];
     let task = task_for(plan, sim)?;
-    // A strategy that breaks the supervisor's contract panics there; say which run it was.
+    // The episode guards the strategy's and the plant's code; anything else that panics (a
+    // user's strategy in its construction of a stop, a model routine) ends this run alone:
+    // `diverged`, with the panic's message, and the batch goes on.
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_episode(&plan.setup(), &task, a.strategy.as_ref())
+        let trace = run_episode(&plan.setup(), &task, a.strategy.as_ref());
+        let clock = Instant::now();
+        let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
+        (trace, metrics, clock.elapsed().as_nanos() as u64)
     }));
-    let trace = run.unwrap_or_else(|payload| {
-        let why = payload
-            .downcast_ref::<String>()
-            .map(String::as_str)
-            .or_else(|| payload.downcast_ref::<&str>().copied())
-            .unwrap_or("a panic");
-        panic!("approach {} (strategy {}), simulation {sim} of {}: {why}", a.name, a.strategy_name, plan.file.display())
+    let (trace, metrics, metrics_ns) = run.unwrap_or_else(|payload| {
+        let cause = format!("the run panicked: {}", crate::sim::panic_message(&*payload));
+        let trace = Trace::broken_at_start(plan.spec.plant.dt_s, cause);
+        let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
+        (trace, metrics, 0)
     });
-    let clock = Instant::now();
-    let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
-    let metrics_ns = clock.elapsed().as_nanos() as u64;
     let seed = run_seed(plan.spec.experiment.seed, sim as u64);
     let row = RunRow::new(sim, &a.name, &a.strategy_name, seed, &metrics);
     Ok(OneRun { trace, row, metrics_ns })
@@ -211,7 +211,7 @@ fn prepare_folder(out: &F, opts: &RunOptions) -> Result<Vec<RunRow>> {
     for f in [F::RUNS, F::PARTIAL] {
         let path = out.file(f);
         if opts.resume && path.exists() {
-            done.extend(read_runs(&path, f == F::PARTIAL)?);
+            done.extend(read_runs_exact(&path, f == F::PARTIAL)?);
         } else if !opts.resume {
             let _ = std::fs::remove_file(&path);
         }

@@ -94,6 +94,27 @@ pub struct SweepSpec {
     /// crossed with this file's own axes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from: Option<FromSpec>,
+    /// What a point whose human breaks the v_h contract is (faster than the supervisor's v_h
+    /// without saying why, or a `within-speed` turn that cannot keep within it).
+    #[serde(default, skip_serializing_if = "HumanContract::is_refuse")]
+    pub faster_than_v_h: HumanContract,
+}
+
+/// `[sweep] faster_than_v_h`: what a sweep does with a point whose human breaks the v_h contract.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HumanContract {
+    /// The sweep is refused, as the point written out alone would be.
+    #[default]
+    Refuse,
+    /// The point is left out of the grid (a hard filter: the manifest lists it, with why).
+    Skip,
+}
+
+impl HumanContract {
+    fn is_refuse(&self) -> bool {
+        *self == HumanContract::Refuse
+    }
 }
 
 /// `[sweep.from]`: the points of an earlier sweep with an objective, selected by their J; each

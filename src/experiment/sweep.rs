@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::plan::{referenced_files, Plan, PointRecord, Provenance};
-use super::spec::{AxisSpec, ExperimentFile, FromSpec, ObjectiveSpec, SweepSpec, TermRuns};
+use super::spec::{AxisSpec, ExperimentFile, FromSpec, HumanContract, ObjectiveSpec, SweepSpec, TermRuns};
 use super::toml_path::{parse_steps, put, slot, Step};
 use crate::error::{Error, Result};
 use crate::human::model::spec::HumanFile;
@@ -79,6 +79,8 @@ pub struct Sweep {
     pub listed: usize,
     /// The points: the first axis varies slowest.
     pub points: Vec<Point>,
+    /// The combinations left out under `[sweep] faster_than_v_h = "skip"`.
+    pub skipped: Vec<SkippedPoint>,
 }
 
 /// The grid as recorded in a sweep's manifest (what `report` and `merge` read back).
@@ -94,6 +96,20 @@ pub struct Grid {
     pub listed: bool,
     /// Every point's values, one per key.
     pub point: Vec<GridPoint>,
+    /// The combinations left out because their human breaks the v_h contract
+    /// (`[sweep] faster_than_v_h = "skip"`), in grid order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<SkippedPoint>,
+}
+
+/// A combination of a sweep's axes left out of its points: its values and why.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SkippedPoint {
+    /// Its values, one per key.
+    pub values: Vec<toml::Value>,
+    /// Why it was left out.
+    pub reason: String,
 }
 
 /// One axis of a [`Grid`].
@@ -263,12 +279,31 @@ impl Sweep {
         }
         let combos = grid_indices(&axes).map_err(|(k, m)| bad(k, m))?;
         let mut points = Vec::with_capacity(combos.len());
-        for (index, combo) in combos.into_iter().enumerate() {
+        let mut skipped = Vec::new();
+        let skip = sweep.faster_than_v_h == HumanContract::Skip;
+        for combo in combos {
+            let index = points.len();
             let values: Vec<toml::Value> = combo.iter().zip(&axes).map(|(&j, a)| a.values[j].clone()).collect();
             let described = describe(&axes, &values);
-            let plan = docs.point_plan(file, &axes, &values).map_err(|e| {
+            let invalid = |e: Error| {
                 Error::invalid(file, "sweep", format!("point {index} ({described}) is not a valid experiment: {e}"))
-            })?;
+            };
+            // The v_h contract: a human outside it (or whose `within-speed` turn cannot keep
+            // within it) is refused, or, under `faster_than_v_h = "skip"`, left out.
+            let plan = match docs.point_plan(file, &axes, &values) {
+                Err(e) if skip && breaks_speed_contract(&e) => {
+                    skipped.push(SkippedPoint { values, reason: e.to_string() });
+                    continue;
+                }
+                other => other.map_err(invalid)?,
+            };
+            if let Err(e) = plan.check_human_contract() {
+                if !skip {
+                    return Err(invalid(e));
+                }
+                skipped.push(SkippedPoint { values, reason: e.to_string() });
+                continue;
+            }
             let mut plan = plan;
             plan.point = Some(PointRecord {
                 index,
@@ -276,7 +311,13 @@ impl Sweep {
             });
             points.push(Point { index, values, plan });
         }
-        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, listed: n_listed, points })
+        if points.is_empty() {
+            return Err(bad(
+                "sweep.faster_than_v_h".into(),
+                format!("is \"skip\", and every one of the {} points breaks the v_h contract", skipped.len()),
+            ));
+        }
+        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, listed: n_listed, points, skipped })
     }
 
     /// The grid as recorded in the manifest.
@@ -286,6 +327,7 @@ impl Sweep {
             zip: self.zip,
             listed: self.listed > 0,
             point: self.points.iter().map(|p| GridPoint { index: p.index, values: p.values.clone() }).collect(),
+            skipped: self.skipped.clone(),
         }
     }
 
@@ -329,10 +371,15 @@ impl Sweep {
             .sum();
         let first = &self.points[0].plan;
         let mut text = format!(
-            "# sweep {}: {} points, {shape}\n# {} simulations × {} approaches per point = {} runs, at least {:.0} simulated s \
+            "# sweep {}: {} points{}, {shape}\n# {} simulations × {} approaches per point = {} runs, at least {:.0} simulated s \
              (nominal task time; stops lengthen runs)\n",
             self.base.experiment.name,
             self.points.len(),
+            if self.skipped.is_empty() {
+                String::new()
+            } else {
+                format!(" ({} more left out by the v_h contract)", self.skipped.len())
+            },
             first.spec.experiment.simulations,
             first.approaches.len(),
             self.runs(),
@@ -344,6 +391,16 @@ impl Sweep {
         for p in &self.points {
             let cells: Vec<String> = p.values.iter().map(crate::report::sweep::csv_cell).collect();
             text.push_str(&format!("{},{}\n", p.index, cells.join(",")));
+        }
+        if !self.skipped.is_empty() {
+            text.push_str(&format!(
+                "# {} combinations left out by the v_h contract ([sweep] faster_than_v_h = \"skip\"):\n",
+                self.skipped.len()
+            ));
+            for k in &self.skipped {
+                let cells: Vec<String> = k.values.iter().map(crate::report::sweep::csv_cell).collect();
+                text.push_str(&format!("# skipped: {}: {}\n", cells.join(","), k.reason));
+            }
         }
         text
     }
@@ -693,8 +750,15 @@ impl Documents {
             Some(r) => r.try_into::<RobotFile>().map_err(|e| parse(robot_file, e))?,
             None => self.robot_spec.clone(),
         };
-        Plan::from_spec(file, spec, Some(robot), Some(human), &self.registry)
+        Plan::from_spec_any_human(file, spec, Some(robot), Some(human), &self.registry)
     }
+}
+
+/// Whether loading a point failed because its human cannot keep within his walking speed (a
+/// `within-speed` turn that does not fit): a break of the v_h contract, like a human faster
+/// than v_h.
+fn breaks_speed_contract(e: &Error) -> bool {
+    matches!(e, Error::Invalid { key, .. } if key == "motion.turn")
 }
 
 #[cfg(test)]

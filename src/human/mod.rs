@@ -5,5 +5,5 @@ pub mod motion;
 pub mod pose;
 
 pub use model::{HumanModel, HUMAN_CAPSULE_NAMES, N_HUMAN_CAPSULES};
-pub use motion::{BodyState, Motion, PathMotion};
+pub use motion::{BodyState, Motion, PathMotion, TurnShape};
 pub use pose::HumanState;

@@ -178,6 +178,72 @@ pub mod spec {
         /// Right arm.
         #[serde(default)]
         pub right: Arm,
+        /// The arms' swing while walking, added to both arms' shoulder flexion.
+        #[serde(default)]
+        pub swing: Swing,
+    }
+
+    /// `[pose.swing]`: a gait arm swing coupled to the walk. Shoulder flexion gains
+    /// ±A(v)·sin φ (left +, right −: the arms in antiphase), with the phase φ advancing with the
+    /// distance walked — `cycles_per_lap` = round(perimeter / `stride_m`) arm cycles per lap, so
+    /// the swing repeats every lap — and the amplitude A(v) set by the walking speed v of the
+    /// speed profile (`coupling`). The posture it swings about is the arm's preset and angles.
+    #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Swing {
+        /// Amplitude A₀ of the shoulder flexion swing \[rad\]; 0 (the default): no swing.
+        #[serde(default)]
+        pub amplitude_rad: f64,
+        /// Distance walked per arm cycle (a stride, two steps) \[m\].
+        #[serde(default = "default_stride")]
+        pub stride_m: f64,
+        /// Phase of the left arm's swing at the lap's start \[rad\].
+        #[serde(default)]
+        pub phase_rad: f64,
+        /// How the amplitude follows the walking speed.
+        #[serde(default)]
+        pub coupling: SwingCoupling,
+    }
+
+    fn default_stride() -> f64 {
+        1.6
+    }
+
+    impl Default for Swing {
+        fn default() -> Self {
+            Swing { amplitude_rad: 0.0, stride_m: default_stride(), phase_rad: 0.0, coupling: SwingCoupling::default() }
+        }
+    }
+
+    /// How a gait swing's amplitude follows the walking speed v (peak v_peak, `motion.speed_mps`).
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum SwingCoupling {
+        /// A = A₀·(1 − v/v_peak)²: the swing the walk leaves room for under v_peak — largest at
+        /// rest and in the turns, none at full speed, where a hand swinging forward would
+        /// outrun the walk; squared so that the amplitude's own rate of change also vanishes
+        /// there (with A₀ small enough, a human that keeps every point within `speed_mps`).
+        #[default]
+        WithinSpeed,
+        /// A = A₀·v/v_peak: the swing grows with the walking speed, as measured in human gait; at
+        /// full speed the forward-swinging hand moves faster than the walk.
+        WithSpeed,
+    }
+
+    /// How long a turn at a corner of the path lasts.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum TurnRule {
+        /// `turn_time_s`, whatever the body's points do in it.
+        #[default]
+        Fixed,
+        /// At least `turn_time_s`, lengthened (to the whole millisecond) to the shortest turn in
+        /// which no point of the body moves faster than `point_speed_max_mps` (default
+        /// `speed_mps`): the turn's angular rate bounded by the speed the walk leaves over the
+        /// reach of the farthest point. It must fit within the
+        /// slowing and starting ramps of the speed profile (twice v/a), which the lap time sets;
+        /// where it cannot, loading the file says so.
+        WithinSpeed,
     }
 
     /// Named arm postures (both arms alike unless an arm names its own).
@@ -248,6 +314,18 @@ pub mod spec {
             /// the right of the torso axis); on a counter-clockwise lap, towards its inside.
             #[serde(default)]
             lateral_offset_m: f64,
+            /// How long each turn lasts: `turn_time_s` (`fixed`, the default) or as long as
+            /// keeping every body point within `point_speed_max_mps` needs (`within-speed`).
+            #[serde(default)]
+            turn: TurnRule,
+            /// The speed a `within-speed` turn keeps every body point within [m/s] (default:
+            /// `speed_mps`; e.g. 1.6, ISO/TS 15066's walking speed, for a human who walks slower).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            point_speed_max_mps: Option<f64>,
+            /// Why this human may move a point of his body faster than the v_h the supervisor
+            /// assumes (`run` and `validate` refuse such a human without it).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            exceeds_v_h: Option<String>,
         },
         /// Stand still.
         Stationary {
@@ -255,6 +333,9 @@ pub mod spec {
             position_m: [f64; 2],
             /// Facing direction: angle of the body's x axis from the base x axis \[rad\].
             heading_rad: f64,
+            /// Why this human may move a point of his body faster than the supervisor's v_h.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            exceeds_v_h: Option<String>,
         },
     }
 }
@@ -306,6 +387,35 @@ impl AngleFn {
     }
 }
 
+/// A gait arm swing ([`spec::Swing`]): shoulder flexion ±A(v)·sin(phase_per_m·s + phase) for
+/// the distance s walked in the lap and the walking speed v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitSwing {
+    /// A₀ \[rad\].
+    pub amplitude: f64,
+    /// Phase advance per metre walked [rad/m] (a whole number of cycles per lap).
+    pub phase_per_m: f64,
+    /// Phase at the lap's start \[rad\].
+    pub phase: f64,
+    /// How A follows the walking speed.
+    pub coupling: spec::SwingCoupling,
+    /// The speed profile's peak [m/s].
+    pub peak_speed: f64,
+}
+
+impl GaitSwing {
+    /// The left arm's swing angle \[rad\] (the right arm's is its negative) for the body walking
+    /// at `speed` [m/s], `walked` \[m\] into the lap.
+    pub fn angle(&self, walked: f64, speed: f64) -> f64 {
+        let share = (speed / self.peak_speed).clamp(0.0, 1.0);
+        let amplitude = match self.coupling {
+            spec::SwingCoupling::WithinSpeed => self.amplitude * (1.0 - share) * (1.0 - share),
+            spec::SwingCoupling::WithSpeed => self.amplitude * share,
+        };
+        amplitude * (self.phase_per_m * walked + self.phase).sin()
+    }
+}
+
 /// The four joint-angle functions of one arm: flexion, abduction, rotation, elbow.
 pub type ArmFns = [AngleFn; 4];
 
@@ -330,6 +440,10 @@ pub struct HumanModel {
     pub arms: [ArmFns; 2],
     /// The motion of the body.
     pub motion: Motion,
+    /// The arms' gait swing while walking, if they swing.
+    pub swing: Option<GaitSwing>,
+    /// Why he may move faster than the supervisor's v_h (`motion.exceeds_v_h`), if he may.
+    pub exceeds_v_h: Option<String>,
     /// The file spec the model was built from.
     pub spec: spec::HumanFile,
     /// Shoulder, elbow and hand of each arm in the body frame, for an arm whose four angles
@@ -423,12 +537,16 @@ impl HumanModel {
         };
         let arms = [arm("left", &s.pose.left)?, arm("right", &s.pose.right)?];
 
-        let motion = match &s.motion {
-            spec::Motion::Stationary { position_m, heading_rad } => Motion::Stationary {
-                x: finite("motion.position_m[0]", position_m[0])?,
-                y: finite("motion.position_m[1]", position_m[1])?,
-                heading: finite("motion.heading_rad", *heading_rad)?,
-            },
+        let (motion, turn, exceeds_v_h) = match &s.motion {
+            spec::Motion::Stationary { position_m, heading_rad, exceeds_v_h } => (
+                Motion::Stationary {
+                    x: finite("motion.position_m[0]", position_m[0])?,
+                    y: finite("motion.position_m[1]", position_m[1])?,
+                    heading: finite("motion.heading_rad", *heading_rad)?,
+                },
+                spec::TurnRule::Fixed,
+                exceeds_v_h,
+            ),
             spec::Motion::Path {
                 corners_m,
                 speed_mps,
@@ -438,6 +556,9 @@ impl HumanModel {
                 offset_m,
                 heading_offset_rad,
                 lateral_offset_m,
+                turn,
+                point_speed_max_mps,
+                exceeds_v_h,
             } => {
                 let dx = finite("motion.offset_m[0]", offset_m[0])?;
                 let dy = finite("motion.offset_m[1]", offset_m[1])?;
@@ -445,7 +566,50 @@ impl HumanModel {
                 let mut p = PathMotion::new(path, &corners, *speed_mps, *lap_time_s, *turn_time_s, *start_time_s)?;
                 p.heading_offset = finite("motion.heading_offset_rad", *heading_offset_rad)?;
                 p.lateral_offset = finite("motion.lateral_offset_m", *lateral_offset_m)?;
-                Motion::Path(p)
+                p.point_speed_max = match point_speed_max_mps {
+                    Some(v) if !(v.is_finite() && *v >= *speed_mps) => {
+                        return Err(bad(
+                            "motion.point_speed_max_mps",
+                            format!("is {v}; allowed: a finite speed >= speed_mps = {speed_mps} m/s"),
+                        ))
+                    }
+                    Some(v) => *v,
+                    None => *speed_mps,
+                };
+                (Motion::Path(p), *turn, exceeds_v_h)
+            }
+        };
+        if let Some(reason) = exceeds_v_h.as_ref().filter(|r| r.trim().is_empty()) {
+            return Err(bad(
+                "motion.exceeds_v_h",
+                format!("is {reason:?}; allowed: a sentence saying why this human may move faster than v_h"),
+            ));
+        }
+        let sw = &s.pose.swing;
+        finite("pose.swing.amplitude_rad", sw.amplitude_rad)?;
+        positive("pose.swing.stride_m", sw.stride_m)?;
+        finite("pose.swing.phase_rad", sw.phase_rad)?;
+        let swing = match (&motion, sw.amplitude_rad == 0.0) {
+            (_, true) => None,
+            (Motion::Stationary { .. }, false) => {
+                return Err(bad(
+                    "pose.swing.amplitude_rad",
+                    format!(
+                        "is {}, but a stationary human does not walk; allowed: 0 (swing the arms with \
+                         sinusoidal joint angles instead)",
+                        sw.amplitude_rad
+                    ),
+                ))
+            }
+            (Motion::Path(p), false) => {
+                let cycles = (p.perimeter() / sw.stride_m).round().max(1.0);
+                Some(GaitSwing {
+                    amplitude: sw.amplitude_rad,
+                    phase_per_m: 2.0 * PI * cycles / p.perimeter(),
+                    phase: sw.phase_rad,
+                    coupling: sw.coupling,
+                    peak_speed: p.speed,
+                })
             }
         };
         let mut model = HumanModel {
@@ -458,10 +622,15 @@ impl HumanModel {
             forearm_hand,
             arms,
             motion,
+            swing,
+            exceeds_v_h: exceeds_v_h.clone(),
             spec: s,
             fixed_arms: [None, None],
         };
         model.fixed_arms = std::array::from_fn(|i| model.constant_arm_points(i));
+        if turn == spec::TurnRule::WithinSpeed {
+            model.fit_turn().map_err(|m| bad("motion.turn", m))?;
+        }
         Ok(model)
     }
 

@@ -21,6 +21,10 @@ pub struct BodyState {
     pub vy: f64,
     /// Heading rate [rad/s].
     pub heading_rate: f64,
+    /// Distance walked along the path since the lap began \[m\] (0 standing).
+    pub walked_m: f64,
+    /// Walking speed of the speed profile along the path [m/s] (0 standing).
+    pub walk_speed_mps: f64,
 }
 
 /// How the body moves.
@@ -44,9 +48,16 @@ impl Motion {
     pub fn body_at(&self, t: f64) -> BodyState {
         match self {
             Motion::Path(p) => p.body_at(t),
-            Motion::Stationary { x, y, heading } => {
-                BodyState { x: *x, y: *y, heading: *heading, vx: 0.0, vy: 0.0, heading_rate: 0.0 }
-            }
+            Motion::Stationary { x, y, heading } => BodyState {
+                x: *x,
+                y: *y,
+                heading: *heading,
+                vx: 0.0,
+                vy: 0.0,
+                heading_rate: 0.0,
+                walked_m: 0.0,
+                walk_speed_mps: 0.0,
+            },
         }
     }
 }
@@ -66,6 +77,8 @@ pub struct Side {
     pub t_start: f64,
     /// Heading while walking it \[rad\], unwrapped within the lap.
     pub heading: f64,
+    /// Distance along the path from the lap's start to this side's start \[m\].
+    pub s_start: f64,
 }
 
 /// A closed path walked at a trapezoidal speed profile per side (rest at every corner),
@@ -90,6 +103,25 @@ pub struct PathMotion {
     pub heading_offset: f64,
     /// Distance of the torso axis to the walker's left of the path line \[m\].
     pub lateral_offset: f64,
+    /// The turn's duration the file gives \[s\] (`turn_time` once lengthened by a
+    /// `within-speed` turn).
+    pub turn_time_given: f64,
+    /// How the heading rate varies over a turn.
+    pub turn_shape: TurnShape,
+    /// The speed a `within-speed` turn keeps every body point within [m/s].
+    pub point_speed_max: f64,
+}
+
+/// How the heading rate varies over a turn centred on a corner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TurnShape {
+    /// Constant: the heading linear in time (`turn = "fixed"`).
+    Linear,
+    /// Proportional to 1 − β·v/v_peak, β ∈ [0, 1], with v the walking speed there (`turn =
+    /// "within-speed"` chooses β and the duration): with β > 0 the body turns fastest at the
+    /// corner, where it stands, and slows its turning as it walks faster, so that walking and
+    /// turning share the speed bound (β = 0: a constant rate).
+    Headroom(f64),
 }
 
 fn wrap_angle(a: f64) -> f64 {
@@ -173,7 +205,8 @@ impl PathMotion {
                 }
                 heading + turn
             };
-            sides.push(Side { start: a, dir, length: lengths[i], duration: 0.0, t_start: 0.0, heading });
+            let s_start = lengths[..i].iter().sum();
+            sides.push(Side { start: a, dir, length: lengths[i], duration: 0.0, t_start: 0.0, heading, s_start });
         }
         let heading_per_lap = {
             let closing = wrap_angle(sides[0].heading - heading);
@@ -225,7 +258,57 @@ impl PathMotion {
             start_time,
             heading_offset: 0.0,
             lateral_offset: 0.0,
+            turn_time_given: turn_time,
+            turn_shape: TurnShape::Linear,
+            point_speed_max: speed,
         })
+    }
+
+    /// How far a turn has progressed `r` \[s\] from its corner (either side, 0 ≤ r ≤ half the turn):
+    /// the share of the turn's angle between the corner and there, and the heading rate there per
+    /// radian of the turn [1/s]. A [`TurnShape::Linear`] turn's rate is constant; a
+    /// [`TurnShape::Headroom`] turn's is proportional to 1 − v/v_peak, the speed the walk leaves
+    /// to the body's turning (v = a·r near the corner).
+    fn turn_progress(&self, r: f64) -> (f64, f64) {
+        let half = 0.5 * self.turn_time;
+        match self.turn_shape {
+            // (Evaluated in `body_at` by its own expression, kept as it always was.)
+            TurnShape::Linear => (r / self.turn_time, 1.0 / self.turn_time),
+            TurnShape::Headroom(beta) => {
+                let ramp = self.ramp_time();
+                // ∫₀ʳ (1 − β u/ramp) du, over the whole turn twice its value at `half`.
+                let area = |x: f64| x - 0.5 * beta * x * x / ramp;
+                let total = 2.0 * area(half);
+                (area(r) / total, (1.0 - beta * r / ramp) / total)
+            }
+        }
+    }
+
+    /// Ramp time of every side's speed profile, v/a \[s\]: a turn lasts at most twice this.
+    pub fn ramp_time(&self) -> f64 {
+        self.speed / self.acceleration
+    }
+
+    /// Total path length \[m\].
+    pub fn perimeter(&self) -> f64 {
+        self.sides.iter().map(|s| s.length).sum()
+    }
+
+    /// The body times \[s\] in [−margin, window + margin] at which the body stands at a corner
+    /// (the middle of each turn).
+    pub fn corner_times(&self, window: f64, margin: f64) -> Vec<f64> {
+        let mut times = Vec::new();
+        let laps = ((window + margin + self.start_time) / self.lap_time).ceil() as i64 + 1;
+        let first = ((-margin + self.start_time) / self.lap_time).floor() as i64 - 1;
+        for lap in first..=laps {
+            for side in &self.sides {
+                let t = lap as f64 * self.lap_time + side.t_start - self.start_time;
+                if t >= -margin && t <= window + margin {
+                    times.push(t);
+                }
+            }
+        }
+        times
     }
 
     /// Arc length and speed along a side at time `tau` into its profile.
@@ -260,17 +343,28 @@ impl PathMotion {
         let (s, v) = self.profile(side, tau);
         let x = side.start[0] + side.dir[0] * s;
         let y = side.start[1] + side.dir[1] * s;
-        // The turn at each corner lasts turn_time, centred on the arrival (heading linear in t).
+        // The turn at each corner lasts turn_time, centred on the arrival.
         let half = 0.5 * self.turn_time;
         let here = self.side_heading(lap, k as isize);
-        let (heading, heading_rate) = if half > 0.0 && tau < half {
+        let linear = self.turn_shape == TurnShape::Linear;
+        let (heading, heading_rate) = if linear && half > 0.0 && tau < half {
             let prev = self.side_heading(lap, k as isize - 1);
             let rate = (here - prev) / self.turn_time;
             (prev + rate * (tau + half), rate)
-        } else if half > 0.0 && tau > side.duration - half {
+        } else if linear && half > 0.0 && tau > side.duration - half {
             let next = self.side_heading(lap, k as isize + 1);
             let rate = (next - here) / self.turn_time;
             (here + rate * (tau - (side.duration - half)), rate)
+        } else if half > 0.0 && tau < half {
+            // Leaving the corner: `tau` after it.
+            let prev = self.side_heading(lap, k as isize - 1);
+            let (share, rate) = self.turn_progress(tau);
+            (prev + (here - prev) * (0.5 + share), (here - prev) * rate)
+        } else if half > 0.0 && tau > side.duration - half {
+            // Arriving at the corner: `side.duration − tau` before it.
+            let next = self.side_heading(lap, k as isize + 1);
+            let (share, rate) = self.turn_progress(side.duration - tau);
+            (here + (next - here) * (0.5 - share), (next - here) * rate)
         } else {
             (here, 0.0)
         };
@@ -285,6 +379,8 @@ impl PathMotion {
             vx: side.dir[0] * v - d * cos * heading_rate,
             vy: side.dir[1] * v - d * sin * heading_rate,
             heading_rate,
+            walked_m: side.s_start + s,
+            walk_speed_mps: v,
         }
     }
 }

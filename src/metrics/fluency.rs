@@ -97,6 +97,17 @@ pub struct RunMetrics {
     pub min_sep_moving_m: Option<f64>,
     /// Minimum actual clearance over the whole run, at rest too \[m\].
     pub min_sep_m: Option<f64>,
+    /// The deepest contact while moving (clearance ≤ 0, as for `min_sep_moving_m`) at which the
+    /// human's contact point moved no faster than v_h \[m\]: the zones' guarantee failed, the
+    /// strategy's fault; None without one.
+    pub contact_within_vh_m: Option<f64>,
+    /// The deepest contact while moving at which the human's contact point moved faster than
+    /// v_h \[m\]: outside the contract the zones are sized for; None without one.
+    pub contact_beyond_vh_m: Option<f64>,
+    /// Speed of the human's contact point at the deepest contact while moving [m/s] (a bound:
+    /// the axis point's speed plus the capsule's angular speed times its radius); None without
+    /// a contact.
+    pub contact_speed_mps: Option<f64>,
     /// Time the human's capsules overlap the robot's while it is at rest (‖dq‖ < 1e-3 rad/s)
     /// \[s\]: allowed by ISO/TS 15066 speed and separation monitoring, but worth seeing.
     pub contact_at_rest_s: f64,
@@ -123,6 +134,36 @@ pub struct RunMetrics {
     pub mean_path_speed: Option<f64>,
     /// The robot safety layer's fault, if it faulted the run.
     pub fault: Option<crate::sim::Fault>,
+    /// What broke a `diverged` run, where and when (`… (t = 1.235 s)`).
+    pub diverged_cause: Option<String>,
+}
+
+/// Relative excess over v_h below which a contact point's speed counts as within it: the finite
+/// differences resolve ~1e-6, and a body point walked at exactly v_h must count as within.
+pub const CONTACT_SPEED_RESOLUTION: f64 = 1e-3;
+
+/// The speed bound [m/s] of the human's point nearest the robot (the closest pair of the 24,
+/// its human capsule's surface point over the closest axis point) at `t`.
+fn contact_point_speed(
+    robot: &RobotModel,
+    segs: &[crate::geometry::Segment; N_ROBOT_CAPSULES],
+    human: &HumanModel,
+    state: &crate::human::HumanState,
+    t: f64,
+) -> f64 {
+    use crate::geometry::segment_distance::{closest_parameters, segment_distance};
+    let mut best = (f64::INFINITY, 0, 0);
+    for (k, r) in segs.iter().enumerate() {
+        for (j, hc) in state.capsules.iter().enumerate() {
+            let c = segment_distance(r, &hc.segment) - robot.capsules[k].radius - hc.radius;
+            if c < best.0 {
+                best = (c, k, j);
+            }
+        }
+    }
+    let (_, k, j) = best;
+    let (_, s) = closest_parameters(&segs[k], &state.capsules[j].segment);
+    human.surface_point_speed(t, j, s)
 }
 
 /// Root mean square, scaled by the largest magnitude so that a constant sample returns exactly
@@ -146,6 +187,7 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
     let idle = active.iter().filter(|a| !**a).count();
     let (mut in_ws, mut active_in_ws, mut contact_at_rest) = (0usize, 0usize, 0usize);
     let (mut min_sep, mut min_sep_all): (Option<f64>, Option<f64>) = (None, None);
+    let (mut within_vh, mut beyond_vh, mut contact_speed): (Option<f64>, Option<f64>, Option<f64>) = (None, None, None);
     let lower = |m: Option<f64>, c: f64| Some(m.map_or(c, |m: f64| m.min(c)));
     let extent = robot.capsule_horizontal_extent_bound();
     for i in 0..n {
@@ -164,7 +206,8 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         // it, so the results are exact.
         let mut threshold = min_sep_all.unwrap_or(f64::INFINITY);
         if moving {
-            threshold = threshold.max(min_sep.unwrap_or(f64::INFINITY));
+            // Every contact while moving is classified, not only the deepest.
+            threshold = threshold.max(min_sep.unwrap_or(f64::INFINITY)).max(0.0);
         }
         if !active[i] {
             threshold = threshold.max(0.0);
@@ -177,6 +220,18 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         min_sep_all = lower(min_sep_all, c);
         if moving {
             min_sep = lower(min_sep, c);
+            if c <= 0.0 {
+                let speed = contact_point_speed(robot, &segs, human, &h, trace.t[i]);
+                let deepest = [within_vh, beyond_vh].iter().flatten().all(|&d| c < d);
+                if speed <= trace.human_speed_mps * (1.0 + CONTACT_SPEED_RESOLUTION) {
+                    within_vh = lower(within_vh, c);
+                } else {
+                    beyond_vh = lower(beyond_vh, c);
+                }
+                if deepest {
+                    contact_speed = Some(speed);
+                }
+            }
         }
         contact_at_rest += (!active[i] && c < 0.0) as usize;
     }
@@ -219,6 +274,9 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         tau_stop_max_nm: tau_stop,
         min_sep_moving_m: min_sep,
         min_sep_m: min_sep_all,
+        contact_within_vh_m: within_vh,
+        contact_beyond_vh_m: beyond_vh,
+        contact_speed_mps: contact_speed,
         contact_at_rest_s: contact_at_rest as f64 * trace.dt,
         idle_per_stop_s: (r_stops > 0).then(|| idle as f64 * trace.dt / r_stops as f64),
         re_stops: trace.stops.iter().filter(|s| s.re_stop).count(),
@@ -229,6 +287,10 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         reduced_speed_pct: if n > 0 { 100.0 * slowed as f64 / n as f64 } else { 0.0 },
         mean_path_speed: (progressing > 0).then(|| speed_sum / progressing as f64),
         fault: trace.fault,
+        diverged_cause: trace
+            .diverged_cause
+            .as_ref()
+            .map(|c| format!("{c} (t = {} s)", trace.diverged_at.unwrap_or(f64::NAN))),
     }
 }
 

@@ -7,7 +7,7 @@ use crate::metrics::RunMetrics;
 use crate::sim::{FaultReason, RunStatus};
 
 /// The metric columns after `status`, in order.
-pub const METRIC_COLUMNS: [&str; 27] = [
+pub const METRIC_COLUMNS: [&str; 30] = [
     "t_time_s",
     "r_idle_pct",
     "c_act_ws_pct",
@@ -26,6 +26,9 @@ pub const METRIC_COLUMNS: [&str; 27] = [
     "tau_stop_max_nm_7",
     "min_sep_moving_m",
     "min_sep_m",
+    "contact_within_vh_m",
+    "contact_beyond_vh_m",
+    "contact_speed_mps",
     "contact_at_rest_s",
     "idle_per_stop_s",
     "re_stops",
@@ -41,10 +44,18 @@ pub const METRIC_COLUMNS: [&str; 27] = [
 /// empty unless the status is `fault`.
 pub const FAULT_COLUMNS: [&str; 3] = ["fault_reason", "fault_joint", "fault_at_s"];
 
+/// The column after the fault's: what broke a `diverged` run, where and when (empty otherwise).
+pub const DIVERGED_COLUMN: &str = "diverged_cause";
+
+/// Columns before the metrics: sim, approach, strategy, seed, status, the fault's three, the
+/// divergence's cause.
+const LEADING_COLUMNS: usize = 5 + FAULT_COLUMNS.len() + 1;
+
 /// The header of `runs.csv`.
 pub fn runs_header() -> String {
     let mut cols = vec!["sim", "approach", "strategy", "seed", "status"];
     cols.extend(FAULT_COLUMNS);
+    cols.push(DIVERGED_COLUMN);
     cols.extend(METRIC_COLUMNS);
     cols.join(",")
 }
@@ -64,6 +75,8 @@ pub struct RunRow {
     pub status: RunStatus,
     /// The robot safety layer's fault (reason, 0-based joint, time \[s\]) of a `fault` run.
     pub fault: Option<(FaultReason, usize, f64)>,
+    /// What broke a `diverged` run, where and when (a CSV cell: no comma, quote or line break).
+    pub diverged_cause: Option<String>,
     /// Values of [`METRIC_COLUMNS`]; None is an empty cell.
     pub values: Vec<Option<f64>>,
 }
@@ -74,12 +87,23 @@ impl RunRow {
         let mut values = vec![m.t_time_s, Some(m.r_idle_pct), m.c_act_ws_pct, Some(m.r_stops as f64), m.ts_rms_s];
         values.extend(m.rsz_rms_m);
         values.extend(m.tau_stop_max_nm);
-        values.extend([m.min_sep_moving_m, m.min_sep_m, Some(m.contact_at_rest_s), m.idle_per_stop_s]);
+        values.extend([m.min_sep_moving_m, m.min_sep_m, m.contact_within_vh_m, m.contact_beyond_vh_m]);
+        values.extend([m.contact_speed_mps, Some(m.contact_at_rest_s), m.idle_per_stop_s]);
         values.push(Some(m.re_stops as f64));
         values.extend([m.fallback_stops as f64, m.infeasible_stops as f64, m.saturated_steps as f64].map(Some));
         values.extend([Some(m.max_tracking_error_rad), Some(m.reduced_speed_pct), m.mean_path_speed]);
         let fault = m.fault.map(|f| (f.reason, f.joint, f.at_s));
-        RunRow { sim, approach: approach.into(), strategy: strategy.into(), seed, status: m.status, fault, values }
+        let diverged_cause = m.diverged_cause.as_deref().map(cell_text);
+        RunRow {
+            sim,
+            approach: approach.into(),
+            strategy: strategy.into(),
+            seed,
+            status: m.status,
+            fault,
+            diverged_cause,
+            values,
+        }
     }
 
     /// The CSV line (no newline). Numbers use the shortest text that reads back to the same f64.
@@ -95,6 +119,7 @@ impl RunRow {
             Some((reason, joint, at)) => cells.extend([reason.to_string(), (joint + 1).to_string(), format!("{at}")]),
             None => cells.extend([String::new(), String::new(), String::new()]),
         }
+        cells.push(self.diverged_cause.clone().unwrap_or_default());
         cells.extend(self.values.iter().map(|v| v.map_or(String::new(), |x| format!("{x}"))));
         cells.join(",")
     }
@@ -105,10 +130,15 @@ impl RunRow {
     }
 }
 
-/// Parses one data line; `None` if it is malformed (e.g. cut short by a kill).
+/// Parses one data line of the current header; `None` if it is malformed (e.g. cut short by a
+/// kill).
 pub fn parse_line(line: &str) -> Option<RunRow> {
-    let cells: Vec<&str> = line.split(',').collect();
-    if cells.len() != 5 + FAULT_COLUMNS.len() + METRIC_COLUMNS.len() {
+    parse_cells(&line.split(',').collect::<Vec<_>>())
+}
+
+/// Parses one row whose cells are in the current header's order.
+fn parse_cells(cells: &[&str]) -> Option<RunRow> {
+    if cells.len() != LEADING_COLUMNS + METRIC_COLUMNS.len() {
         return None;
     }
     let fault = match (cells[5], cells[6], cells[7]) {
@@ -118,12 +148,13 @@ pub fn parse_line(line: &str) -> Option<RunRow> {
             Some((FaultReason::parse(reason)?, joint.checked_sub(1)?, at.parse().ok()?))
         }
     };
-    let values = cells[5 + FAULT_COLUMNS.len()..]
+    let diverged_cause = Some(cells[5 + FAULT_COLUMNS.len()]).filter(|c| !c.is_empty()).map(str::to_string);
+    let values = cells[LEADING_COLUMNS..]
         .iter()
         .map(|c| if c.is_empty() { Some(None) } else { c.parse::<f64>().ok().map(Some) })
         .collect::<Option<Vec<_>>>()?;
     let status = RunStatus::parse(cells[4])?;
-    if fault.is_some() != (status == RunStatus::Fault) {
+    if fault.is_some() != (status == RunStatus::Fault) || diverged_cause.is_some() != (status == RunStatus::Diverged) {
         return None;
     }
     Some(RunRow {
@@ -133,8 +164,74 @@ pub fn parse_line(line: &str) -> Option<RunRow> {
         seed: cells[3].parse().ok()?,
         status,
         fault,
+        diverged_cause,
         values,
     })
+}
+
+/// How the columns of a runs file written by an earlier version map onto today's: for each of
+/// today's columns, where it is in the file (None: the file has no such column, read empty). A
+/// `diverged` row of such a file, which has no cause column, reads "not recorded".
+struct ColumnMap {
+    at: Vec<Option<usize>>,
+    width: usize,
+}
+
+impl ColumnMap {
+    /// The map for `header`, if it holds every leading column but the divergence's cause, and
+    /// only columns of today's header.
+    fn of(header: &str) -> Option<ColumnMap> {
+        let found: Vec<&str> = header.split(',').collect();
+        let today = runs_header();
+        let today: Vec<&str> = today.split(',').collect();
+        if found.iter().any(|c| !today.contains(c)) {
+            return None;
+        }
+        let at: Vec<Option<usize>> = today.iter().map(|c| found.iter().position(|f| f == c)).collect();
+        let required = today[..LEADING_COLUMNS].iter().filter(|c| **c != DIVERGED_COLUMN);
+        if required.clone().any(|c| !found.contains(c)) {
+            return None;
+        }
+        Some(ColumnMap { at, width: found.len() })
+    }
+
+    fn row(&self, line: &str) -> Option<RunRow> {
+        let cells: Vec<&str> = line.split(',').collect();
+        if cells.len() != self.width {
+            return None;
+        }
+        let diverged = cells[self.at[4]?] == RunStatus::Diverged.as_str();
+        let mapped: Vec<&str> = self
+            .at
+            .iter()
+            .enumerate()
+            .map(|(i, at)| match at {
+                Some(j) => cells[*j],
+                None if i == 5 + FAULT_COLUMNS.len() && diverged => "not recorded",
+                None => "",
+            })
+            .collect();
+        parse_cells(&mapped)
+    }
+}
+
+/// `text` as one CSV cell of this hand-written format: commas become semicolons, quotes
+/// apostrophes, line breaks spaces (never empty: an empty cause reads "unknown").
+pub fn cell_text(text: &str) -> String {
+    let cell: String = text
+        .chars()
+        .map(|c| match c {
+            ',' => ';',
+            '"' => '\'',
+            '\n' | '\r' => ' ',
+            c => c,
+        })
+        .collect();
+    if cell.trim().is_empty() {
+        "unknown".into()
+    } else {
+        cell
+    }
 }
 
 /// Approach names in the order of their first appearance (rows are sorted by sim, then approach).
@@ -149,23 +246,42 @@ pub fn approach_order(rows: &[RunRow]) -> Vec<String> {
 }
 
 /// Reads a runs file. With `tolerate_torn_tail`, a malformed last line (a write cut short) is
-/// dropped; anywhere else a malformed line is an error naming the line.
+/// dropped; anywhere else a malformed line is an error naming the line. A file written by an
+/// earlier version (fewer columns) reads with its missing columns empty.
 pub fn read_runs(path: &Path, tolerate_torn_tail: bool) -> Result<Vec<RunRow>> {
+    read_runs_with(path, tolerate_torn_tail, true)
+}
+
+/// [`read_runs`] that accepts only today's header (e.g. to resume a batch into the same file).
+pub fn read_runs_exact(path: &Path, tolerate_torn_tail: bool) -> Result<Vec<RunRow>> {
+    read_runs_with(path, tolerate_torn_tail, false)
+}
+
+fn read_runs_with(path: &Path, tolerate_torn_tail: bool, earlier: bool) -> Result<Vec<RunRow>> {
     let text = std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))?;
     let mut lines = text.lines();
-    match lines.next() {
-        Some(h) if h == runs_header() => {}
-        _ => {
-            return Err(Error::Parse {
-                file: path.into(),
-                message: format!("line 1: the header must be exactly `{}`", runs_header()),
-            })
+    let header = lines.next().unwrap_or("");
+    let map = if header == runs_header() {
+        None
+    } else {
+        match ColumnMap::of(header).filter(|_| earlier) {
+            Some(m) => Some(m),
+            None => {
+                return Err(Error::Parse {
+                    file: path.into(),
+                    message: format!("line 1: the header must be exactly `{}`", runs_header()),
+                })
+            }
         }
-    }
+    };
     let body: Vec<&str> = lines.collect();
     let mut rows = Vec::with_capacity(body.len());
     for (i, line) in body.iter().enumerate() {
-        match parse_line(line) {
+        let row = match &map {
+            None => parse_line(line),
+            Some(m) => m.row(line),
+        };
+        match row {
             Some(r) => rows.push(r),
             None if tolerate_torn_tail && i + 1 == body.len() => {}
             None => {

@@ -11,12 +11,20 @@ pub fn human_description(model: &HumanModel, file: &Path) -> String {
     match &model.motion {
         Motion::Path(p) => {
             text.push_str(&format!(
-                "path: {} sides, lap {:.3} s, peak speed {} m/s, acceleration {:.4} m/s², turn {:.2} s\n",
+                "path: {} sides, lap {:.3} s, peak speed {} m/s, acceleration {:.4} m/s², turn {:.3} s{}\n",
                 p.sides.len(),
                 p.lap_time,
                 p.speed,
                 p.acceleration,
-                p.turn_time
+                p.turn_time,
+                match p.turn_shape {
+                    crate::human::TurnShape::Linear => " (constant rate)".to_string(),
+                    crate::human::TurnShape::Headroom(beta) => format!(
+                        " (within-speed: from turn_time_s = {} s, rate proportional to 1 - {beta} v/v_peak, every point \
+                         within {} m/s)",
+                        p.turn_time_given, p.point_speed_max
+                    ),
+                }
             ));
             for (k, s) in p.sides.iter().enumerate() {
                 text.push_str(&format!(
@@ -26,6 +34,15 @@ pub fn human_description(model: &HumanModel, file: &Path) -> String {
             }
         }
         Motion::Stationary { .. } => text.push_str("stationary\n"),
+    }
+    if let Some(g) = &model.swing {
+        text.push_str(&format!(
+            "gait swing: shoulder flexion amplitude {} rad ({:?} coupling), {:.3} rad per metre walked\n",
+            g.amplitude, g.coupling, g.phase_per_m
+        ));
+    }
+    if let Some(reason) = &model.exceeds_v_h {
+        text.push_str(&format!("declared faster than v_h: {reason}\n"));
     }
     let (fastest, at) = model.fastest_point_over_lap();
     let body = model.motion.body_at(at);

@@ -226,6 +226,7 @@ mod tests {
             seed: 0,
             status: crate::sim::RunStatus::parse(status).unwrap(),
             fault: (status == "fault").then_some((crate::sim::FaultReason::JointVelocity, 0, 1.0)),
+            diverged_cause: (status == "diverged").then(|| "test".to_string()),
             values,
         }
     }

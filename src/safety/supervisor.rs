@@ -63,6 +63,11 @@ impl Mode {
     }
 }
 
+/// A plant step index: time in the supervisor is counted in steps of the plant (`dt`), so that
+/// an engagement instant, a rest or a release is an exact step, never a float matched within a
+/// tolerance. Step k is at t = k·dt.
+pub type Step = u64;
+
 /// One supervisor tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TickRecord {
@@ -82,20 +87,75 @@ pub struct TickRecord {
 /// A motion being followed (see [`PathPlan`]).
 type Plan = PathPlan;
 
-/// A stop decided at a tick and engaged at `engage_at` = t0 + t_r.
+/// A stop decided at a tick, to be engaged at step `engage` (the tick's step for the certified
+/// backup, the tick's step + t_r/dt after the reaction).
 #[derive(Debug, Clone, Copy)]
-struct PendingStop {
-    engage_at: f64,
+struct Planned {
+    engage: Step,
     stop: StopTrajectory,
+    /// The waypoint the interrupted motion was heading to when the stop would engage.
     resume_target: usize,
     /// The decision's search found no feasible stop (the stop is the fallback).
     fallback: bool,
 }
 
+/// A stop on its way to being engaged: found at a tick that met danger, with the supervisor's
+/// own feasibility verdict (computed then; recorded in its [`StopEvent`] at engagement).
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    planned: Planned,
+    feasible: bool,
+}
+
+/// An engaged stop: what the restart after it needs.
+#[derive(Debug, Clone, Copy)]
+struct Engaged {
+    at: Step,
+    stop: StopTrajectory,
+    resume_target: usize,
+}
+
+/// The supervisor's state: one phase, carrying the data only it has, so that no illegal
+/// combination (a pending stop while at rest, a backup while stopping) can be written.
+#[derive(Debug, Clone, Copy)]
+enum Phase {
+    /// At rest at `q` since step `since`: the start (`after` None) or after the stop `after`;
+    /// released under the [`RestartRule`].
+    Resting { q: JointVec, since: Step, after: Option<Engaged> },
+    /// Following `plan` (the nominal task; or, `restarting`, a restart to the waypoint the stop
+    /// interrupted or a path resumed after a path stop), with the stop the last clear tick
+    /// certified (`backup`, engaged at the next tick) and any stop detected and not yet engaged.
+    Moving { plan: Plan, restarting: bool, backup: Option<Planned>, pending: Option<Pending> },
+    /// Following an engaged stop to rest.
+    Stopping { stop: Engaged },
+    /// The last waypoint reached; the reference rests at `q`.
+    Done { q: JointVec },
+}
+
+/// Since when every tick has found the motion clear (`hold`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ClearSince {
+    /// No tick has found danger yet (the time before t = 0 counts as clear).
+    Always,
+    /// From this step on.
+    Step(Step),
+    /// The last tick found danger.
+    Not,
+}
+
+/// A broken contract found by the supervisor: the run ends `diverged` with this cause.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Broken {
+    /// What was not finite (or not allowed), where.
+    pub what: String,
+    /// When \[s\].
+    pub at_s: f64,
+}
+
 /// An engaged stop, for metrics and plots.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StopEvent {
-    /// Time the stop trajectory was engaged (t0 + t_r) \[s\].
+    /// Time the stop trajectory was engaged: the plant step it began at \[s\].
     pub engaged_s: f64,
     /// Its stop time t_s \[s\].
     pub stop_time_s: f64,
@@ -119,60 +179,84 @@ pub struct Supervisor {
     waypoints: Vec<JointVec>,
     segments: Vec<Quintic>,
     params: SupervisorParams,
-    mode: Mode,
-    plan: Plan,
-    pending: Option<PendingStop>,
-    engaged: Option<PendingStop>,
-    /// The stop certified safe by the last tick that found no danger; it starts at that
-    /// tick + t_r, i.e. at the next tick.
-    backup: Option<PendingStop>,
-    rest_q: JointVec,
+    /// Plant step \[s\].
+    dt: f64,
+    /// t_r in plant steps.
+    reaction_steps: Step,
+    /// `restart_hold_s` and `restart_dwell_s` in plant steps (the least whole number of steps
+    /// that lasts them, 1e-9 s allowed for their decimal spelling).
+    hold_steps: Step,
+    dwell_steps: Step,
+    /// t_r + t_s,wc in whole plant steps: a stop engaged this soon after a release is a re-stop.
+    re_stop_steps: Step,
+    phase: Phase,
     previous: Option<Decision>,
     finish_time: Option<f64>,
     rnea: RneaData,
-    /// Stops engaged so far.
+    /// Stops engaged so far (a stop found but never engaged, because the task ended first,
+    /// has none).
     pub stops: Vec<StopEvent>,
     /// Times \[s\] at which waypoints 1, 2, … were reached.
     pub arrivals: Vec<f64>,
-    /// Time \[s\] the robot was last released from rest (the start, then each restart).
-    released_at: Option<f64>,
-    /// Since when \[s\] every tick has found the motion clear (`hold`); −∞ before any danger.
-    clear_since: Option<f64>,
+    /// The step the robot was last released from rest at (the start, then each restart).
+    released_at: Option<Step>,
+    clear_since: ClearSince,
     /// How fast the task's path advanced at the last reference (κ).
     speed: f64,
 }
 
+/// The least whole number of steps of `dt` that lasts `seconds` (1e-9 s allowed for rounding).
+fn steps_lasting(seconds: f64, dt: f64) -> Step {
+    ((seconds - 1e-9) / dt).ceil().max(0.0) as Step
+}
+
 impl Supervisor {
     /// A supervisor for the task through `waypoints` (the first is the start) with nominal
-    /// `segments` (segment k ends at waypoint k + 1). The robot starts at rest: the first tick
-    /// that finds the nominal motion safe (under the restart rule) starts it.
-    pub fn new(waypoints: Vec<JointVec>, segments: Vec<Quintic>, params: SupervisorParams) -> Self {
+    /// `segments` (segment k ends at waypoint k + 1), on a plant stepping `dt_s`; t_r must be a
+    /// whole multiple of it (as the experiment's validation requires). The robot starts at
+    /// rest: the first tick that finds the nominal motion safe (under the restart rule) starts it.
+    ///
+    /// # Panics
+    /// If the task has no segment, or t_r is not a whole, positive multiple of `dt_s`.
+    pub fn new(waypoints: Vec<JointVec>, segments: Vec<Quintic>, params: SupervisorParams, dt_s: f64) -> Self {
         assert!(waypoints.len() == segments.len() + 1 && !segments.is_empty(), "a task has at least one segment");
-        let plan = Plan::nominal(segments[0], 0.0, 1);
+        let ratio = params.reaction_time_s / dt_s;
+        assert!(
+            ratio.round() >= 1.0 && (ratio - ratio.round()).abs() <= 1e-9 * ratio.max(1.0),
+            "t_r = {} s is not a whole multiple of dt = {dt_s} s",
+            params.reaction_time_s
+        );
+        let reaction_steps = ratio.round() as Step;
         Supervisor {
-            rest_q: waypoints[0],
+            phase: Phase::Resting { q: waypoints[0], since: 0, after: None },
             waypoints,
             segments,
+            dt: dt_s,
+            reaction_steps,
+            hold_steps: steps_lasting(params.restart_hold_s, dt_s),
+            dwell_steps: steps_lasting(params.restart_dwell_s, dt_s),
+            re_stop_steps: ((params.reaction_time_s + params.stop_time_worst_case_s) / dt_s + 1e-9).floor() as Step,
             params,
-            mode: Mode::Stopped,
-            plan,
-            pending: None,
-            engaged: None,
-            backup: None,
             previous: None,
             finish_time: None,
             rnea: RneaData::default(),
             stops: Vec::new(),
             arrivals: Vec::new(),
             released_at: None,
-            clear_since: Some(f64::NEG_INFINITY),
+            clear_since: ClearSince::Always,
             speed: 0.0,
         }
     }
 
     /// Current mode.
     pub fn mode(&self) -> Mode {
-        self.mode
+        match self.phase {
+            Phase::Resting { .. } => Mode::Stopped,
+            Phase::Moving { restarting: true, .. } => Mode::Restarting,
+            Phase::Moving { restarting: false, .. } => Mode::Tracking,
+            Phase::Stopping { .. } => Mode::Stopping,
+            Phase::Done { .. } => Mode::Done,
+        }
     }
 
     /// Time the last waypoint was reached (T-TIME) \[s\], once done.
@@ -187,133 +271,138 @@ impl Supervisor {
         self.speed
     }
 
+    /// The time of step `k` \[s\].
+    fn time(&self, k: Step) -> f64 {
+        k as f64 * self.dt
+    }
+
     /// The motion ahead when following `plan` from `t`.
     fn ahead(&self, plan: &Plan, t: f64) -> Ahead<'_> {
         Ahead { plan: *plan, segments: &self.segments, t0: t }
     }
 
-    /// Advances the state machine to time `t` and returns the reference the controller tracks.
-    pub fn reference(&mut self, t: f64) -> JointState {
-        let (state, speed) = self.advance(t);
+    /// Advances the state machine to plant step `k` and returns the reference the controller
+    /// tracks there.
+    pub fn reference(&mut self, k: Step) -> JointState {
+        let (state, speed) = self.advance(k);
         self.speed = speed;
         state
     }
 
     /// [`Self::reference`] with the path speed.
-    fn advance(&mut self, t: f64) -> (JointState, f64) {
+    fn advance(&mut self, k: Step) -> (JointState, f64) {
+        let t = self.time(k);
         loop {
-            match self.mode {
-                Mode::Tracking | Mode::Restarting => {
-                    if let Some(p) = self.pending.filter(|p| t >= p.engage_at) {
-                        self.pending = None;
-                        self.engaged = Some(p);
-                        self.rest_q = p.stop.final_configuration();
-                        self.mode = Mode::Stopping;
-                        continue;
-                    }
-                    // As for a stop below: a path speed that is not a number (a faulty
-                    // strategy) keeps the piece, whose reference is then not a number either.
-                    let end = self.plan.end_time();
+            match self.phase {
+                Phase::Moving { pending: Some(p), .. } if k >= p.planned.engage => self.engage(p),
+                Phase::Moving { plan, backup, pending, .. } => {
+                    let end = plan.end_time();
                     if t < end || end.is_nan() {
-                        return (self.plan.state(t), self.plan.speed(t));
+                        return (plan.state(t), plan.speed(t));
                     }
                     self.arrivals.push(end);
-                    if self.plan.target == self.segments.len() {
+                    if plan.target == self.segments.len() {
+                        // A stop found but not yet engaged is dropped: the task is done.
                         self.finish_time = Some(end);
-                        self.pending = None;
-                        self.rest_q = self.waypoints[self.plan.target];
-                        self.mode = Mode::Done;
+                        self.phase = Phase::Done { q: self.waypoints[plan.target] };
                         continue;
                     }
-                    self.plan = self.plan.next(self.segments[self.plan.target]);
-                    self.mode = Mode::Tracking;
+                    let plan = plan.next(self.segments[plan.target]);
+                    self.phase = Phase::Moving { plan, restarting: false, backup, pending };
                 }
-                Mode::Stopping => {
-                    let p = self.engaged.expect("an engaged stop while stopping");
-                    // Written so that a stop time that is not a number (a faulty strategy) keeps
-                    // the stop engaged: its reference is not a number either, and the episode
-                    // records the run as diverged.
-                    let end = p.engage_at + p.stop.duration();
-                    if t < end || end.is_nan() {
-                        return (p.stop.eval(t - p.engage_at), p.stop.speed(t - p.engage_at));
+                Phase::Stopping { stop } => {
+                    let tau = (k - stop.at) as f64 * self.dt;
+                    let t_s = stop.stop.duration();
+                    if tau < t_s {
+                        return (stop.stop.eval(tau), stop.stop.speed(tau));
                     }
-                    self.mode = Mode::Stopped;
+                    self.phase = Phase::Resting { q: stop.stop.final_configuration(), since: k, after: Some(stop) };
                 }
-                Mode::Stopped | Mode::Done | Mode::Braking => return (JointState::at_rest(self.rest_q), 0.0),
+                Phase::Resting { q, .. } | Phase::Done { q } => return (JointState::at_rest(q), 0.0),
             }
         }
     }
 
-    /// One supervisor tick at `t0` with the measured joint positions `q` and the human now.
+    /// Engages the pending stop `p` at its step: from here on the robot follows it, and it is
+    /// counted.
+    fn engage(&mut self, p: Pending) {
+        let Planned { engage, stop, resume_target, fallback } = p.planned;
+        self.stops.push(StopEvent {
+            engaged_s: self.time(engage),
+            stop_time_s: stop.duration(),
+            final_q: stop.final_configuration().into(),
+            restarted_s: None,
+            re_stop: self.released_at.is_some_and(|r| engage - r <= self.re_stop_steps),
+            feasible: p.feasible,
+            fallback,
+        });
+        self.phase = Phase::Stopping { stop: Engaged { at: engage, stop, resume_target } };
+    }
+
+    /// One supervisor tick at plant step `k` (t0 = k·dt) with the measured joint positions `q`
+    /// and the human now. A decision with a value that is not a finite number (a zone radius, its
+    /// stop's duration or states, the path speed) breaks the supervisor's contract: the tick
+    /// returns what and when, and the run ends there.
     pub fn tick(
         &mut self,
         model: &RobotModel,
         strategy: &dyn StopStrategy,
-        t0: f64,
+        k: Step,
         q: &JointVec,
         human: &HumanState,
-    ) -> TickRecord {
-        let mode = self.mode;
-        let tr = self.params.reaction_time_s;
+    ) -> Result<TickRecord, Broken> {
+        let mode = self.mode();
+        let t0 = self.time(k);
         // The motion the robot would follow if it is not stopped: the current plan, or, when at
         // rest, the restart it would begin now.
-        let restart = (mode == Mode::Stopped).then(|| self.restart_plan(model, t0));
-        let plan = match mode {
-            Mode::Tracking | Mode::Restarting if self.pending.is_none() => self.plan,
-            Mode::Stopped => restart.expect("built when stopped"),
-            _ => return TickRecord { t: t0, mode, decision: None, danger: false, decision_ns: 0 },
+        let plan = match self.phase {
+            Phase::Moving { plan, pending: None, .. } => plan,
+            Phase::Resting { .. } => self.restart_plan(model, t0),
+            _ => return Ok(TickRecord { t: t0, mode, decision: None, danger: false, decision_ns: 0 }),
         };
         let clock = std::time::Instant::now();
-        let (decision, plan) = self.decide_along(model, strategy, &plan, t0, human);
+        let (decision, plan) = self.decide_along(model, strategy, &plan, t0, human)?;
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
-        let restart = restart.map(|_| plan);
-        if matches!(mode, Mode::Tracking | Mode::Restarting) {
-            self.plan = plan;
-        }
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
         let mut danger = zones_intersect(&robot, &decision.radii_m, human);
-        if let (Some(p), false, RestartRule::Lookahead) = (&restart, danger, self.params.restart) {
-            danger = !self.restart_stays_clear(model, strategy, p, t0, human);
+        let resting = matches!(self.phase, Phase::Resting { .. });
+        if resting && !danger && self.params.restart == RestartRule::Lookahead {
+            danger = !self.restart_stays_clear(model, strategy, &plan, t0, human)?;
         }
-        let engage_at = t0 + tr;
-        let planned = PendingStop {
-            engage_at,
+        let engage = k + self.reaction_steps;
+        let planned = Planned {
+            engage,
             stop: decision.stop,
-            resume_target: self.ahead(&plan, t0).state(engage_at).1,
+            resume_target: self.ahead(&plan, t0).state(self.time(engage)).1,
             fallback: decision.feasible == Some(false),
         };
+        let certified_backup = self.params.engagement == StopEngagement::CertifiedBackup;
         if danger {
-            self.clear_since = None;
-            if mode != Mode::Stopped {
-                let backup = self.backup.filter(|b| {
-                    self.params.engagement == StopEngagement::CertifiedBackup && (b.engage_at - t0).abs() < 1e-9
-                });
-                let stop = backup.unwrap_or(planned);
-                self.pending = Some(stop);
-                let window = tr + self.params.stop_time_worst_case_s;
-                let p = &self.params;
-                let feasible =
-                    stop_is_feasible(model, &mut self.rnea, &stop.stop, p.feasibility_samples, p.torque_margin);
-                self.stops.push(StopEvent {
-                    engaged_s: stop.engage_at,
-                    stop_time_s: stop.stop.duration(),
-                    final_q: stop.stop.final_configuration().into(),
-                    restarted_s: None,
-                    re_stop: self.released_at.is_some_and(|r| stop.engage_at - r <= window + 1e-9),
-                    feasible,
-                    fallback: stop.fallback,
-                });
-            }
-            self.backup = None;
-        } else {
-            let clear_since = *self.clear_since.get_or_insert(t0);
-            if let Some(p) = restart.filter(|_| self.may_release(t0, clear_since)) {
-                self.start_restart(p, t0);
-            }
-            self.backup = Some(planned);
+            self.clear_since = ClearSince::Not;
+        } else if self.clear_since == ClearSince::Not {
+            self.clear_since = ClearSince::Step(k);
         }
-        TickRecord { t: t0, mode, decision: Some(decision), danger, decision_ns }
+        let release = resting && !danger && self.may_release(k);
+        match &mut self.phase {
+            Phase::Moving { plan: followed, backup, pending, .. } => {
+                *followed = plan;
+                if danger {
+                    // The certified backup starts at this very tick (it was planned one t_r ago).
+                    let stop = backup.filter(|b| certified_backup && b.engage == k).unwrap_or(planned);
+                    let p = &self.params;
+                    let feasible =
+                        stop_is_feasible(model, &mut self.rnea, &stop.stop, p.feasibility_samples, p.torque_margin);
+                    *pending = Some(Pending { planned: stop, feasible });
+                    *backup = None;
+                } else {
+                    *backup = Some(planned);
+                }
+            }
+            Phase::Resting { .. } if release => self.start_restart(plan, k, planned),
+            _ => {}
+        }
+        Ok(TickRecord { t: t0, mode, decision: Some(decision), danger, decision_ns })
     }
 
     /// The motion from rest at `t0`: before any stop, the nominal task from its start; after
@@ -321,7 +410,10 @@ impl Supervisor {
     /// as the larger of the velocity- and acceleration-limited durations (at least
     /// `restart_min_s`).
     fn restart_plan(&self, model: &RobotModel, t0: f64) -> Plan {
-        let Some(engaged) = self.engaged else {
+        let Phase::Resting { q: rest_q, after, .. } = self.phase else {
+            unreachable!("a restart is planned at rest only")
+        };
+        let Some(engaged) = after else {
             return Plan::nominal(self.segments[0], t0, 1);
         };
         if let Some(path) = engaged.stop.path() {
@@ -332,20 +424,21 @@ impl Supervisor {
         }
         let target = engaged.resume_target;
         let goal = self.waypoints[target];
-        let span = goal - self.rest_q;
+        let span = goal - rest_q;
         let duration = velocity_limited_duration(&span, &model.limits.dq_max)
             .max(acceleration_limited_duration(&span, &model.limits.ddq_max))
             .max(self.params.restart_min_s);
-        Plan::nominal(Quintic::rest_to_rest(&self.rest_q, &goal, duration), t0, target)
+        Plan::nominal(Quintic::rest_to_rest(&rest_q, &goal, duration), t0, target)
     }
 
     /// The strategy's decision for the robot following `plan` from `t` (κ commanded to 1: the
     /// task's own speed, or its resumption): the reaction states at t, t + t_r/2 and t + t_r,
-    /// against the human as given; returns it with the plan under the path speed it commands.
+    /// against the human as given; returns it with the plan under the path speed it commands,
+    /// or what in it is not a finite number.
     ///
     /// # Panics
     /// If the decision's stop does not start at the state predicted at t + t_r under that
-    /// command (a strategy contract violation).
+    /// command (a strategy contract violation; the episode ends the run `diverged` with it).
     fn decide_along(
         &mut self,
         model: &RobotModel,
@@ -353,7 +446,7 @@ impl Supervisor {
         plan: &Plan,
         t: f64,
         human: &HumanState,
-    ) -> (Decision, Plan) {
+    ) -> Result<(Decision, Plan), Broken> {
         let tr = self.params.reaction_time_s;
         let ahead =
             Ahead { plan: *plan, segments: &self.segments, t0: t }.commanded(model, &mut self.rnea, &self.params, 1.0);
@@ -369,6 +462,9 @@ impl Supervisor {
             speed: 1.0,
         };
         let decision = strategy.decide(&mut ctx);
+        if let Some(what) = not_finite(&decision) {
+            return Err(Broken { what: format!("the strategy's decision: {what}"), at_s: t });
+        }
         let (plan, start) = if decision.speed == 1.0 {
             (ahead.plan, reaction[2])
         } else {
@@ -376,11 +472,11 @@ impl Supervisor {
             (commanded.plan, commanded.state(t + tr).0)
         };
         assert!(
-            starts_at(&decision.stop.start(), &start),
+            decision.stop.start() == start,
             "the strategy chose a stop that does not start at the predicted state at t0 + t_r \
              (build it with DecisionContext::stop or from DecisionContext::stop_start)"
         );
-        (decision, plan)
+        Ok((decision, plan))
     }
 
     /// `lookahead`: whether the strategy's zones around the robot, at `restart_samples`
@@ -394,45 +490,74 @@ impl Supervisor {
         plan: &Plan,
         t0: f64,
         human: &HumanState,
-    ) -> bool {
+    ) -> Result<bool, Broken> {
         let p = self.params;
         let n = p.restart_samples;
-        (1..n).all(|i| {
+        for i in 1..n {
             let tau = p.restart_horizon_s * i as f64 / (n - 1) as f64;
-            let (decision, _) = self.decide_along(model, strategy, plan, t0 + tau, human);
+            let (decision, _) = self.decide_along(model, strategy, plan, t0 + tau, human)?;
             let now = self.ahead(plan, t0 + tau).state(t0 + tau).0;
             let robot = capsule_segments(model, &forward_kinematics(model, &now.q));
-            !zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau)
-        })
+            if zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau) {
+                return Ok(false);
+            }
+        }
+        Ok(true)
     }
 
-    /// Whether a robot at rest whose motion is clear at `t0` (and has been since `clear_since`)
-    /// may be released: it has rested `restart_dwell_s` since its stop ended, and under `hold`
-    /// the motion has been clear for `restart_hold_s`.
-    fn may_release(&self, t0: f64, clear_since: f64) -> bool {
-        let p = &self.params;
-        let rested_since = self.engaged.map_or(f64::NEG_INFINITY, |e| e.engage_at + e.stop.duration());
-        let held = p.restart != RestartRule::Hold || t0 - clear_since >= p.restart_hold_s - 1e-9;
-        held && t0 - rested_since >= p.restart_dwell_s - 1e-9
+    /// Whether a robot at rest whose motion is clear at step `k` may be released: it has rested
+    /// `restart_dwell_s` since its stop ended (the start has no dwell), and under `hold` the
+    /// motion has been clear for `restart_hold_s`.
+    fn may_release(&self, k: Step) -> bool {
+        let Phase::Resting { since, after, .. } = self.phase else { return false };
+        let rested = after.is_none() || k - since >= self.dwell_steps;
+        let held = self.params.restart != RestartRule::Hold
+            || match self.clear_since {
+                ClearSince::Always => true,
+                ClearSince::Step(s) => k - s >= self.hold_steps,
+                ClearSince::Not => false,
+            };
+        rested && held
     }
 
-    fn start_restart(&mut self, plan: Plan, t0: f64) {
-        self.plan = plan;
-        self.released_at = Some(t0);
-        match self.stops.last_mut() {
+    /// Releases the robot at rest on `plan` at step `k`; `planned` (the stop this tick certified)
+    /// becomes the backup.
+    fn start_restart(&mut self, plan: Plan, k: Step, planned: Planned) {
+        self.released_at = Some(k);
+        let t0 = self.time(k);
+        // The start: the nominal task itself; after a stop, a restart.
+        let restarting = match self.stops.last_mut() {
             Some(last) => {
                 last.restarted_s = Some(t0);
-                self.mode = Mode::Restarting;
+                true
             }
-            // The start: the nominal task itself.
-            None => self.mode = Mode::Tracking,
-        }
+            None => false,
+        };
+        self.phase = Phase::Moving { plan, restarting, backup: Some(planned), pending: None };
     }
 }
 
-/// Whether a stop starting at `a` starts at the predicted state `b`: equal to the last bit, or
-/// both not a number (a faulty strategy's stop, which the episode reports as diverged).
-fn starts_at(a: &JointState, b: &JointState) -> bool {
-    let same = |x: f64, y: f64| x == y || (x.is_nan() && y.is_nan());
-    (0..crate::math::N_JOINTS).all(|i| same(a.q[i], b.q[i]) && same(a.dq[i], b.dq[i]) && same(a.ddq[i], b.ddq[i]))
+/// The first value of `decision` that is not a finite number, named: a zone radius, the stop
+/// time, the path speed (or one outside [0, 1]), the stop's start or end states.
+pub fn not_finite(decision: &Decision) -> Option<String> {
+    if let Some(k) = decision.radii_m.iter().position(|r| !r.is_finite()) {
+        return Some(format!("the zone radius of capsule {} is {}", k + 1, decision.radii_m[k]));
+    }
+    let t_s = decision.stop.duration();
+    if !(t_s.is_finite() && t_s > 0.0) {
+        return Some(format!("stop time t_s is {t_s}"));
+    }
+    if !(decision.speed.is_finite() && (0.0..=1.0).contains(&decision.speed)) {
+        return Some(format!("path speed is {}", decision.speed));
+    }
+    let start = decision.stop.start();
+    let end = decision.stop.final_configuration();
+    let finite = |v: &JointVec| v.iter().all(|x| x.is_finite());
+    if !(finite(&start.q) && finite(&start.dq) && finite(&start.ddq)) {
+        return Some("the stop's start state is not finite".into());
+    }
+    if !finite(&end) {
+        return Some("the stop's final configuration is not finite".into());
+    }
+    None
 }

@@ -414,7 +414,9 @@ pub fn zones_intersect_with_margin(
     robot
         .iter()
         .zip(radii)
-        .any(|(r, rz)| human.capsules.iter().any(|h| segment_distance(r, &h.segment) < rz + h.radius + margin))
+        // Fail closed: a pair is clear only when its distance is provably at least the sum; a
+        // radius or a distance that is not a number is danger.
+        .any(|(r, rz)| human.capsules.iter().any(|h| !(segment_distance(r, &h.segment) >= rz + h.radius + margin)))
 }
 
 /// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules: the least

@@ -6,10 +6,10 @@
 
 use serde::Serialize;
 
-use crate::human::HumanModel;
+use crate::human::{HumanModel, HUMAN_CAPSULE_NAMES};
 use crate::math::JointVec;
 use crate::robot::RobotModel;
-use crate::safety::supervisor::StopEvent;
+use crate::safety::supervisor::{Step, StopEvent};
 use crate::safety::{Mode, StopStrategy, Supervisor, SupervisorParams, TickRecord};
 use crate::trajectory::{JointState, Task};
 
@@ -152,13 +152,62 @@ pub struct Trace {
     pub peak_demand_ratio: f64,
     /// Times \[s\] at which each waypoint was reached (nominal or after a restart).
     pub waypoint_times: Vec<f64>,
-    /// Time \[s\] at which the state was found non-finite.
+    /// Time \[s\] at which the run was found broken (a value not finite, a panic).
     pub diverged_at: Option<f64>,
+    /// What was broken, where (`diverged_cause` in `runs.csv`).
+    pub diverged_cause: Option<String>,
+    /// The human speed v_h the run's supervisor assumed [m/s] (`supervisor.human_speed_mps`):
+    /// a contact while moving is the strategy's failure when the human's contact point moved
+    /// within it, outside the zones' contract when faster.
+    pub human_speed_mps: f64,
     /// Wall time spent in each stage of the loop; for timing reports only, never for results.
     pub stage_ns: StageTimes,
 }
 
 impl Trace {
+    /// An empty trace of plant step `dt` \[s\] with room for `cap` samples, status timeout
+    /// until the run says otherwise.
+    pub fn with_capacity(dt: f64, cap: usize) -> Self {
+        Trace {
+            dt,
+            t: Vec::with_capacity(cap),
+            q: Vec::with_capacity(cap),
+            dq: Vec::with_capacity(cap),
+            tau_cmd: Vec::with_capacity(cap),
+            q_d: Vec::with_capacity(cap),
+            mode: Vec::with_capacity(cap),
+            speed: Vec::with_capacity(cap),
+            ticks: Vec::new(),
+            stops: Vec::new(),
+            t_time: None,
+            reference_done_s: None,
+            fault: None,
+            status: RunStatus::Timeout,
+            saturated_steps: 0,
+            peak_demand_ratio: 0.0,
+            waypoint_times: Vec::new(),
+            diverged_at: None,
+            diverged_cause: None,
+            human_speed_mps: SupervisorParams::default().human_speed_mps,
+            stage_ns: StageTimes::default(),
+        }
+    }
+
+    /// The trace of a run that broke before its first step (a panic outside the loop's
+    /// guarded stages): no samples, `diverged` at t = 0 with `cause`.
+    pub fn broken_at_start(dt: f64, cause: String) -> Self {
+        let mut trace = Trace::with_capacity(dt, 0);
+        trace.diverge(0.0, cause);
+        trace
+    }
+
+    /// Ends the run as [`RunStatus::Diverged`] at `t` \[s\] with its cause.
+    fn diverge(&mut self, t: f64, cause: String) {
+        self.status = RunStatus::Diverged;
+        self.diverged_at = Some(t);
+        self.diverged_cause = Some(cause);
+    }
+
     /// Appends one plant step's sample.
     #[allow(clippy::too_many_arguments)] // one argument per recorded series
     fn record(&mut self, t: f64, q: JointVec, dq: JointVec, tau: JointVec, q_d: JointVec, mode: Mode, speed: f64) {
@@ -206,34 +255,14 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
     let model = setup.robot;
     let mut plant = build_plant(&setup.plant, model, PlantEffects::ALL);
     let mut controller = TrackingController::new(&setup.controller);
-    let mut supervisor = Supervisor::new(task.waypoints.clone(), task.segments(), setup.supervisor);
+    let mut supervisor = Supervisor::new(task.waypoints.clone(), task.segments(), setup.supervisor, setup.plant.dt_s);
     let dt = setup.plant.dt_s;
     let ticks_every = (setup.supervisor.reaction_time_s / dt).round().max(1.0) as usize;
     let steps_max = (setup.timeout_s / dt).ceil() as usize;
     plant.reset(&task.waypoints[0], &JointVec::zeros());
     // Room for a typical run (the nominal task is 10 s) without reserving the whole timeout.
-    let cap = steps_max.min(40_000);
-    let mut trace = Trace {
-        dt,
-        t: Vec::with_capacity(cap),
-        q: Vec::with_capacity(cap),
-        dq: Vec::with_capacity(cap),
-        tau_cmd: Vec::with_capacity(cap),
-        q_d: Vec::with_capacity(cap),
-        mode: Vec::with_capacity(cap),
-        speed: Vec::with_capacity(cap),
-        ticks: Vec::new(),
-        stops: Vec::new(),
-        t_time: None,
-        reference_done_s: None,
-        fault: None,
-        status: RunStatus::Timeout,
-        saturated_steps: 0,
-        peak_demand_ratio: 0.0,
-        waypoint_times: Vec::new(),
-        diverged_at: None,
-        stage_ns: StageTimes::default(),
-    };
+    let mut trace = Trace::with_capacity(dt, steps_max.min(40_000));
+    trace.human_speed_mps = setup.supervisor.human_speed_mps;
     let lap = |clock: &mut std::time::Instant| {
         let now = std::time::Instant::now();
         let ns = now.duration_since(*clock).as_nanos() as u64;
@@ -245,8 +274,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         let t = k as f64 * dt;
         let (q, dq) = plant.state();
         if !is_finite(&q, &dq) {
-            trace.status = RunStatus::Diverged;
-            trace.diverged_at = Some(t);
+            trace.diverge(t, "the plant state (joint positions or velocities) is not finite".into());
             break;
         }
         if k % ticks_every == 0 && supervisor.mode() != Mode::Done {
@@ -254,11 +282,32 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             // re-evaluate him from the trace), so he is posed at its ticks only.
             lap(&mut clock);
             let human = setup.human.state_at(t);
-            let record = supervisor.tick(model, strategy, t, &q, &human);
-            trace.ticks.push(record);
+            if let Some(j) = human.capsules.iter().position(|c| !capsule_is_finite(c)) {
+                trace.diverge(t, format!("the human pose is not finite (capsule {})", HUMAN_CAPSULE_NAMES[j]));
+                break;
+            }
+            // A strategy is the user's code: a panic in it ends this run, never the batch.
+            let tick = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                supervisor.tick(model, strategy, k as Step, &q, &human)
+            }));
+            match tick {
+                Ok(Ok(record)) => trace.ticks.push(record),
+                Ok(Err(broken)) => {
+                    trace.diverge(broken.at_s, broken.what);
+                    break;
+                }
+                Err(payload) => {
+                    trace.diverge(t, format!("the supervisor tick panicked: {}", panic_message(&*payload)));
+                    break;
+                }
+            }
             trace.stage_ns.supervisor += lap(&mut clock);
         }
-        let reference = supervisor.reference(t);
+        let reference = supervisor.reference(k as Step);
+        if !is_finite(&reference.q, &reference.dq) || !reference.ddq.iter().all(|v| v.is_finite()) {
+            trace.diverge(t, "the reference (q_d or its rates) is not finite".into());
+            break;
+        }
         if let Some(fault) = setup.robot_safety.check(model, t, &q, &dq, &reference.q) {
             trace.fault = Some(fault);
             trace.status = RunStatus::Fault;
@@ -275,10 +324,18 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         lap(&mut clock);
         let tau = controller.torque(model, &reference, &q, &dq);
         trace.stage_ns.controller += lap(&mut clock);
+        if !tau.iter().all(|v| v.is_finite()) {
+            trace.diverge(t, "the commanded torque is not finite".into());
+            break;
+        }
         trace.record(t, q, dq, tau, reference.q, supervisor.mode(), supervisor.speed());
         lap(&mut clock);
-        plant.step(&tau);
+        let step = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plant.step(&tau)));
         trace.stage_ns.plant += lap(&mut clock);
+        if let Err(payload) = step {
+            trace.diverge(t, format!("the plant step panicked: {}", panic_message(&*payload)));
+            break;
+        }
     }
     trace.reference_done_s = supervisor.finish_time();
     trace.waypoint_times = supervisor.arrivals;
@@ -312,6 +369,20 @@ fn brake(
         trace.record(j as f64 * dt, q, dq, tau, q, Mode::Braking, 0.0);
         plant.step(&tau);
     }
+}
+
+/// Whether both end points and the radius of a capsule are finite numbers.
+fn capsule_is_finite(c: &crate::geometry::Capsule) -> bool {
+    c.radius.is_finite() && c.segment.a.iter().chain(c.segment.b.iter()).all(|v| v.is_finite())
+}
+
+/// The text of a panic's payload (a `String` or a `&str`; anything else is "a panic").
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "a panic".to_string())
 }
 
 /// Whether every joint position and velocity is a finite number.

@@ -10,7 +10,9 @@ pub mod reflexes;
 pub mod tracking;
 
 pub use controller::{ControllerSpec, TrackingController};
-pub use episode::{run_episode, EpisodeSetup, RunStatus, StageTimes, Trace, ARRIVAL_TOLERANCE_RAD, IDLE_SPEED_RADPS};
+pub use episode::{
+    panic_message, run_episode, EpisodeSetup, RunStatus, StageTimes, Trace, ARRIVAL_TOLERANCE_RAD, IDLE_SPEED_RADPS,
+};
 pub use plant::{build_plant, Plant, PlantEffects, PlantKind, PlantSpec};
 pub use reflexes::{Fault, FaultReason, RobotSafetySpec};
 pub use tracking::{track_reference, TrackingTrace};

@@ -57,6 +57,19 @@ pub struct TaskSpec {
     /// (e.g. the paper's Table 1 task beside Table 2's random ones).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pinned: Vec<PinnedTask>,
+    /// Whether explicit and pinned tasks are checked as random ones are (torque, velocity,
+    /// self-collision and table at `check_samples` instants per segment); false runs them as
+    /// given.
+    #[serde(default = "default_check_explicit", skip_serializing_if = "is_true")]
+    pub check_explicit: bool,
+}
+
+fn default_check_explicit() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// `[[task.pinned]]`: simulation `sim` runs the task through `explicit_rad` (q_d,0 first).
@@ -95,6 +108,7 @@ impl Default for TaskSpec {
             max_attempts: default_attempts(),
             explicit_rad: None,
             pinned: Vec::new(),
+            check_explicit: true,
         }
     }
 }
@@ -126,6 +140,46 @@ pub fn segment_is_valid(
         model.within_torque_limits(&inverse_dynamics(model, rnea, &s.q, &s.dq, &s.ddq))
             && configuration_is_clear(model, &s.q)
     })
+}
+
+/// What makes the rest-to-rest segment `q0 → q1` of `duration` invalid at the first of
+/// `samples` check instants where something does (the instant's index and a sentence naming
+/// the joint, capsule pair or capsule), or None: the checks of [`segment_is_valid`] plus the
+/// joint velocity limits, which a random segment meets by construction and a given one may not.
+pub fn segment_problem(
+    model: &RobotModel,
+    rnea: &mut RneaData,
+    q0: &JointVec,
+    q1: &JointVec,
+    duration: f64,
+    samples: usize,
+) -> Option<(usize, String)> {
+    let seg = Quintic::rest_to_rest(q0, q1, duration);
+    let l = &model.limits;
+    for k in 0..samples {
+        let t = duration * k as f64 / (samples - 1) as f64;
+        let s = seg.eval(t);
+        if let Some(j) = (0..N_JOINTS).find(|&j| s.dq[j].abs() > l.dq_max[j] * (1.0 + 1e-9)) {
+            return Some((k, format!("joint {} moves at {:.4} rad/s, beyond dq_max = {} rad/s", j + 1, s.dq[j], l.dq_max[j])));
+        }
+        let tau = inverse_dynamics(model, rnea, &s.q, &s.dq, &s.ddq);
+        if let Some(j) = (0..N_JOINTS).find(|&j| tau[j].abs() > l.tau_max[j]) {
+            return Some((k, format!("joint {} needs {:.2} N·m, beyond tau_max = {} N·m", j + 1, tau[j], l.tau_max[j])));
+        }
+        let segs = capsule_segments(model, &forward_kinematics(model, &s.q));
+        let capsule = |c: usize| Capsule::new(segs[c], model.capsules[c].radius);
+        if let Some(&(a, b)) =
+            model.self_collision_pairs.iter().find(|&&(a, b)| capsule_clearance(&capsule(a), &capsule(b)) <= 0.0)
+        {
+            return Some((k, format!("capsules {} and {} overlap (self-collision)", a + 1, b + 1)));
+        }
+        if let Some(&c) =
+            model.table_capsules.iter().find(|&&c| segs[c].a.z.min(segs[c].b.z) - model.capsules[c].radius <= model.table_z)
+        {
+            return Some((k, format!("capsule {} reaches the table plane z = {} m", c + 1, model.table_z)));
+        }
+    }
+    None
 }
 
 /// A random task, deterministic from `seed`: q_d,0 uniform within the (margin-reduced) joint
