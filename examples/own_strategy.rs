@@ -97,7 +97,7 @@ fn main() -> anyhow::Result<()> {
     let mine = ApproachSpec { name: "speed".into(), strategy: SPEED_TIME.name.into(), params: toml::Table::new() };
     plan.add_approach(mine, &registry)?;
     if let Some(n) = simulations {
-        experiment.set_simulations(n);
+        experiment.set_simulations(n)?;
     }
 
     let opts = RunOptions { threads, force: true, ..RunOptions::new(&out) };

@@ -158,6 +158,19 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
             }
         }
     }
+    for (i, o) in b.ordering.iter().enumerate() {
+        column(format!("ordering[{i}].metric"), &o.metric)?;
+        if o.order.len() < 2 {
+            return Err(Error::invalid(
+                path,
+                format!("ordering[{i}].order"),
+                format!("names {} approach(es); allowed: two or more, lowest mean first", o.order.len()),
+            ));
+        }
+        if let Some(dup) = o.order.iter().enumerate().find(|(k, a)| o.order[..*k].contains(a)).map(|(_, a)| a) {
+            return Err(Error::invalid(path, format!("ordering[{i}].order"), format!("names {dup:?} twice; allowed: each once")));
+        }
+    }
     for (i, c) in b.paired.iter().enumerate() {
         column(format!("paired[{i}].metric"), &c.metric)?;
         if c.better == c.than {

@@ -309,10 +309,7 @@ struct RunArgs {
 fn run_command(experiment: &Path, out: Option<PathBuf>, args: RunArgs) -> Result<()> {
     let mut loaded = Experiment::load(experiment)?;
     if let Some(n) = args.simulations {
-        if !(1..=crate::experiment::plan::MAX_SIMULATIONS).contains(&n) {
-            return Err(Error::invalid(experiment, "--simulations", format!("is {n}, allowed: 1..=1000000")));
-        }
-        loaded.set_simulations(n);
+        loaded.set_simulations(n)?;
     }
     if let Some(w) = loaded.human_speed_warning() {
         eprintln!("warning: {w}");

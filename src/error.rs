@@ -68,3 +68,68 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &std::path::Path, text: 
     toml::from_str(text)
         .map_err(|e| Error::Parse { file: path.to_path_buf(), message: e.to_string().trim_end().to_string() })
 }
+
+/// A value of one section of a file out of its allowed range: the key within the section (e.g.
+/// `reaction_time_s`) and the value found with what is allowed. Every spec section reports its
+/// problems this way ([`Validate`]); the file's loader prefixes the section and names the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Dotted key within the section.
+    pub key: String,
+    /// The value found and what is allowed.
+    pub message: String,
+}
+
+impl Problem {
+    /// A problem at `key`.
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Problem { key: key.into(), message: message.into() }
+    }
+
+    /// This problem as an [`Error::Invalid`] of `file`, its key prefixed by `section`
+    /// (`supervisor` + `reaction_time_s` = `supervisor.reaction_time_s`).
+    pub fn in_section(self, file: &std::path::Path, section: &str) -> Error {
+        let key = if section.is_empty() { self.key } else { format!("{section}.{}", self.key) };
+        Error::invalid(file, key, self.message)
+    }
+}
+
+/// A spec section that checks its own values: the one validation idiom of every section of an
+/// experiment file.
+pub trait Validate {
+    /// The first value out of its allowed range, if any.
+    fn validate(&self) -> std::result::Result<(), Problem>;
+}
+
+/// Checks shared by the sections' [`Validate`] implementations; each names the key and what is
+/// allowed.
+pub mod check {
+    use super::Problem;
+
+    /// `v` is a finite number > 0.
+    pub fn positive(key: &str, v: f64) -> Result<(), Problem> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: a finite value > 0")))
+        }
+    }
+
+    /// `v` is a finite number ≥ 0.
+    pub fn nonnegative(key: &str, v: f64) -> Result<(), Problem> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: a finite value >= 0")))
+        }
+    }
+
+    /// `v` lies in `lo..=hi`.
+    pub fn within(key: &str, v: usize, lo: usize, hi: usize) -> Result<(), Problem> {
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: {lo}..={hi}")))
+        }
+    }
+}

@@ -258,3 +258,61 @@ proptest! {
         let _ = Plan::load(&file);
     }
 }
+
+/// The validation holes issue 34 found, each refused naming the file, the key and what is
+/// allowed (each passed before): two feasibility samples, iso-static's zero speeds, a given task
+/// through the table, a reach outside the capsules, a baseline ordering of fewer than two names
+/// or of an unknown metric, and zero simulations through the library.
+#[test]
+fn the_validation_holes_are_closed() {
+    let smoke = smoke();
+    assert_clear(
+        "two-samples",
+        &common::edit(&smoke, "feasibility_samples = 20", "feasibility_samples = 2"),
+        &["supervisor.feasibility_samples", "is 2", "3..=10000"],
+    );
+    let iso = common::edit(&smoke, "human_speed_mps = 2.0 ", "human_speed_mps = 0.0 ");
+    assert_clear("iso-zero", &iso, &["approach[2].params", "human_speed_mps", "is 0", "> 0 m/s"]);
+    let iso = common::edit(&smoke, "robot_speed_mps = 1.7 ", "robot_speed_mps = 0.0 ");
+    assert_clear("iso-zero-robot", &iso, &["approach[2].params", "robot_speed_mps", "is 0", "> 0 m/s"]);
+    // A given task whose start puts the hand capsule below the table plane.
+    let table = common::edit(
+        &smoke,
+        "max_attempts = 100000",
+        "max_attempts = 100000\nexplicit_rad = [[0.0, 1.7, 0.0, -0.4, 0.0, 2.0, 0.0], [0.1, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0]]",
+    );
+    assert_clear(
+        "through-table",
+        &table,
+        &["task.explicit_rad", "segment 0", "check sample 0 of 41", "table plane", "check_explicit = false"],
+    );
+    let (code, err) = validate("through-table-opted-out", &table.replace("max_attempts = 100000", "max_attempts = 100000\ncheck_explicit = false"));
+    assert_eq!(code, 0, "an explicit opt-out runs it unchecked: {err}");
+    // The robot's reach against its capsules.
+    let dir = temp_dir("reach");
+    let robot = common::read_rel("robots/panda.toml");
+    for (name, reach, needle) in [("tiny", "0.01", "beyond the base capsule's radius 0.085 m"), ("huge", "100.0", "at most 1.")] {
+        let edited = common::edit(&robot, "reach_m = 0.855", &format!("reach_m = {reach}"));
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, edited).unwrap();
+        let err = RobotModel::from_file(&file).unwrap_err().to_string();
+        assert!(err.contains("robot.reach_m") && err.contains(needle) && err.contains(&format!("{name}.toml")), "{err}");
+    }
+    // A baseline ordering of one name, of none, or of a metric runs.csv does not have.
+    for (name, ordering, needle) in [
+        ("one", "metric = \"t_time_s\"\norder = [\"1\"]", "names 1 approach(es)"),
+        ("none", "metric = \"t_time_s\"\norder = []", "names 0 approach(es)"),
+        ("metric", "metric = \"t_time\"\norder = [\"1\", \"2\"]", "\"t_time\" is not a runs.csv column"),
+    ] {
+        let file = dir.join(format!("baseline-{name}.toml"));
+        std::fs::write(&file, format!("[[ordering]]\n{ordering}\n")).unwrap();
+        let err = safezones::check::read_baseline(&file).unwrap_err().to_string();
+        assert!(err.contains("ordering[0]") && err.contains(needle), "{name}: {err}");
+    }
+    // Zero simulations, set through the library.
+    let file = dir.join("smoke.toml");
+    std::fs::write(&file, &smoke).unwrap();
+    let mut e = safezones::experiment::Experiment::load(&file).unwrap();
+    let err = e.set_simulations(0).unwrap_err().to_string();
+    assert!(err.contains("--simulations") && err.contains("is 0") && err.contains("1..=1000000"), "{err}");
+}

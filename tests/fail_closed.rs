@@ -84,7 +84,7 @@ fn broken_strategies_end_their_own_runs_diverged_with_the_cause_and_the_batch_fi
         let file = dir.join("broken.toml");
         std::fs::write(&file, experiment_text(plant)).unwrap();
         let mut experiment = Experiment::load_with(&file, &registry()).unwrap();
-        experiment.set_simulations(2);
+        experiment.set_simulations(2).unwrap();
         let out = dir.join("out");
         let finished = run_experiment(&experiment, &RunOptions::new(&out)).unwrap();
         assert!(finished.divergence().is_some(), "the broken runs are reported");

@@ -21,7 +21,7 @@ fn a_diverging_run_is_recorded_and_the_others_finish() {
     std::fs::write(&file, smoke_with("\n[[approach]]\nname = \"broken\"\nstrategy = \"fault-nan\"\n")).unwrap();
     let out = dir.join("out");
     let mut experiment = Experiment::load_with(&file, &common::registry_with_faults()).unwrap();
-    experiment.set_simulations(2);
+    experiment.set_simulations(2).unwrap();
     let finished = run_experiment(&experiment, &RunOptions::new(&out)).unwrap();
     let err = finished.divergence().expect("the broken approach diverges").to_string();
     assert!(

@@ -172,7 +172,7 @@ fn a_user_strategy_runs_beside_the_papers_approaches_on_the_same_tasks() {
     plan.add_approach(fixed, &registry).unwrap();
     let err = plan.add_approach(twice, &registry).unwrap_err().to_string();
     assert!(err.contains("approach[4].name") && err.contains("used twice"), "{err}");
-    experiment.set_simulations(1);
+    experiment.set_simulations(1).unwrap();
     let lib_out = dir.join("lib-out");
     let finished = run_experiment(&experiment, &RunOptions::new(&lib_out)).unwrap();
     assert!(finished.divergence().is_none() && finished.timings.len() == 4);

@@ -6,7 +6,7 @@ use std::path::Path;
 use super::plan::Plan;
 use super::spec::ExperimentFile;
 use super::sweep::Sweep;
-use crate::error::{read_toml, Result};
+use crate::error::{read_toml, Error, Result};
 use crate::safety::strategies::Registry;
 
 /// What a loaded experiment file is: one plan, or a sweep of plans.
@@ -30,6 +30,14 @@ impl Experiment {
         match spec.sweep.clone() {
             None => Ok(Experiment::Single(Box::new(Plan::from_spec(file, spec, None, None, registry)?))),
             Some(sweep) => Ok(Experiment::Sweep(Sweep::expand(file, spec, &sweep, registry)?)),
+        }
+    }
+
+    /// The experiment file it was loaded from.
+    pub fn file(&self) -> &Path {
+        match self {
+            Experiment::Single(p) => &p.file,
+            Experiment::Sweep(s) => &s.file,
         }
     }
 
@@ -57,8 +65,13 @@ impl Experiment {
         }
     }
 
-    /// Sets the number of simulations of every plan (`run --simulations`).
-    pub fn set_simulations(&mut self, n: usize) {
+    /// Sets the number of simulations of every plan (`run --simulations`): 1 to
+    /// [`super::plan::MAX_SIMULATIONS`] (a pinned task beyond the count is not run).
+    pub fn set_simulations(&mut self, n: usize) -> Result<()> {
+        let max = super::plan::MAX_SIMULATIONS;
+        if !(1..=max).contains(&n) {
+            return Err(Error::invalid(self.file(), "--simulations", format!("is {n}, allowed: 1..={max}")));
+        }
         match self {
             Experiment::Single(plan) => plan.spec.experiment.simulations = n,
             Experiment::Sweep(sweep) => {
@@ -68,6 +81,7 @@ impl Experiment {
                 }
             }
         }
+        Ok(())
     }
 
     /// The warning about a human faster than the supervisor's v_h

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::spec::{ApproachSpec, ExperimentFile};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Validate};
 use crate::human::model::spec::HumanFile;
 use crate::human::HumanModel;
 use crate::robot::model::spec::RobotFile;
@@ -20,8 +20,7 @@ pub const MAX_TIMEOUT_S: f64 = 3600.0;
 /// Relative excess of the human's fastest point over v_h below which no warning is given (the
 /// finite differences of the 1 ms samples resolve ~1e-6; a path walked at v_h reads 1.6000…).
 pub const HUMAN_SPEED_RESOLUTION: f64 = 1e-3;
-/// Most waypoints a task may have.
-pub const MAX_WAYPOINTS: usize = 100;
+pub use crate::trajectory::task::MAX_WAYPOINTS;
 
 /// One approach, ready to run.
 pub struct Approach {
@@ -172,34 +171,20 @@ impl Plan {
     ) -> Result<Plan> {
         spec.sweep = None;
         let bad = |key: &str, msg: String| Error::invalid(file, key, msg);
-        let e = &spec.experiment;
-        if e.name.is_empty() || !e.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
-            return Err(bad("experiment.name", format!("is {:?}, allowed: letters, digits, '-', '_', '.'", e.name)));
-        }
-        if !(1..=MAX_SIMULATIONS).contains(&e.simulations) {
-            return Err(bad("experiment.simulations", format!("is {}, allowed: 1..={MAX_SIMULATIONS}", e.simulations)));
-        }
-        if !(e.timeout_s.is_finite() && e.timeout_s > 0.0 && e.timeout_s <= MAX_TIMEOUT_S) {
-            return Err(bad(
-                "experiment.timeout_s",
-                format!("is {}, allowed: 0 < timeout_s <= {MAX_TIMEOUT_S}", e.timeout_s),
-            ));
+        // Each section checks its own values (one idiom, `Validate`); what spans sections after.
+        let sections: [(&str, &dyn Validate); 7] = [
+            ("experiment", &spec.experiment),
+            ("plant", &spec.plant),
+            ("controller", &spec.controller),
+            ("supervisor", &spec.supervisor),
+            ("task", &spec.task),
+            ("metrics", &spec.metrics),
+            ("robot_safety", &spec.robot_safety),
+        ];
+        for (name, section) in sections {
+            section.validate().map_err(|p| p.in_section(file, name))?;
         }
         let p = &spec.plant;
-        if !(p.dt_s.is_finite() && p.dt_s > 0.0 && p.dt_s <= 0.01) {
-            return Err(bad("plant.dt_s", format!("is {}, allowed: 0 < dt_s <= 0.01", p.dt_s)));
-        }
-        if !(1..=100).contains(&p.substeps) {
-            return Err(bad("plant.substeps", format!("is {}, allowed: 1..=100", p.substeps)));
-        }
-        for (key, gains) in
-            [("controller.kp_per_s2", &spec.controller.kp_per_s2), ("controller.kd_per_s", &spec.controller.kd_per_s)]
-        {
-            if let Some(i) = gains.iter().position(|g| !(g.is_finite() && *g >= 0.0)) {
-                return Err(bad(&format!("{key}[{i}]"), format!("is {}, allowed: a finite gain >= 0", gains[i])));
-            }
-        }
-        spec.supervisor.validate().map_err(|(key, msg)| bad(&format!("supervisor.{key}"), msg))?;
         let ratio = spec.supervisor.reaction_time_s / p.dt_s;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
             return Err(bad(
@@ -229,40 +214,6 @@ impl Plan {
                     format!("pins simulation {} twice; allowed: once", p.sim),
                 ));
             }
-        }
-        for (key, w) in &explicit {
-            if w.len() < 2 || w.len() > MAX_WAYPOINTS + 1 {
-                return Err(bad(
-                    key,
-                    format!(
-                        "has {} configurations, allowed: 2..={} (q_d,0 and up to {MAX_WAYPOINTS} waypoints)",
-                        w.len(),
-                        MAX_WAYPOINTS + 1
-                    ),
-                ));
-            }
-        }
-        if t.explicit_rad.is_none() && !(1..=MAX_WAYPOINTS).contains(&t.waypoints) {
-            return Err(bad("task.waypoints", format!("is {}, allowed: 1..={MAX_WAYPOINTS}", t.waypoints)));
-        }
-        if !(t.segment_time_s.is_finite() && t.segment_time_s > 0.0) {
-            return Err(bad("task.segment_time_s", format!("is {}, allowed: a finite value > 0", t.segment_time_s)));
-        }
-        if t.check_samples < 2 {
-            return Err(bad("task.check_samples", format!("is {}, allowed: >= 2", t.check_samples)));
-        }
-        if !(0.0..0.5).contains(&t.limit_margin) {
-            return Err(bad("task.limit_margin", format!("is {}, allowed: 0 <= limit_margin < 0.5", t.limit_margin)));
-        }
-        if let Some((key, msg)) = spec.robot_safety.problems().into_iter().next() {
-            return Err(bad(key, msg));
-        }
-        let tol = spec.metrics.arrival_tolerance_rad;
-        if !(tol.is_finite() && tol > 0.0) {
-            return Err(bad("metrics.arrival_tolerance_rad", format!("is {tol}, allowed: a finite value > 0")));
-        }
-        if t.max_attempts == 0 {
-            return Err(bad("task.max_attempts", "is 0, allowed: >= 1".into()));
         }
         if spec.approach.is_empty() {
             return Err(bad(

@@ -63,6 +63,24 @@ fn default_timeout() -> f64 {
     120.0
 }
 
+impl crate::error::Validate for ExperimentSection {
+    fn validate(&self) -> Result<(), crate::error::Problem> {
+        use super::plan::{MAX_SIMULATIONS, MAX_TIMEOUT_S};
+        use crate::error::{check, Problem};
+        if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
+            return Err(Problem::new("name", format!("is {:?}, allowed: letters, digits, '-', '_', '.'", self.name)));
+        }
+        check::within("simulations", self.simulations, 1, MAX_SIMULATIONS)?;
+        if !(self.timeout_s.is_finite() && self.timeout_s > 0.0 && self.timeout_s <= MAX_TIMEOUT_S) {
+            return Err(Problem::new(
+                "timeout_s",
+                format!("is {}, allowed: 0 < timeout_s <= {MAX_TIMEOUT_S}", self.timeout_s),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// `[[approach]]`: a named stopping strategy with its parameters.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

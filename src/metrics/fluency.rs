@@ -60,6 +60,12 @@ impl Default for MetricsSpec {
     }
 }
 
+impl crate::error::Validate for MetricsSpec {
+    fn validate(&self) -> Result<(), crate::error::Problem> {
+        crate::error::check::positive("arrival_tolerance_rad", self.arrival_tolerance_rad)
+    }
+}
+
 /// Falling edges of β over the ticks that ran the intersection test, β = 1 before the first.
 pub fn beta_falling_edges(ticks: &[crate::safety::TickRecord]) -> usize {
     let mut previous_danger = false;

@@ -473,7 +473,7 @@ impl RobotModel {
         let joints = std::array::from_fn(|i| DhJoint::new(k.a_m[i], k.d_m[i], k.alpha_rad[i], k.theta_offset_rad[i]));
         let fl = &k.flange;
         let flange = DhJoint::new(fl.a_m, fl.d_m, fl.alpha_rad, 0.0);
-        Ok(RobotModel {
+        let model = RobotModel {
             name: s.robot.name.clone(),
             gravity: s.robot.gravity_mps2,
             reach: s.robot.reach_m,
@@ -496,7 +496,22 @@ impl RobotModel {
             table_z: c.table_z_m,
             table_capsules,
             spec: s,
-        })
+        };
+        // The workspace radius against the capsules: a cylinder inside the base capsule holds
+        // nothing of the human the arm could meet (C-ACT-WS then reads 0), one beyond the
+        // farthest point any capsule can reach holds everything (~100 %).
+        let (inner, outer) = (model.capsules[0].radius, model.capsule_horizontal_extent_bound());
+        if !(model.reach > inner && model.reach <= outer) {
+            return Err(bad(
+                "robot.reach_m".into(),
+                format!(
+                    "is {} m; allowed: beyond the base capsule's radius {inner} m and at most {outer:.3} m, the \
+                     farthest the capsules can reach from the base axis",
+                    model.reach
+                ),
+            ));
+        }
+        Ok(model)
     }
 
     /// An upper bound \[m\], for every configuration, on the horizontal distance from the base z

@@ -142,55 +142,39 @@ impl Default for SupervisorParams {
     }
 }
 
-impl SupervisorParams {
-    /// Checks ranges; returns the offending key and what is allowed.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err((key.to_string(), format!("is {v}, allowed: a finite value > 0")))
-            }
-        };
-        positive("reaction_time_s", self.reaction_time_s)?;
-        positive("human_speed_mps", self.human_speed_mps)?;
-        positive("stop_time_min_s", self.stop_time_min_s)?;
-        positive("stop_time_worst_case_s", self.stop_time_worst_case_s)?;
+impl crate::error::Validate for SupervisorParams {
+    fn validate(&self) -> Result<(), crate::error::Problem> {
+        use crate::error::{check, Problem};
+        check::positive("reaction_time_s", self.reaction_time_s)?;
+        check::positive("human_speed_mps", self.human_speed_mps)?;
+        check::positive("stop_time_min_s", self.stop_time_min_s)?;
+        check::positive("stop_time_worst_case_s", self.stop_time_worst_case_s)?;
         if self.stop_time_min_s >= self.stop_time_worst_case_s {
-            return Err((
-                "stop_time_min_s".into(),
+            return Err(Problem::new(
+                "stop_time_min_s",
                 format!(
                     "is {} but stop_time_worst_case_s is {}; allowed: stop_time_min_s < stop_time_worst_case_s",
                     self.stop_time_min_s, self.stop_time_worst_case_s
                 ),
             ));
         }
-        if !(self.xi_m.is_finite() && self.xi_m >= 0.0) {
-            return Err(("xi_m".into(), format!("is {}, allowed: a finite value >= 0", self.xi_m)));
-        }
+        check::nonnegative("xi_m", self.xi_m)?;
         if !(self.torque_margin.is_finite() && (0.0..0.5).contains(&self.torque_margin)) {
-            return Err((
-                "torque_margin".into(),
+            return Err(Problem::new(
+                "torque_margin",
                 format!("is {}, allowed: 0 <= torque_margin < 0.5", self.torque_margin),
             ));
         }
-        positive("restart_horizon_s", self.restart_horizon_s)?;
-        positive("speed_rate_max_per_s", self.speed_rate_max_per_s)?;
-        for (key, v) in [("restart_hold_s", self.restart_hold_s), ("restart_dwell_s", self.restart_dwell_s)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err((key.into(), format!("is {v}, allowed: a finite value >= 0")));
-            }
-        }
-        positive("restart_min_s", self.restart_min_s)?;
-        for (key, n) in [
-            ("feasibility_samples", self.feasibility_samples),
-            ("zone_samples", self.zone_samples),
-            ("restart_samples", self.restart_samples),
-        ] {
-            if !(2..=10_000).contains(&n) {
-                return Err((key.into(), format!("is {n}, allowed: 2..=10000")));
-            }
-        }
+        check::positive("restart_horizon_s", self.restart_horizon_s)?;
+        check::positive("speed_rate_max_per_s", self.speed_rate_max_per_s)?;
+        check::nonnegative("restart_hold_s", self.restart_hold_s)?;
+        check::nonnegative("restart_dwell_s", self.restart_dwell_s)?;
+        check::positive("restart_min_s", self.restart_min_s)?;
+        // With two samples a stop is checked only where it starts and where it rests, so every
+        // t_s would pass: at least one sample inside it.
+        check::within("feasibility_samples", self.feasibility_samples, 3, 10_000)?;
+        check::within("zone_samples", self.zone_samples, 2, 10_000)?;
+        check::within("restart_samples", self.restart_samples, 2, 10_000)?;
         Ok(())
     }
 }

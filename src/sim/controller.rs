@@ -19,6 +19,20 @@ pub struct ControllerSpec {
     pub kd_per_s: [f64; N_JOINTS],
 }
 
+impl crate::error::Validate for ControllerSpec {
+    fn validate(&self) -> Result<(), crate::error::Problem> {
+        for (key, gains) in [("kp_per_s2", &self.kp_per_s2), ("kd_per_s", &self.kd_per_s)] {
+            if let Some(i) = gains.iter().position(|g| !(g.is_finite() && *g >= 0.0)) {
+                return Err(crate::error::Problem::new(
+                    format!("{key}[{i}]"),
+                    format!("is {}, allowed: a finite gain >= 0", gains[i]),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Default: every joint's error dynamics critically damped at ω = 50 rad/s (8 Hz), well
 /// below the 1 kHz loop (ω·dt = 0.05).
 fn default_kp() -> [f64; N_JOINTS] {

@@ -121,24 +121,14 @@ impl RobotSafetySpec {
             _ => None,
         }
     }
+}
 
-    /// Validation messages: (key, what is wrong and what is allowed).
-    pub fn problems(&self) -> Vec<(&'static str, String)> {
-        let mut out = Vec::new();
-        let mut nonnegative = |key, v: f64| {
-            if !(v.is_finite() && v >= 0.0) {
-                out.push((key, format!("is {v}, allowed: a finite value >= 0")));
-            }
-        };
-        nonnegative("robot_safety.position_margin_rad", self.position_margin_rad);
-        nonnegative("robot_safety.velocity_margin_radps", self.velocity_margin_radps);
-        if !(self.tracking_error_rad.is_finite() && self.tracking_error_rad > 0.0) {
-            out.push((
-                "robot_safety.tracking_error_rad",
-                format!("is {}, allowed: a finite value > 0", self.tracking_error_rad),
-            ));
-        }
-        out
+impl crate::error::Validate for RobotSafetySpec {
+    fn validate(&self) -> Result<(), crate::error::Problem> {
+        use crate::error::check;
+        check::nonnegative("position_margin_rad", self.position_margin_rad)?;
+        check::nonnegative("velocity_margin_radps", self.velocity_margin_radps)?;
+        check::positive("tracking_error_rad", self.tracking_error_rad)
     }
 }
 

@@ -64,6 +64,41 @@ pub struct TaskSpec {
     pub check_explicit: bool,
 }
 
+/// Most waypoints a task may have.
+pub const MAX_WAYPOINTS: usize = 100;
+
+impl crate::error::Validate for TaskSpec {
+    fn validate(&self) -> Result<(), crate::error::Problem> {
+        use crate::error::{check, Problem};
+        let lists = self.explicit_rad.iter().map(|w| ("explicit_rad".to_string(), w));
+        let pinned = self.pinned.iter().enumerate().map(|(i, p)| (format!("pinned[{i}].explicit_rad"), &p.explicit_rad));
+        for (key, w) in lists.chain(pinned) {
+            if w.len() < 2 || w.len() > MAX_WAYPOINTS + 1 {
+                return Err(Problem::new(
+                    key,
+                    format!(
+                        "has {} configurations, allowed: 2..={} (q_d,0 and up to {MAX_WAYPOINTS} waypoints)",
+                        w.len(),
+                        MAX_WAYPOINTS + 1
+                    ),
+                ));
+            }
+            if let Some((i, q)) = w.iter().enumerate().find(|(_, q)| !q.iter().all(|v| v.is_finite())) {
+                return Err(Problem::new(format!("{key}[{i}]"), format!("is {q:?}, allowed: finite angles")));
+            }
+        }
+        if self.explicit_rad.is_none() {
+            check::within("waypoints", self.waypoints, 1, MAX_WAYPOINTS)?;
+        }
+        check::positive("segment_time_s", self.segment_time_s)?;
+        check::within("check_samples", self.check_samples, 2, 100_000)?;
+        if !(0.0..0.5).contains(&self.limit_margin) {
+            return Err(Problem::new("limit_margin", format!("is {}, allowed: 0 <= limit_margin < 0.5", self.limit_margin)));
+        }
+        check::within("max_attempts", self.max_attempts, 1, usize::MAX)
+    }
+}
+
 fn default_check_explicit() -> bool {
     true
 }

@@ -80,6 +80,13 @@ pub const TABLE1: [[f64; 7]; 6] = [
     [-0.496, -1.288, -2.126, -1.390, -2.615, 2.759, -0.022],
 ];
 
+/// `text` with `from` replaced by `to`; fails the test when `text` does not hold `from` (an
+/// edit of a committed file that silently did nothing would test the unedited file).
+pub fn edit(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "the text to edit holds no {from:?}");
+    text.replace(from, to)
+}
+
 /// The crate's root folder.
 pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 

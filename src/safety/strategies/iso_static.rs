@@ -43,9 +43,11 @@ fn default_robot() -> f64 {
 
 fn build(table: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
     let p: Params = parse_params(table)?;
+    // A zero speed would collapse the static radius towards the capsule: ISO/TS 15066's terms
+    // need a moving human and a moving robot.
     for (key, v) in [("human_speed_mps", p.human_speed_mps), ("robot_speed_mps", p.robot_speed_mps)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(format!("key `{key}`: is {v}, allowed: a finite value >= 0"));
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("key `{key}`: is {v}, allowed: a finite speed > 0 m/s"));
         }
     }
     Ok(Box::new(IsoStatic { human_speed_mps: p.human_speed_mps, robot_speed_mps: p.robot_speed_mps }))
