@@ -13,7 +13,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{parse_toml, Error, Result};
 use crate::io::write_atomic;
 use crate::metrics::paired::Better;
-use crate::report::csv::{approach_order, read_runs, RunRow, METRIC_COLUMNS};
+use crate::metrics::Metric;
+use crate::report::csv::{approach_order, read_runs, RunRow};
 use crate::report::paired::{better_of, pair_rows};
 use crate::report::table::{summarize_runs, SummaryRow};
 use crate::sim::RunStatus;
@@ -37,7 +38,7 @@ pub struct MetricCheck {
     /// Approach name.
     pub approach: String,
     /// Column of runs.csv.
-    pub metric: String,
+    pub metric: Metric,
     /// Expected mean over the `ok` runs.
     pub mean: f64,
     /// Expected sample std (informative unless `std_abs_tol` is set).
@@ -61,7 +62,7 @@ pub struct MetricCheck {
 #[serde(deny_unknown_fields)]
 pub struct OrderingCheck {
     /// Column of runs.csv.
-    pub metric: String,
+    pub metric: Metric,
     /// Approaches, lowest mean first.
     pub order: Vec<String>,
 }
@@ -73,7 +74,7 @@ pub struct OrderingCheck {
 #[serde(deny_unknown_fields)]
 pub struct PairedCheck {
     /// Column of runs.csv.
-    pub metric: String,
+    pub metric: Metric,
     /// The approach claimed better.
     pub better: String,
     /// The approach it is compared with.
@@ -139,15 +140,7 @@ pub struct Verdict {
 pub fn read_baseline(path: &Path) -> Result<Baseline> {
     let text = std::fs::read_to_string(path).map_err(Error::io(path, "cannot read"))?;
     let b: Baseline = parse_toml(path, &text)?;
-    let column = |key: String, metric: &str| -> Result<()> {
-        if METRIC_COLUMNS.contains(&metric) {
-            return Ok(());
-        }
-        let allowed = METRIC_COLUMNS.join(", ");
-        Err(Error::invalid(path, key, format!("{metric:?} is not a runs.csv column; allowed: {allowed}")))
-    };
     for (i, m) in b.metric.iter().enumerate() {
-        column(format!("metric[{i}].metric"), &m.metric)?;
         for (key, v) in [("mean", m.mean), ("abs_tol", m.abs_tol), ("rel_tol", m.rel_tol)] {
             if !v.is_finite() || (key != "mean" && v < 0.0) {
                 return Err(Error::invalid(
@@ -159,7 +152,6 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
         }
     }
     for (i, o) in b.ordering.iter().enumerate() {
-        column(format!("ordering[{i}].metric"), &o.metric)?;
         if o.order.len() < 2 {
             return Err(Error::invalid(
                 path,
@@ -172,7 +164,6 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
         }
     }
     for (i, c) in b.paired.iter().enumerate() {
-        column(format!("paired[{i}].metric"), &c.metric)?;
         if c.better == c.than {
             return Err(Error::invalid(
                 path,
@@ -184,7 +175,7 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
     Ok(b)
 }
 
-fn stats<'a>(summary: &'a [SummaryRow], approach: &str, metric: &str) -> Option<&'a crate::metrics::stats::Summary> {
+fn stats<'a>(summary: &'a [SummaryRow], approach: &str, metric: Metric) -> Option<&'a crate::metrics::stats::Summary> {
     summary.iter().find(|s| s.approach == approach && s.metric == metric).and_then(|s| s.stats.as_ref())
 }
 
@@ -208,19 +199,34 @@ pub fn check_rows(rows: &[RunRow], baseline: &Baseline) -> Vec<Verdict> {
         });
     }
     if baseline.rules.min_separation_positive {
-        let worst =
-            rows.iter().filter_map(|r| r.value("min_sep_moving_m").map(|v| (v, r))).min_by(|a, b| a.0.total_cmp(&b.0));
+        // The zones' guarantee: no contact while moving with the human's contact point within
+        // v_h. A contact where he moved faster (outside the contract) is listed, not failed.
+        let worst = |m: Metric| rows.iter().filter_map(|r| r.get(m).map(|v| (v, r))).min_by(|a, b| a.0.total_cmp(&b.0));
+        let at = |(v, r): (f64, &RunRow)| format!("{v:.4} m (sim {} approach {})", r.sim, r.approach);
+        let within = worst(Metric::ContactWithinVh);
+        let beyond: Vec<String> = rows
+            .iter()
+            .filter_map(|r| r.get(Metric::ContactBeyondVh).map(|v| (v, r)))
+            .map(|(v, r)| format!("{} at {:.2} m/s", at((v, r)), r.get(Metric::ContactSpeed).unwrap_or(f64::NAN)))
+            .collect();
+        let mut measured = match (within, worst(Metric::MinSepMoving)) {
+            (Some(w), _) => format!("contact within v_h: {}", at(w)),
+            (None, Some(m)) => at(m),
+            (None, None) => "no moving run".into(),
+        };
+        if !beyond.is_empty() {
+            measured.push_str(&format!("; outside the v_h contract, not counted: {}", beyond.join(", ")));
+        }
         out.push(Verdict {
-            check: "min clearance while moving > 0 in every run".into(),
+            check: "min clearance while moving > 0 in every run (the human within v_h)".into(),
             baseline: "> 0 m".into(),
-            measured: worst
-                .map_or("no moving run".into(), |(v, r)| format!("{v:.4} m (sim {} approach {})", r.sim, r.approach)),
+            measured,
             tolerance: "-".into(),
-            pass: worst.is_none_or(|(v, _)| v > 0.0),
+            pass: within.is_none(),
         });
     }
     for o in &baseline.ordering {
-        let means: Vec<Option<f64>> = o.order.iter().map(|a| stats(&summary, a, &o.metric).map(|s| s.mean)).collect();
+        let means: Vec<Option<f64>> = o.order.iter().map(|a| stats(&summary, a, o.metric).map(|s| s.mean)).collect();
         let pass = means.iter().all(|m| m.is_some())
             && means.windows(2).all(|w| w[0].unwrap_or(f64::NAN) <= w[1].unwrap_or(f64::NAN));
         out.push(Verdict {
@@ -233,7 +239,7 @@ pub fn check_rows(rows: &[RunRow], baseline: &Baseline) -> Vec<Verdict> {
     }
     let pairs = if baseline.paired.is_empty() { Vec::new() } else { pair_rows(rows, &order) };
     for c in &baseline.paired {
-        let lower = better_of(&c.metric) == Better::Lower;
+        let lower = better_of(c.metric) == Better::Lower;
         // pair_rows gives every pair once, earlier approach first: flip the sign if needed.
         let found = pairs.iter().find_map(|p| {
             if p.metric != c.metric {
@@ -260,7 +266,7 @@ pub fn check_rows(rows: &[RunRow], baseline: &Baseline) -> Vec<Verdict> {
     }
     for m in &baseline.metric {
         let tol = m.abs_tol.max(m.rel_tol * m.mean.abs());
-        let measured = stats(&summary, &m.approach, &m.metric);
+        let measured = stats(&summary, &m.approach, m.metric);
         let pass = measured.is_some_and(|s| match m.direction {
             Direction::LowerIsBetter => s.mean <= m.mean + tol,
             Direction::HigherIsBetter => s.mean >= m.mean - tol,
@@ -333,7 +339,7 @@ pub fn verdict_table(verdicts: &[Verdict]) -> String {
 /// Default direction of a metric when a baseline is first written.
 /// A fresh baseline's direction: the metric's own ([`better_of`], also used by the paired
 /// comparisons).
-fn default_direction(metric: &str) -> Direction {
+fn default_direction(metric: Metric) -> Direction {
     match better_of(metric) {
         Better::Higher => Direction::HigherIsBetter,
         Better::Lower => Direction::LowerIsBetter,
@@ -342,8 +348,8 @@ fn default_direction(metric: &str) -> Direction {
 
 /// The metrics a fresh baseline checks: every runs.csv metric but the per-joint stop torques
 /// (the fluency metrics, stop time, zone radii and clearance of Table 2).
-pub fn baseline_metrics() -> impl Iterator<Item = &'static str> {
-    METRIC_COLUMNS.iter().copied().filter(|m| !m.starts_with("tau_stop_max"))
+pub fn baseline_metrics() -> impl Iterator<Item = Metric> {
+    Metric::ALL.into_iter().filter(|m| !matches!(m, Metric::TauStopMax(_)))
 }
 
 /// A baseline with the values of `rows`, keeping the tolerances, directions, orderings and rules
@@ -358,7 +364,7 @@ pub fn refreshed_baseline(rows: &[RunRow], previous: Option<&Baseline>) -> Basel
             let old = previous.and_then(|p| p.metric.iter().find(|c| &c.approach == a && c.metric == m));
             metric.push(MetricCheck {
                 approach: a.clone(),
-                metric: m.into(),
+                metric: m,
                 mean: s.mean,
                 std: Some(s.std),
                 abs_tol: old.map_or(1e-3, |o| o.abs_tol),
@@ -370,7 +376,7 @@ pub fn refreshed_baseline(rows: &[RunRow], previous: Option<&Baseline>) -> Basel
     }
     let ordering = previous
         .map(|p| p.ordering.clone())
-        .unwrap_or_else(|| vec![OrderingCheck { metric: "t_time_s".into(), order: order.clone() }]);
+        .unwrap_or_else(|| vec![OrderingCheck { metric: Metric::TTime, order: order.clone() }]);
     let paired = previous.map(|p| p.paired.clone()).unwrap_or_default();
     Baseline { rules: previous.map(|p| p.rules.clone()).unwrap_or_default(), ordering, paired, metric }
 }

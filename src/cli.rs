@@ -2,6 +2,7 @@
 //! is printed. `main.rs` maps errors to exit codes: 0 success, 1 a check failed, 2 a usage or
 //! input error.
 
+use crate::metrics::Metric;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -386,14 +387,14 @@ fn trace_command(
     let (traced, replays) = trace_runs(experiment, &plan, sim, &names, &out, replay)?;
     for t in traced {
         let strategy = &t.row.strategy;
-        let value = |c: &str| t.row.value(c);
+        let value = |c: Metric| t.row.get(c);
         println!(
             "sim {sim}, approach {} ({strategy}): status {}, T-TIME {}, R-STOPS {}, min clearance while moving {}",
             t.approach,
             t.row.status,
-            value("t_time_s").map_or("-".into(), |v| format!("{v:.3} s")),
-            value("r_stops").map_or("-".into(), |v| format!("{v}")),
-            value("min_sep_moving_m").map_or("-".into(), |v| format!("{v:.3} m"))
+            value(Metric::TTime).map_or("-".into(), |v| format!("{v:.3} s")),
+            value(Metric::RStops).map_or("-".into(), |v| format!("{v}")),
+            value(Metric::MinSepMoving).map_or("-".into(), |v| format!("{v:.3} m"))
         );
         println!("wrote {}/trace.csv, fig7.png, fig8.png, frames.png", t.dir.display());
     }

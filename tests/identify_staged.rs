@@ -68,19 +68,19 @@ fn j_of(o: &ObjectiveSpec, runs: &[RunRow]) -> Option<f64> {
     for t in &o.mean {
         let rs = of(&t.approach, &t.sims);
         finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
-        let mean = rs.iter().map(|r| r.value(&t.metric).unwrap_or(f64::NAN)).sum::<f64>() / rs.len() as f64;
+        let mean = rs.iter().map(|r| r.get(t.metric).unwrap_or(f64::NAN)).sum::<f64>() / rs.len() as f64;
         j += ((mean - t.target) / t.scale).powi(2);
     }
     for t in &o.share_not {
         let rs = of(&t.approach, &t.sims);
         finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
-        let off = rs.iter().filter(|r| r.value(&t.metric) != Some(t.value)).count() as f64 / rs.len() as f64;
+        let off = rs.iter().filter(|r| r.get(t.metric) != Some(t.value)).count() as f64 / rs.len() as f64;
         j += (off / t.scale).powi(2);
     }
     for t in &o.share {
         let rs = of(&t.approach, &t.sims);
         finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
-        let on = rs.iter().filter(|r| r.value(&t.metric) == Some(t.value)).count() as f64 / rs.len() as f64;
+        let on = rs.iter().filter(|r| r.get(t.metric) == Some(t.value)).count() as f64 / rs.len() as f64;
         j += ((on - t.target) / t.scale).powi(2);
     }
     finished.then_some(j)

@@ -3,6 +3,7 @@
 //! brakes to rest, faulted runs are counted and never averaged, and T-TIME waits for the arm.
 mod common;
 
+use safezones::metrics::Metric;
 use std::path::Path;
 
 use safezones::experiment::runner::{run_one, task_for};
@@ -35,9 +36,9 @@ fn the_runaway_of_an_infeasible_fallback_is_a_fault_with_its_reason() {
         fault.value.abs() > plan.robot.limits.dq_max[joint] + plan.spec.robot_safety.velocity_margin_radps,
         "{fault:?}"
     );
-    assert!(one.row.value("fallback_stops").unwrap() >= 1.0 && one.row.value("infeasible_stops").unwrap() >= 1.0);
-    assert!(one.row.value("saturated_steps").unwrap() > 0.0);
-    assert_eq!(one.row.value("t_time_s"), None, "a faulted run has no T-TIME");
+    assert!(one.row.get(Metric::FallbackStops).unwrap() >= 1.0 && one.row.get(Metric::InfeasibleStops).unwrap() >= 1.0);
+    assert!(one.row.get(Metric::SaturatedSteps).unwrap() > 0.0);
+    assert_eq!(one.row.get(Metric::TTime), None, "a faulted run has no T-TIME");
     let line = one.row.to_line();
     assert!(line.starts_with(&format!("37,1,optimal,{},fault,joint-velocity,{},", one.row.seed, joint + 1)), "{line}");
     assert_eq!(parse_line(&line), Some(one.row.clone()), "the fault columns read back");
@@ -45,7 +46,7 @@ fn the_runaway_of_an_infeasible_fallback_is_a_fault_with_its_reason() {
     plan.spec.robot_safety.enabled = false;
     let off = run_one(&plan, 37, 0).unwrap();
     assert_eq!(off.row.status, RunStatus::Ok);
-    assert!(off.row.value("max_tracking_error_rad").unwrap() > 0.1, "{:?}", off.row.value("max_tracking_error_rad"));
+    assert!(off.row.get(Metric::MaxTrackingError).unwrap() > 0.1, "{:?}", off.row.get(Metric::MaxTrackingError));
 }
 
 /// A joint-velocity violation faults at the first 1 ms sample beyond the limit, and the arm is
@@ -109,7 +110,7 @@ fn t_time_waits_for_the_arm_at_the_last_waypoint() {
             assert!(!arrived, "sim {sim}: arrived at {} s, before T-TIME {t_time}", trace.t[k]);
             assert_eq!(trace.mode[k], Mode::Done);
         }
-        assert_eq!(one.row.value("t_time_s"), Some(t_time));
+        assert_eq!(one.row.get(Metric::TTime), Some(t_time));
     }
     let strict = run_one(&plan, 0, 0).unwrap().trace.t_time.unwrap();
     plan.spec.metrics.arrival_tolerance_rad = 0.5;
@@ -164,7 +165,7 @@ fn no_committed_ok_row_exceeds_the_tracking_bound() {
         let manifest: toml::Table = toml::from_str(&common::read(&runs.with_file_name("manifest.toml"))).unwrap();
         let bound = manifest["experiment"]["robot_safety"]["tracking_error_rad"].as_float().unwrap();
         for r in read_runs(&runs, false).unwrap() {
-            let err = r.value("max_tracking_error_rad").unwrap();
+            let err = r.get(Metric::MaxTrackingError).unwrap();
             if r.status == RunStatus::Ok {
                 assert!(err <= bound, "{}: sim {} approach {}: {err} rad", runs.display(), r.sim, r.approach);
             }

@@ -5,6 +5,7 @@
 //! allowed speed, recomputed here from the trace.
 mod common;
 
+use safezones::metrics::Metric;
 use std::path::Path;
 
 use safezones::experiment::runner::{run_one, task_for};
@@ -348,12 +349,12 @@ fn the_path_speed_is_recorded_in_the_trace() {
     let mean = progressing.iter().sum::<f64>() / progressing.len() as f64;
     let row = parse_line(&one.row.to_line()).unwrap();
     assert_eq!(row.strategy, "optimal-scaling");
-    assert_eq!(row.value("reduced_speed_pct"), Some(reduced));
-    assert_eq!(row.value("mean_path_speed"), Some(mean));
+    assert_eq!(row.get(Metric::ReducedSpeed), Some(reduced));
+    assert_eq!(row.get(Metric::MeanPathSpeed), Some(mean));
     assert!(reduced > 0.0 && mean < 1.0, "{reduced} % at reduced speed, mean {mean}");
     // A strategy that only stops never slows the path.
     let optimal = run_one(&plan, 0, 0).unwrap().row;
-    assert_eq!((optimal.value("reduced_speed_pct"), optimal.value("mean_path_speed")), (Some(0.0), Some(1.0)));
+    assert_eq!((optimal.get(Metric::ReducedSpeed), optimal.get(Metric::MeanPathSpeed)), (Some(0.0), Some(1.0)));
 }
 
 /// results/scaling: approaches 1–3 ran Table 2's tasks (their rows are results/table2's), the
@@ -374,7 +375,7 @@ fn the_committed_scaling_results_regenerate_and_keep_their_clearance() {
     let rows: Vec<_> = committed.lines().skip(1).map(|l| parse_line(l).unwrap()).collect();
     assert_eq!(rows.len(), 700);
     for row in &rows {
-        let clearance = row.value("min_sep_moving_m").unwrap();
+        let clearance = row.get(Metric::MinSepMoving).unwrap();
         assert!(clearance > 0.0, "sim {} {}: clearance while moving {clearance}", row.sim, row.approach);
     }
     let plan = match Experiment::load(&Path::new(common::ROOT).join("experiments/scaling.toml")).unwrap() {

@@ -4,14 +4,12 @@ mod common;
 
 use proptest::prelude::*;
 use safezones::metrics::stats::{box_stats, quantile_sorted, sample_stats, summarize, Bootstrap};
-use safezones::report::csv::{RunRow, METRIC_COLUMNS};
+use safezones::metrics::{Metric, N_METRICS};
+use safezones::report::csv::RunRow;
 use safezones::report::table::{summarize_runs, summary_text};
 
 fn row(sim: usize, approach: &str, status: &str, t_time: Option<f64>, stops: f64) -> RunRow {
-    let mut values = vec![None; METRIC_COLUMNS.len()];
-    values[0] = t_time;
-    values[3] = Some(stops);
-    RunRow {
+    let mut row = RunRow {
         sim,
         approach: approach.into(),
         strategy: "optimal".into(),
@@ -19,8 +17,11 @@ fn row(sim: usize, approach: &str, status: &str, t_time: Option<f64>, stops: f64
         status: safezones::sim::RunStatus::parse(status).unwrap(),
         fault: (status == "fault").then_some((safezones::sim::FaultReason::JointVelocity, 2, 1.5)),
         diverged_cause: (status == "diverged").then(|| "test".to_string()),
-        values,
-    }
+        values: vec![None; N_METRICS],
+    };
+    row.set(Metric::TTime, t_time);
+    row.set(Metric::RStops, Some(stops));
+    row
 }
 
 #[test]
@@ -174,9 +175,9 @@ fn sweep_cells_take_ok_runs_and_write_one_row_per_point_and_approach() {
     let cells = sweep_cells(&points, &["1".to_string(), "2".to_string()]);
     assert_eq!(cells.len(), 4);
     assert_eq!((cells[0].runs, cells[0].ok), (2, 1), "the timeout counts as a run, not in the statistics");
-    assert_eq!(cells[0].metric("r_stops").unwrap().summary.mean, 1.0);
-    assert_eq!(cells[3].metric("t_time_s").unwrap().summary.mean, 13.0);
-    assert!(cells[0].metric("ts_rms_s").is_none(), "no values, no statistics");
+    assert_eq!(cells[0].metric(Metric::RStops).unwrap().summary.mean, 1.0);
+    assert_eq!(cells[3].metric(Metric::TTime).unwrap().summary.mean, 13.0);
+    assert!(cells[0].metric(Metric::TsRms).is_none(), "no values, no statistics");
     let text = sweep_csv(&["supervisor.reaction_time_s".into(), "human.posture".into()], &cells);
     let lines: Vec<&str> = text.lines().collect();
     // Plain CSV: the header first; what the columns mean goes to the folder's README.md.
@@ -187,7 +188,7 @@ fn sweep_cells_take_ok_runs_and_write_one_row_per_point_and_approach() {
     assert!(lines[1].starts_with("0,0.005,\"a,b\",1,optimal,2,1,1,10,"), "{}", lines[1]);
     assert_eq!(lines.len(), 1 + 4);
     let columns = lines[0].split(',').count();
-    assert_eq!(columns, 7 + 8 * METRIC_COLUMNS.len());
+    assert_eq!(columns, 7 + 8 * N_METRICS);
 }
 
 #[test]
@@ -204,15 +205,15 @@ fn paired_rows_difference_each_point_against_point_0_task_by_task() {
     let (v0, v1) = ([toml::Value::String("rapier".into())], [toml::Value::String("native-rk4".into())]);
     let points = [PointRows { index: 0, values: &v0, rows: &p0 }, PointRows { index: 1, values: &v1, rows: &p1 }];
     let rows = paired_rows(&points, &["1".to_string()]);
-    assert_eq!(rows.len(), METRIC_COLUMNS.len(), "one row per metric of point 1");
-    let t = rows.iter().find(|r| r.metric == "t_time_s").unwrap();
+    assert_eq!(rows.len(), N_METRICS, "one row per metric of point 1");
+    let t = rows.iter().find(|r| r.metric == Metric::TTime).unwrap();
     assert_eq!(t.n, 2, "the timeout pairs with nothing");
     assert_eq!(t.mean_diff.unwrap().summary.mean, 0.25);
     assert_eq!(t.equal_share, 0.5);
     assert_eq!(t.abs_diff, Some((0.25, 0.45, 0.5)));
     let (lo, hi) = t.mean_diff.unwrap().mean_ci;
     assert!(lo >= 0.0 && hi <= 0.5 && lo < hi);
-    let stops = rows.iter().find(|r| r.metric == "r_stops").unwrap();
+    let stops = rows.iter().find(|r| r.metric == Metric::RStops).unwrap();
     assert_eq!((stops.n, stops.equal_share), (2, 1.0));
     let text = paired_csv(&["plant.kind".into()], &rows);
     assert!(text.lines().next().unwrap().starts_with("point,plant.kind,approach,metric,n,mean_diff,ci_lo,ci_hi,"));
@@ -306,14 +307,19 @@ fn chi2_survival_matches_its_closed_forms() {
 }
 
 /// The leaderboard ranks by T-TIME within each (scenario, task) block every approach finished,
-/// leaves the others out, and lists an approach with a clearance while moving ≤ 0 after the safe
-/// ones however well it ranks.
+/// leaves the others out, and lists an approach with a contact while moving within v_h after the
+/// safe ones however well it ranks; a contact beyond v_h (outside the contract) is listed, and
+/// gates nothing.
 #[test]
 fn the_leaderboard_ranks_finished_blocks_and_gates_on_safety() {
     use safezones::report::leaderboard::{leaderboard_markdown, ranking, Scenario};
-    let clearance = METRIC_COLUMNS.iter().position(|c| *c == "min_sep_moving_m").unwrap();
+    // A clearance ≤ 0 is a contact with the human's contact point within v_h.
     let with_clearance = |mut r: RunRow, c: f64| {
-        r.values[clearance] = Some(c);
+        r.set(Metric::MinSepMoving, Some(c));
+        if c <= 0.0 {
+            r.set(Metric::ContactWithinVh, Some(c));
+            r.set(Metric::ContactSpeed, Some(1.2));
+        }
         r
     };
     // "fast" is quickest on every block but touches the human once; "b" beats "c" on 3 of 4.
@@ -346,7 +352,28 @@ fn the_leaderboard_ranks_finished_blocks_and_gates_on_safety() {
     let f = r.friedman.as_ref().unwrap();
     assert_eq!((f.k, f.n), (3, 4));
     let md = leaderboard_markdown("test", &r, &scenarios, &order);
-    assert!(md.contains("| 3 | fast (optimal) | 1.000 | -0.0100 | 0 | 0 | 0 | ✗ |"), "{md}");
+    assert!(md.contains("| 3 | fast (optimal) | 1.000 | -0.0100 | 1 | 0 | 0 | 0 | 0 | ✗ |"), "{md}");
+
+    // The same contact with the human's hand moving faster than v_h: outside the contract, so
+    // `fast` passes the gate and leads, its contact listed.
+    let beyond: Vec<RunRow> = a
+        .iter()
+        .cloned()
+        .map(|mut r| {
+            if let Some(d) = r.get(Metric::ContactWithinVh) {
+                r.set(Metric::ContactWithinVh, None);
+                r.set(Metric::ContactBeyondVh, Some(d));
+                r.set(Metric::ContactSpeed, Some(2.2));
+            }
+            r
+        })
+        .collect();
+    let scenarios_beyond = [Scenario { label: "A".into(), rows: &beyond }, Scenario { label: "B".into(), rows: &b }];
+    let r = ranking(&scenarios_beyond, &order);
+    assert_eq!(r.standings[0].approach, "fast");
+    assert!(r.standings.iter().all(|s| s.safe));
+    let md = leaderboard_markdown("test", &r, &scenarios_beyond, &order);
+    assert!(md.contains("| 1 | fast (optimal) | 1.000 | -0.0100 | 0 | 1 | 0 | 0 | 0 | ✓ |"), "{md}");
 
     // A run the robot's safety layer faulted leaves its block out and gates its approach, whose
     // clearance is positive everywhere.

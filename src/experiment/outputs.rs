@@ -2,6 +2,7 @@
 //! `merge` regenerate them byte for byte): `summary.csv`, `table2.md`, `fig10.png`,
 //! `fig11.png`; and `timing.csv` from a batch's timing.
 
+use crate::metrics::Metric;
 use std::path::{Path, PathBuf};
 
 use super::runner::RunTiming;
@@ -21,7 +22,7 @@ use crate::report::sweep_plot::{
     draw_objective, draw_paired, draw_sweep_heatmaps, draw_sweep_lines, Heatmap, ObjectiveLine, ObjectivePanel,
     PairedPanel, XAxis,
 };
-use crate::report::table::{summarize_runs, summary_text, table2_markdown};
+use crate::report::table::{contacts_markdown, summarize_runs, summary_text, table2_markdown};
 
 /// Torque limits recorded in a folder's manifest.
 fn manifest_tau_max(dir: &Path) -> Result<[f64; 7]> {
@@ -50,7 +51,7 @@ fn write_summary_and_pairs(dir: &Path, title: &str) -> Result<(Vec<RunRow>, Vec<
     let summary = summarize_runs(&rows, &order);
     write_atomic(&dir.join(F::SUMMARY), summary_text(&summary).as_bytes())?;
     let pairs = pair_rows(&rows, &order);
-    let table = table2_markdown(&summary, &order, title) + &paired_markdown(&pairs);
+    let table = table2_markdown(&summary, &order, title) + &contacts_markdown(&rows, &order) + &paired_markdown(&pairs);
     write_atomic(&dir.join(F::TABLE2), table.as_bytes())?;
     Ok((rows, pairs))
 }
@@ -227,7 +228,7 @@ fn write_objective(
         .iter()
         .map(|t| ObjectivePanel {
             title: format!("{} mean {}", over(t.runs()), t.metric),
-            y_label: t.metric.clone(),
+            y_label: t.metric.to_string(),
             band: Some((t.target - t.scale, t.target + t.scale)),
             log: false,
         })
@@ -345,7 +346,7 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
         let labels = |a: &GridAxis| a.values.iter().map(bare_text).collect::<Vec<_>>();
         let (rows_l, cols_l) = (labels(&grid.axis[0]), labels(&grid.axis[1]));
         for (ai, approach) in order.iter().enumerate() {
-            let map = |metric: &str| -> Vec<Vec<Option<f64>>> {
+            let map = |metric: Metric| -> Vec<Vec<Option<f64>>> {
                 (0..rows_l.len())
                     .map(|i| {
                         (0..cols_l.len())
@@ -358,8 +359,8 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
                     .collect()
             };
             let maps = [
-                Heatmap { title: "mean T-TIME [s]", values: map("t_time_s"), decimals: 2 },
-                Heatmap { title: "mean R-STOPS [no.]", values: map("r_stops"), decimals: 1 },
+                Heatmap { title: "mean T-TIME [s]", values: map(Metric::TTime), decimals: 2 },
+                Heatmap { title: "mean R-STOPS [no.]", values: map(Metric::RStops), decimals: 1 },
             ];
             let path = F::new(dir).sweep_heatmap(approach);
             let strategy = cells.get(ai).map_or("", |c| c.strategy.as_str());

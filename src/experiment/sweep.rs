@@ -16,7 +16,6 @@ use super::spec::{AxisSpec, ExperimentFile, FromSpec, HumanContract, ObjectiveSp
 use super::toml_path::{parse_steps, put, slot, Step};
 use crate::error::{Error, Result};
 use crate::human::model::spec::HumanFile;
-use crate::report::csv::METRIC_COLUMNS;
 use crate::robot::model::spec::RobotFile;
 use crate::safety::strategies::Registry;
 
@@ -167,7 +166,7 @@ fn check_objective(
     let sims = base.experiment.simulations;
     // One term at `at` (e.g. mean[0]): its runs, its metric, its numbers that must be finite
     // (target, value) by key, its scale.
-    let term = |at: String, runs: TermRuns, metric: &str, numbers: &[(&str, f64)], scale: f64| {
+    let term = |at: String, runs: TermRuns, numbers: &[(&str, f64)], scale: f64| {
         if let Some(a) = runs.approach.filter(|a| !names.contains(a)) {
             return Err((
                 format!("{at}.approach"),
@@ -180,10 +179,6 @@ fn check_objective(
                 format!("is [{a}, {b}]; allowed: [first, last] with first <= last < experiment.simulations = {sims}"),
             ));
         }
-        if !METRIC_COLUMNS.contains(&metric) {
-            let allowed = METRIC_COLUMNS.join(", ");
-            return Err((format!("{at}.metric"), format!("is `{metric}`; allowed: a column of runs.csv ({allowed})")));
-        }
         if let Some((what, x)) = numbers.iter().find(|(_, x)| !x.is_finite()) {
             return Err((format!("{at}.{what}"), format!("is {x}; allowed: a finite number")));
         }
@@ -193,13 +188,13 @@ fn check_objective(
         Ok(())
     };
     for (i, t) in o.mean.iter().enumerate() {
-        term(format!("mean[{i}]"), t.runs(), &t.metric, &[("target", t.target)], t.scale)?;
+        term(format!("mean[{i}]"), t.runs(), &[("target", t.target)], t.scale)?;
     }
     for (i, t) in o.share_not.iter().enumerate() {
-        term(format!("share_not[{i}]"), t.runs(), &t.metric, &[("value", t.value)], t.scale)?;
+        term(format!("share_not[{i}]"), t.runs(), &[("value", t.value)], t.scale)?;
     }
     for (i, t) in o.share.iter().enumerate() {
-        term(format!("share[{i}]"), t.runs(), &t.metric, &[("value", t.value), ("target", t.target)], t.scale)?;
+        term(format!("share[{i}]"), t.runs(), &[("value", t.value), ("target", t.target)], t.scale)?;
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! stop torque per joint). Statistics come from [`crate::metrics::stats::box_stats`]; this
 //! module only draws.
 
+use crate::metrics::Metric;
 use std::path::Path;
 
 use plotters::coord::Shift;
@@ -114,10 +115,10 @@ fn draw_panel(
     Ok(())
 }
 
-fn column(rows: &[RunRow], approach: &str, metric: &str) -> Vec<f64> {
+fn column(rows: &[RunRow], approach: &str, metric: Metric) -> Vec<f64> {
     rows.iter()
         .filter(|r| r.approach == approach && r.status == RunStatus::Ok)
-        .filter_map(|r| r.value(metric))
+        .filter_map(|r| r.get(metric))
         .collect()
 }
 
@@ -127,13 +128,13 @@ fn column(rows: &[RunRow], approach: &str, metric: &str) -> Vec<f64> {
 pub fn draw_fig10(rows: &[RunRow], approaches: &[String], path: &Path) -> Result<()> {
     let color = |i: usize| PALETTE[i % PALETTE.len()];
     let varies = |a: &str| {
-        let v = column(rows, a, "rsz_rms_m_1");
+        let v = column(rows, a, Metric::RszRms(0));
         v.iter().any(|x| (x - v[0]).abs() > 1e-9)
     };
     let dynamic: Vec<(usize, &String)> = approaches.iter().enumerate().filter(|(_, a)| varies(a)).collect();
     write_png(path, (1500, 1000), |root| {
         let panels = root.split_evenly((2, 3));
-        let per_approach = |metric: &str| -> Vec<BoxItem> {
+        let per_approach = |metric: Metric| -> Vec<BoxItem> {
             approaches
                 .iter()
                 .enumerate()
@@ -145,7 +146,7 @@ pub fn draw_fig10(rows: &[RunRow], approaches: &[String], path: &Path) -> Result
         let ts: Vec<BoxItem> = dynamic
             .iter()
             .enumerate()
-            .map(|(slot, (i, a))| BoxItem { x: slot as f64, values: column(rows, a, "ts_rms_s"), color: color(*i) })
+            .map(|(slot, (i, a))| BoxItem { x: slot as f64, values: column(rows, a, Metric::TsRms), color: color(*i) })
             .collect();
         draw_panel(&panels[0], "(a) stop time, RMS per run", "t_s [s]", &dyn_names, &ts, &[])?;
         let mut radii = Vec::new();
@@ -153,7 +154,7 @@ pub fn draw_fig10(rows: &[RunRow], approaches: &[String], path: &Path) -> Result
         for k in 0..4 {
             for (j, (i, a)) in dynamic.iter().enumerate() {
                 let x = k as f64 + (j as f64 - (n - 1.0) / 2.0) * 0.25;
-                radii.push(BoxItem { x, values: column(rows, a, &format!("rsz_rms_m_{}", k + 1)), color: color(*i) });
+                radii.push(BoxItem { x, values: column(rows, a, Metric::RszRms(k)), color: color(*i) });
             }
         }
         let caps: Vec<String> = (1..=4).map(|k| format!("r_SZ,{k}")).collect();
@@ -164,10 +165,10 @@ pub fn draw_fig10(rows: &[RunRow], approaches: &[String], path: &Path) -> Result
             .join(", ");
         let title = format!("(b) safety-zone radii, RMS per run: {legend}");
         draw_panel(&panels[1], &title, "r_SZ [m]", &caps, &radii, &[])?;
-        draw_panel(&panels[2], "(c) T-TIME", "T-TIME [s]", &names, &per_approach("t_time_s"), &[])?;
-        draw_panel(&panels[3], "(d) R-IDLE", "R-IDLE [%]", &names, &per_approach("r_idle_pct"), &[])?;
-        draw_panel(&panels[4], "(e) C-ACT-WS", "C-ACT-WS [%]", &names, &per_approach("c_act_ws_pct"), &[])?;
-        draw_panel(&panels[5], "(f) R-STOPS", "R-STOPS [no.]", &names, &per_approach("r_stops"), &[])?;
+        draw_panel(&panels[2], "(c) T-TIME", "T-TIME [s]", &names, &per_approach(Metric::TTime), &[])?;
+        draw_panel(&panels[3], "(d) R-IDLE", "R-IDLE [%]", &names, &per_approach(Metric::RIdle), &[])?;
+        draw_panel(&panels[4], "(e) C-ACT-WS", "C-ACT-WS [%]", &names, &per_approach(Metric::CActWs), &[])?;
+        draw_panel(&panels[5], "(f) R-STOPS", "R-STOPS [no.]", &names, &per_approach(Metric::RStops), &[])?;
         Ok(())
     })
 }
@@ -183,7 +184,7 @@ pub fn draw_fig11(rows: &[RunRow], approaches: &[String], tau_max: &[f64; 7], pa
                 let x = j as f64 + (i as f64 - (n - 1.0) / 2.0) * 0.25;
                 items.push(BoxItem {
                     x,
-                    values: column(rows, a, &format!("tau_stop_max_nm_{}", j + 1)),
+                    values: column(rows, a, Metric::TauStopMax(j)),
                     color: color(i),
                 });
             }

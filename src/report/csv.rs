@@ -3,42 +3,8 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::metrics::RunMetrics;
+use crate::metrics::{Metric, RunMetrics, N_METRICS};
 use crate::sim::{FaultReason, RunStatus};
-
-/// The metric columns after `status`, in order.
-pub const METRIC_COLUMNS: [&str; 30] = [
-    "t_time_s",
-    "r_idle_pct",
-    "c_act_ws_pct",
-    "r_stops",
-    "ts_rms_s",
-    "rsz_rms_m_1",
-    "rsz_rms_m_2",
-    "rsz_rms_m_3",
-    "rsz_rms_m_4",
-    "tau_stop_max_nm_1",
-    "tau_stop_max_nm_2",
-    "tau_stop_max_nm_3",
-    "tau_stop_max_nm_4",
-    "tau_stop_max_nm_5",
-    "tau_stop_max_nm_6",
-    "tau_stop_max_nm_7",
-    "min_sep_moving_m",
-    "min_sep_m",
-    "contact_within_vh_m",
-    "contact_beyond_vh_m",
-    "contact_speed_mps",
-    "contact_at_rest_s",
-    "idle_per_stop_s",
-    "re_stops",
-    "fallback_stops",
-    "infeasible_stops",
-    "saturated_steps",
-    "max_tracking_error_rad",
-    "reduced_speed_pct",
-    "mean_path_speed",
-];
 
 /// The columns between `status` and the metrics: a fault's reflex, joint (1-based) and time,
 /// empty unless the status is `fault`.
@@ -56,7 +22,7 @@ pub fn runs_header() -> String {
     let mut cols = vec!["sim", "approach", "strategy", "seed", "status"];
     cols.extend(FAULT_COLUMNS);
     cols.push(DIVERGED_COLUMN);
-    cols.extend(METRIC_COLUMNS);
+    cols.extend(Metric::ALL.map(Metric::name));
     cols.join(",")
 }
 
@@ -77,21 +43,15 @@ pub struct RunRow {
     pub fault: Option<(FaultReason, usize, f64)>,
     /// What broke a `diverged` run, where and when (a CSV cell: no comma, quote or line break).
     pub diverged_cause: Option<String>,
-    /// Values of [`METRIC_COLUMNS`]; None is an empty cell.
+    /// The value of every [`Metric`], in [`Metric::ALL`]'s order ([`Self::get`]); None is an empty
+    /// cell.
     pub values: Vec<Option<f64>>,
 }
 
 impl RunRow {
     /// A row from a run's metrics.
     pub fn new(sim: usize, approach: &str, strategy: &str, seed: u64, m: &RunMetrics) -> Self {
-        let mut values = vec![m.t_time_s, Some(m.r_idle_pct), m.c_act_ws_pct, Some(m.r_stops as f64), m.ts_rms_s];
-        values.extend(m.rsz_rms_m);
-        values.extend(m.tau_stop_max_nm);
-        values.extend([m.min_sep_moving_m, m.min_sep_m, m.contact_within_vh_m, m.contact_beyond_vh_m]);
-        values.extend([m.contact_speed_mps, Some(m.contact_at_rest_s), m.idle_per_stop_s]);
-        values.push(Some(m.re_stops as f64));
-        values.extend([m.fallback_stops as f64, m.infeasible_stops as f64, m.saturated_steps as f64].map(Some));
-        values.extend([Some(m.max_tracking_error_rad), Some(m.reduced_speed_pct), m.mean_path_speed]);
+        let values = Metric::ALL.map(|c| c.of(m)).to_vec();
         let fault = m.fault.map(|f| (f.reason, f.joint, f.at_s));
         let diverged_cause = m.diverged_cause.as_deref().map(cell_text);
         RunRow {
@@ -124,9 +84,14 @@ impl RunRow {
         cells.join(",")
     }
 
-    /// Value of a metric column by name.
-    pub fn value(&self, column: &str) -> Option<f64> {
-        METRIC_COLUMNS.iter().position(|c| *c == column).and_then(|i| self.values[i])
+    /// The value of `metric` (None: an empty cell).
+    pub fn get(&self, metric: Metric) -> Option<f64> {
+        self.values[metric.index()]
+    }
+
+    /// Sets the value of `metric`.
+    pub fn set(&mut self, metric: Metric, value: Option<f64>) {
+        self.values[metric.index()] = value;
     }
 }
 
@@ -138,7 +103,7 @@ pub fn parse_line(line: &str) -> Option<RunRow> {
 
 /// Parses one row whose cells are in the current header's order.
 fn parse_cells(cells: &[&str]) -> Option<RunRow> {
-    if cells.len() != LEADING_COLUMNS + METRIC_COLUMNS.len() {
+    if cells.len() != LEADING_COLUMNS + N_METRICS {
         return None;
     }
     let fault = match (cells[5], cells[6], cells[7]) {

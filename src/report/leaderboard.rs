@@ -2,11 +2,13 @@
 //! rank methods over data sets (Demšar 2006): per scenario each approach's T-TIME with its
 //! interval, R-IDLE, R-STOPS, least clearance while moving and unfinished runs; overall the
 //! mean rank by T-TIME over the (scenario, task) blocks every approach finished, the Friedman
-//! test and the Nemenyi critical difference. Safety gates the ranking: an approach with a
-//! negative clearance while moving or a diverged run anywhere is marked and listed after the
-//! others.
+//! test and the Nemenyi critical difference. Safety gates the ranking: an approach whose zones'
+//! guarantee failed anywhere (a contact while moving with the human's contact point within v_h),
+//! or with a diverged or faulted run, is marked and listed after the others; a contact where the
+//! human moved faster than v_h (outside the contract) is listed beside it, not held against it.
 
 use super::csv::RunRow;
+use crate::metrics::Metric;
 use super::sweep::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE};
 use crate::metrics::rank::{friedman, nemenyi_critical_difference, Friedman};
 use crate::metrics::stats::{sample_stats, Bootstrap};
@@ -21,7 +23,7 @@ pub struct Scenario<'a> {
 }
 
 /// The metric the blocks are ranked by (lower is better).
-pub const RANK_METRIC: &str = "t_time_s";
+pub const RANK_METRIC: Metric = Metric::TTime;
 
 /// One approach's standing over all scenarios.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,14 +36,19 @@ pub struct Standing {
     pub mean_rank: f64,
     /// Least clearance while moving over every run \[m\] (None: never moved).
     pub least_clearance_m: Option<f64>,
+    /// Runs with a contact while moving at which the human's contact point moved within v_h:
+    /// the zones' guarantee failed.
+    pub contacts_within_vh: usize,
+    /// Runs with a contact while moving at which it moved faster than v_h: outside the contract.
+    pub contacts_beyond_vh: usize,
     /// Runs that timed out.
     pub timeouts: usize,
     /// Runs that diverged.
     pub diverged: usize,
     /// Runs the robot's safety layer faulted.
     pub faults: usize,
-    /// Whether it passes the safety gate (clearance while moving > 0, no diverged or faulted
-    /// run).
+    /// Whether it passes the safety gate (no contact while moving within v_h, no diverged or
+    /// faulted run).
     pub safe: bool,
 }
 
@@ -72,7 +79,7 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
                     s.rows
                         .iter()
                         .find(|r| r.sim == sim && &r.approach == a && r.status == RunStatus::Ok)
-                        .and_then(|r| r.value(RANK_METRIC))
+                        .and_then(|r| r.get(RANK_METRIC))
                 })
                 .collect();
             match block {
@@ -92,15 +99,19 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
             let diverged = runs.iter().filter(|r| r.status == RunStatus::Diverged).count();
             let timeouts = runs.iter().filter(|r| r.status == RunStatus::Timeout).count();
             let faults = runs.iter().filter(|r| r.status == RunStatus::Fault).count();
+            let contacts = |m: Metric| runs.iter().filter(|r| r.get(m).is_some()).count();
+            let (within, beyond) = (contacts(Metric::ContactWithinVh), contacts(Metric::ContactBeyondVh));
             Standing {
                 approach: a.clone(),
                 strategy: runs.first().map_or(String::new(), |r| r.strategy.clone()),
                 mean_rank: test.as_ref().map_or(f64::NAN, |t| t.mean_ranks[j]),
                 least_clearance_m: least,
+                contacts_within_vh: within,
+                contacts_beyond_vh: beyond,
                 timeouts,
                 diverged,
                 faults,
-                safe: diverged == 0 && faults == 0 && least.is_none_or(|c| c > 0.0),
+                safe: diverged == 0 && faults == 0 && within == 0,
             }
         })
         .collect();
@@ -111,7 +122,7 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
 
 /// The least clearance while moving over `runs` \[m\] (None: the robot never moved).
 fn least_clearance<'a>(runs: impl Iterator<Item = &'a RunRow>) -> Option<f64> {
-    runs.filter_map(|r| r.value("min_sep_moving_m")).reduce(f64::min)
+    runs.filter_map(|r| r.get(Metric::MinSepMoving)).reduce(f64::min)
 }
 
 fn cell(v: Option<f64>, decimals: usize) -> String {
@@ -124,22 +135,27 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
     let mut md = format!("# {title}\n\n");
     md.push_str(&format!(
         "Ranked by T-TIME (lower is better) within each (scenario, task) block that every approach \
-         finished: {} blocks ({} left out). Safety gates the ranking: an approach with a clearance \
-         while moving ≤ 0, a diverged run or a fault anywhere is marked ✗ and listed after the others.\n\n",
+         finished: {} blocks ({} left out). Safety gates the ranking: an approach whose zones' \
+         guarantee failed anywhere (a run with a contact while moving at which the human's contact point \
+         moved within the supervisor's v_h), or with a diverged run or a fault, is marked ✗ and listed \
+         after the others. Runs with a contact at which the human moved faster than v_h are outside the \
+         contract the zones are sized for: listed, not held against the approach.\n\n",
         r.blocks, r.blocks_left_out
     ));
     md.push_str(
-        "| place | approach | mean rank | least clearance while moving [m] | timeouts | diverged | faults | safe |\n",
+        "| place | approach | mean rank | least clearance while moving [m] | contacts within v_h | contacts beyond v_h | timeouts | diverged | faults | safe |\n",
     );
-    md.push_str("|---|---|---|---|---|---|---|---|\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
     for (i, s) in r.standings.iter().enumerate() {
         md.push_str(&format!(
-            "| {} | {} ({}) | {:.3} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} ({}) | {:.3} | {} | {} | {} | {} | {} | {} | {} |\n",
             i + 1,
             s.approach,
             s.strategy,
             s.mean_rank,
             cell(s.least_clearance_m, 4),
+            s.contacts_within_vh,
+            s.contacts_beyond_vh,
             s.timeouts,
             s.diverged,
             s.faults,
@@ -180,8 +196,8 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
         for a in order {
             let all: Vec<&RunRow> = s.rows.iter().filter(|r| &r.approach == a).collect();
             let ok: Vec<&RunRow> = all.iter().copied().filter(|r| r.status == RunStatus::Ok).collect();
-            let values = |m: &str| -> Vec<f64> { ok.iter().filter_map(|r| r.value(m)).collect() };
-            let mean = |m: &str| {
+            let values = |m: Metric| -> Vec<f64> { ok.iter().filter_map(|r| r.get(m)).collect() };
+            let mean = |m: Metric| {
                 let v = values(m);
                 (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
             };
@@ -193,8 +209,8 @@ pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], or
                 all.len(),
                 all.iter().filter(|r| r.status == RunStatus::Fault).count(),
                 t.map_or("–".into(), |t| format!("{:.3} ({:.3}, {:.3})", t.summary.mean, t.mean_ci.0, t.mean_ci.1)),
-                cell(mean("r_idle_pct"), 1),
-                cell(mean("r_stops"), 2),
+                cell(mean(Metric::RIdle), 1),
+                cell(mean(Metric::RStops), 2),
                 cell(least, 4)
             ));
         }

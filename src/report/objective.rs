@@ -1,7 +1,7 @@
 //! A sweep's objective (`[sweep.objective]`): J of every point from its runs, the chosen point,
 //! and `objective.csv`.
 
-use super::csv::{RunRow, METRIC_COLUMNS};
+use super::csv::RunRow;
 use super::objective_spec::{ObjectiveSpec, TermRuns};
 use super::sweep::{csv_cell, PointRows};
 use crate::metrics::stats::summarize;
@@ -35,7 +35,6 @@ pub struct ObjectiveRow {
 
 /// J at every point, in point order.
 pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow> {
-    let column = |metric: &str| METRIC_COLUMNS.iter().position(|c| *c == metric).expect("checked when loaded");
     let mut all: Vec<TermRuns> = spec.mean.iter().map(|t| t.runs()).collect();
     all.extend(spec.share_not.iter().map(|t| t.runs()));
     all.extend(spec.share.iter().map(|t| t.runs()));
@@ -54,9 +53,8 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 .mean
                 .iter()
                 .map(|t| {
-                    let c = column(&t.metric);
                     let v: Vec<f64> =
-                        of(t.runs()).iter().filter(|r| r.status == RunStatus::Ok).filter_map(|r| r.values[c]).collect();
+                        of(t.runs()).iter().filter(|r| r.status == RunStatus::Ok).filter_map(|r| r.get(t.metric)).collect();
                     summarize(&v).map(|s| s.mean)
                 })
                 .collect();
@@ -71,16 +69,14 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 .share_not
                 .iter()
                 .map(|t| {
-                    let c = column(&t.metric);
-                    share(of(t.runs()), &|r| r.status != RunStatus::Ok || r.values[c] != Some(t.value), 1.0)
+                    share(of(t.runs()), &|r| r.status != RunStatus::Ok || r.get(t.metric) != Some(t.value), 1.0)
                 })
                 .collect();
             let shares_eq: Vec<f64> = spec
                 .share
                 .iter()
                 .map(|t| {
-                    let c = column(&t.metric);
-                    share(of(t.runs()), &|r| r.status == RunStatus::Ok && r.values[c] == Some(t.value), 0.0)
+                    share(of(t.runs()), &|r| r.status == RunStatus::Ok && r.get(t.metric) == Some(t.value), 0.0)
                 })
                 .collect();
             let complete = !union.is_empty()
@@ -201,9 +197,9 @@ mod tests {
         ObjectiveSpec {
             approach: "3".into(),
             x: "k".into(),
-            mean: vec![MeanTerm { metric: "t_time_s".into(), target: 29.0, scale: 0.5, approach: None, sims: None }],
+            mean: vec![MeanTerm { metric: crate::metrics::Metric::TTime, target: 29.0, scale: 0.5, approach: None, sims: None }],
             share_not: vec![ShareTerm {
-                metric: "r_stops".into(),
+                metric: crate::metrics::Metric::RStops,
                 value: 3.0,
                 scale: 0.05,
                 approach: None,
@@ -215,11 +211,7 @@ mod tests {
     }
 
     fn row(approach: &str, status: &str, t_time: Option<f64>, stops: f64) -> RunRow {
-        let mut values = vec![None; METRIC_COLUMNS.len()];
-        let at = |c: &str| METRIC_COLUMNS.iter().position(|m| *m == c).unwrap();
-        values[at("t_time_s")] = t_time;
-        values[at("r_stops")] = Some(stops);
-        RunRow {
+        let mut row = RunRow {
             sim: 0,
             approach: approach.into(),
             strategy: "s".into(),
@@ -227,8 +219,11 @@ mod tests {
             status: crate::sim::RunStatus::parse(status).unwrap(),
             fault: (status == "fault").then_some((crate::sim::FaultReason::JointVelocity, 0, 1.0)),
             diverged_cause: (status == "diverged").then(|| "test".to_string()),
-            values,
-        }
+            values: vec![None; crate::metrics::N_METRICS],
+        };
+        row.set(crate::metrics::Metric::TTime, t_time);
+        row.set(crate::metrics::Metric::RStops, Some(stops));
+        row
     }
 
     #[test]
@@ -269,7 +264,7 @@ mod tests {
     fn terms_take_their_own_approach_and_simulations_and_share_terms_count_equal_values() {
         let mut o = spec();
         o.mean = vec![MeanTerm {
-            metric: "t_time_s".into(),
+            metric: crate::metrics::Metric::TTime,
             target: 12.0,
             scale: 1.0,
             approach: Some("1".into()),
@@ -277,7 +272,7 @@ mod tests {
         }];
         o.share_not = vec![];
         o.share = vec![ShareEqTerm {
-            metric: "r_stops".into(),
+            metric: crate::metrics::Metric::RStops,
             value: 0.0,
             target: 0.25,
             scale: 0.5,

@@ -84,7 +84,7 @@ term_runs!(MeanTerm, ShareTerm, ShareEqTerm);
 #[serde(deny_unknown_fields)]
 pub struct ShareEqTerm {
     /// A column of `runs.csv`.
-    pub metric: String,
+    pub metric: crate::metrics::Metric,
     /// The value counted.
     pub value: f64,
     /// Target share (0..1).
@@ -105,7 +105,7 @@ pub struct ShareEqTerm {
 #[serde(deny_unknown_fields)]
 pub struct MeanTerm {
     /// A column of `runs.csv`.
-    pub metric: String,
+    pub metric: crate::metrics::Metric,
     /// Target mean.
     pub target: f64,
     /// Scale (e.g. the target's standard deviation).
@@ -123,7 +123,7 @@ pub struct MeanTerm {
 #[serde(deny_unknown_fields)]
 pub struct ShareTerm {
     /// A column of `runs.csv`.
-    pub metric: String,
+    pub metric: crate::metrics::Metric,
     /// The value every run should have.
     pub value: f64,
     /// Scale of the share (0..1).

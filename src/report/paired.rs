@@ -1,16 +1,19 @@
 //! Paired comparisons of the approaches of one results folder (every approach runs the same
 //! tasks): `paired.csv`, the summary under Table 2 and the rows `paired.png` draws.
 
-use super::csv::{RunRow, METRIC_COLUMNS};
+use super::csv::RunRow;
+use crate::metrics::Metric;
 use super::sweep::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE};
 use crate::metrics::paired::{paired_stats, Better, PairedStats};
 use crate::metrics::stats::Bootstrap;
 use crate::sim::RunStatus;
 
-/// Which way a metric of `runs.csv` is better: higher for concurrent activity and clearances,
-/// lower for everything else (times, idle share, stops, zone sizes, stop torques, contact).
-pub fn better_of(metric: &str) -> Better {
-    if matches!(metric, "c_act_ws_pct" | "min_sep_moving_m" | "min_sep_m") {
+/// Which way a metric of `runs.csv` is better: higher for concurrent activity, clearances and
+/// contact depths (≤ 0: nearer 0 is shallower), lower for everything else (times, idle share,
+/// stops, zone sizes, stop torques, contact time and speed).
+pub fn better_of(metric: Metric) -> Better {
+    use Metric::*;
+    if matches!(metric, CActWs | MinSepMoving | MinSep | ContactWithinVh | ContactBeyondVh) {
         Better::Higher
     } else {
         Better::Lower
@@ -25,7 +28,7 @@ pub struct PairRow {
     /// Second approach.
     pub second: String,
     /// Metric column.
-    pub metric: &'static str,
+    pub metric: Metric,
     /// The comparison over the simulations both ran ok with a value.
     pub stats: PairedStats,
 }
@@ -40,9 +43,9 @@ pub fn pair_rows(rows: &[RunRow], order: &[String]) -> Vec<PairRow> {
     for (i, first) in order.iter().enumerate() {
         for second in &order[i + 1..] {
             let (a, b) = (of(first), of(second));
-            for (m, metric) in METRIC_COLUMNS.iter().enumerate() {
+            for metric in Metric::ALL {
                 let (xs, ys): (Vec<f64>, Vec<f64>) =
-                    a.iter().filter_map(|(sim, ra)| Some((ra.values[m]?, b.get(sim)?.values[m]?))).unzip();
+                    a.iter().filter_map(|(sim, ra)| Some((ra.get(metric)?, b.get(sim)?.get(metric)?))).unzip();
                 out.push(PairRow {
                     first: first.clone(),
                     second: second.clone(),
@@ -93,11 +96,11 @@ pub fn pairs_csv(rows: &[PairRow]) -> String {
 }
 
 /// Metrics summarised under Table 2 and drawn in `paired.png`: (column, label, decimals).
-pub const PAIRED_SUMMARY: [(&str, &str, usize); 4] = [
-    ("t_time_s", "T-TIME [s]", 3),
-    ("r_idle_pct", "R-IDLE [%]", 2),
-    ("c_act_ws_pct", "C-ACT-WS [%]", 2),
-    ("r_stops", "R-STOPS [no.]", 2),
+pub const PAIRED_SUMMARY: [(Metric, &str, usize); 4] = [
+    (Metric::TTime, "T-TIME [s]", 3),
+    (Metric::RIdle, "R-IDLE [%]", 2),
+    (Metric::CActWs, "C-ACT-WS [%]", 2),
+    (Metric::RStops, "R-STOPS [no.]", 2),
 ];
 
 /// The Markdown section under Table 2: per pair and summary metric the mean difference, its

@@ -2,7 +2,8 @@
 //! of `runs.csv`, n, mean, std, median, min, max and a bootstrap 95 % interval of the mean over
 //! the point's `ok` runs.
 
-use super::csv::{RunRow, METRIC_COLUMNS};
+use super::csv::RunRow;
+use crate::metrics::Metric;
 use crate::metrics::stats::{sample_stats, Bootstrap, SampleStats};
 use crate::sim::RunStatus;
 
@@ -39,14 +40,14 @@ pub struct SweepCell {
     pub runs: usize,
     /// Runs with status `ok` (the sample every metric is taken over).
     pub ok: usize,
-    /// Per metric of [`METRIC_COLUMNS`]: the sample size and statistics (None: no value).
+    /// Per [`Metric`], in [`Metric::ALL`]'s order: the sample size and statistics (None: no value).
     pub metrics: Vec<(usize, Option<SampleStats>)>,
 }
 
 impl SweepCell {
-    /// Statistics of a metric column by name.
-    pub fn metric(&self, column: &str) -> Option<&SampleStats> {
-        METRIC_COLUMNS.iter().position(|c| *c == column).and_then(|i| self.metrics[i].1.as_ref())
+    /// Statistics of `metric`.
+    pub fn metric(&self, metric: Metric) -> Option<&SampleStats> {
+        self.metrics[metric.index()].1.as_ref()
     }
 }
 
@@ -58,9 +59,10 @@ pub fn sweep_cells(points: &[PointRows], order: &[String]) -> Vec<SweepCell> {
         for approach in order {
             let all: Vec<&RunRow> = p.rows.iter().filter(|r| &r.approach == approach).collect();
             let ok: Vec<&RunRow> = all.iter().copied().filter(|r| r.status == RunStatus::Ok).collect();
-            let metrics = (0..METRIC_COLUMNS.len())
-                .map(|i| {
-                    let values: Vec<f64> = ok.iter().filter_map(|r| r.values[i]).collect();
+            let metrics = Metric::ALL
+                .iter()
+                .map(|&m| {
+                    let values: Vec<f64> = ok.iter().filter_map(|r| r.get(m)).collect();
                     (values.len(), sample_stats(&values, &mut bootstrap))
                 })
                 .collect();
@@ -114,7 +116,7 @@ pub fn sweep_csv(keys: &[String], cells: &[SweepCell]) -> String {
     let mut header: Vec<String> = vec!["point".into()];
     header.extend(keys.iter().map(|k| csv_cell(&toml::Value::String(k.clone()))));
     header.extend(["approach", "strategy", "runs", "ok"].map(String::from));
-    for m in METRIC_COLUMNS {
+    for m in Metric::ALL.map(Metric::name) {
         header.extend(["n", "mean", "std", "median", "min", "max", "ci_lo", "ci_hi"].map(|s| format!("{m}_{s}")));
     }
     text.push_str(&header.join(","));
@@ -150,7 +152,7 @@ pub struct PairedRow {
     /// Approach name.
     pub approach: String,
     /// Metric column.
-    pub metric: &'static str,
+    pub metric: Metric,
     /// Pairs.
     pub n: usize,
     /// Mean of (this point − point 0) and its bootstrap interval.
@@ -163,25 +165,22 @@ pub struct PairedRow {
 
 /// Paired differences of every point after the first against point 0, per approach (in
 /// `order`) and metric.
-pub fn paired_rows(points: &[PointRows], order: &[String]) -> Vec<PairedRow> {
+pub fn paired_rows<'a>(points: &[PointRows<'a>], order: &[String]) -> Vec<PairedRow> {
     let Some((reference, rest)) = points.split_first() else { return Vec::new() };
     let mut bootstrap = Bootstrap::new(BOOTSTRAP_RESAMPLES, CONFIDENCE, BOOTSTRAP_SEED);
     let mut out = Vec::new();
-    let ok = |rows: &'_ [RunRow]| -> std::collections::HashMap<(usize, String), Vec<Option<f64>>> {
-        rows.iter()
-            .filter(|r| r.status == RunStatus::Ok)
-            .map(|r| ((r.sim, r.approach.clone()), r.values.clone()))
-            .collect()
+    let ok = |rows: &'a [RunRow]| -> std::collections::HashMap<(usize, String), &'a RunRow> {
+        rows.iter().filter(|r| r.status == RunStatus::Ok).map(|r| ((r.sim, r.approach.clone()), r)).collect()
     };
     let base = ok(reference.rows);
     for p in rest {
         let here = ok(p.rows);
         for approach in order {
-            for (i, metric) in METRIC_COLUMNS.iter().enumerate() {
+            for metric in Metric::ALL {
                 let mut diffs: Vec<(usize, f64)> = here
                     .iter()
                     .filter(|((_, a), _)| a == approach)
-                    .filter_map(|(key, v)| Some((key.0, v[i]? - base.get(key)?[i]?)))
+                    .filter_map(|(key, r)| Some((key.0, r.get(metric)? - base.get(key)?.get(metric)?)))
                     .collect();
                 diffs.sort_by_key(|d| d.0);
                 let diffs: Vec<f64> = diffs.into_iter().map(|d| d.1).collect();

@@ -2,6 +2,7 @@
 //! per approach with its confidence band; for two axes, heatmaps of T-TIME and R-STOPS per
 //! approach. Statistics come from [`super::sweep`]; this module only draws.
 
+use crate::metrics::Metric;
 use std::path::Path;
 
 use plotters::coord::Shift;
@@ -13,13 +14,13 @@ use super::sweep::SweepCell;
 use crate::error::Result;
 
 /// Panels of the one-axis figure: (metric column, title, y label).
-pub const LINE_PANELS: [(&str, &str, &str); 6] = [
-    ("ts_rms_s", "(a) stop time, RMS per run", "t_s [s]"),
-    ("t_time_s", "(b) T-TIME", "T-TIME [s]"),
-    ("r_idle_pct", "(c) R-IDLE", "R-IDLE [%]"),
-    ("c_act_ws_pct", "(d) C-ACT-WS", "C-ACT-WS [%]"),
-    ("r_stops", "(e) R-STOPS", "R-STOPS [no.]"),
-    ("min_sep_moving_m", "(f) minimum clearance while moving", "clearance [m]"),
+pub const LINE_PANELS: [(Metric, &str, &str); 6] = [
+    (Metric::TsRms, "(a) stop time, RMS per run", "t_s [s]"),
+    (Metric::TTime, "(b) T-TIME", "T-TIME [s]"),
+    (Metric::RIdle, "(c) R-IDLE", "R-IDLE [%]"),
+    (Metric::CActWs, "(d) C-ACT-WS", "C-ACT-WS [%]"),
+    (Metric::RStops, "(e) R-STOPS", "R-STOPS [no.]"),
+    (Metric::MinSepMoving, "(f) minimum clearance while moving", "clearance [m]"),
 ];
 
 /// Where the swept values go on the x axis: numbers at their value, anything else at its slot.

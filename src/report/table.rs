@@ -1,6 +1,7 @@
 //! `summary.csv` (long format) and `table2.md` (the paper's Table 2 layout with its values).
 
-use super::csv::{RunRow, METRIC_COLUMNS};
+use super::csv::RunRow;
+use crate::metrics::Metric;
 use crate::metrics::stats::{summarize, Summary};
 use crate::sim::RunStatus;
 
@@ -12,7 +13,7 @@ pub struct SummaryRow {
     /// Strategy name.
     pub strategy: String,
     /// Metric column.
-    pub metric: &'static str,
+    pub metric: Metric,
     /// The approach's runs by status (in [`RunStatus::ALL`]'s order): the statistics are
     /// over the `ok` ones.
     pub runs: [usize; RunStatus::ALL.len()],
@@ -35,8 +36,8 @@ pub fn summarize_runs(rows: &[RunRow], order: &[String]) -> Vec<SummaryRow> {
         let runs: Vec<&RunRow> = rows.iter().filter(|r| &r.approach == approach && r.status == RunStatus::Ok).collect();
         let strategy = rows.iter().find(|r| &r.approach == approach).map_or(String::new(), |r| r.strategy.clone());
         let counts = RunStatus::ALL.map(|s| rows.iter().filter(|r| &r.approach == approach && r.status == s).count());
-        for (i, metric) in METRIC_COLUMNS.iter().enumerate() {
-            let values: Vec<f64> = runs.iter().filter_map(|r| r.values[i]).collect();
+        for metric in Metric::ALL {
+            let values: Vec<f64> = runs.iter().filter_map(|r| r.get(metric)).collect();
             out.push(SummaryRow {
                 approach: approach.clone(),
                 strategy: strategy.clone(),
@@ -85,16 +86,16 @@ pub fn excluded_runs_label(row: &SummaryRow) -> String {
 }
 
 /// The paper's Table 2 columns: (metric column, header, decimals).
-const TABLE2_COLUMNS: [(&str, &str, usize); 9] = [
-    ("ts_rms_s", "t_s [s]", 3),
-    ("rsz_rms_m_1", "r_SZ,1 [m]", 3),
-    ("rsz_rms_m_2", "r_SZ,2 [m]", 3),
-    ("rsz_rms_m_3", "r_SZ,3 [m]", 3),
-    ("rsz_rms_m_4", "r_SZ,4 [m]", 3),
-    ("t_time_s", "T-TIME [s]", 3),
-    ("r_idle_pct", "R-IDLE [%]", 1),
-    ("c_act_ws_pct", "C-ACT-WS [%]", 1),
-    ("r_stops", "R-STOPS [no.]", 1),
+const TABLE2_COLUMNS: [(Metric, &str, usize); 9] = [
+    (Metric::TsRms, "t_s [s]", 3),
+    (Metric::RszRms(0), "r_SZ,1 [m]", 3),
+    (Metric::RszRms(1), "r_SZ,2 [m]", 3),
+    (Metric::RszRms(2), "r_SZ,3 [m]", 3),
+    (Metric::RszRms(3), "r_SZ,4 [m]", 3),
+    (Metric::TTime, "T-TIME [s]", 3),
+    (Metric::RIdle, "R-IDLE [%]", 1),
+    (Metric::CActWs, "C-ACT-WS [%]", 1),
+    (Metric::RStops, "R-STOPS [no.]", 1),
 ];
 
 /// Table 2 of Scalera et al. (2022), by strategy, in the column order above.
@@ -155,7 +156,7 @@ pub fn table2_markdown(summary: &[SummaryRow], order: &[String], title: &str) ->
     for approach in order {
         let rows: Vec<&SummaryRow> = summary.iter().filter(|s| &s.approach == approach).collect();
         let Some(first) = rows.first() else { continue };
-        let n = rows.iter().find(|r| r.metric == "t_time_s").and_then(|r| r.stats.map(|s| s.n)).unwrap_or(0);
+        let n = rows.iter().find(|r| r.metric == Metric::TTime).and_then(|r| r.stats.map(|s| s.n)).unwrap_or(0);
         md.push_str(&format!("| {} ({}, n = {n}{}) |", approach, first.strategy, excluded_runs_label(first)));
         for (metric, _, d) in TABLE2_COLUMNS {
             let stats = rows.iter().find(|r| r.metric == metric).and_then(|r| r.stats);
@@ -169,6 +170,43 @@ pub fn table2_markdown(summary: &[SummaryRow], order: &[String], title: &str) ->
             }
             md.push('\n');
         }
+    }
+    md
+}
+
+/// The Markdown paragraph under Table 2 on safety while the robot moves, over every run of each
+/// approach (faulted ones included): the least clearance, and every contact (clearance ≤ 0) of
+/// either kind — the human's contact point within v_h (the zones' guarantee failed: the
+/// strategy's fault) or faster (outside the contract the zones are sized for), with its run and
+/// speed.
+pub fn contacts_markdown(rows: &[RunRow], order: &[String]) -> String {
+    let mut md = String::from(
+        "\nSafety while the robot moves, over every run (faulted ones included): the least clearance, and \
+         the contacts (clearance ≤ 0) by whether the human's contact point moved within the supervisor's v_h \
+         (the zones' guarantee failed) or faster (outside the contract they are sized for).\n\n\
+         | approach | least clearance while moving [m] | contacts within v_h | contacts beyond v_h |\n|---|---|---|---|\n",
+    );
+    let list = |runs: &[&RunRow], m: Metric| {
+        let hits: Vec<String> = runs
+            .iter()
+            .filter_map(|r| r.get(m).map(|d| (d, r)))
+            .map(|(d, r)| format!("sim {} ({:.4} m, {:.2} m/s)", r.sim, d, r.get(Metric::ContactSpeed).unwrap_or(f64::NAN)))
+            .collect();
+        if hits.is_empty() {
+            "none".to_string()
+        } else {
+            format!("{}: {}", hits.len(), hits.join(", "))
+        }
+    };
+    for approach in order {
+        let runs: Vec<&RunRow> = rows.iter().filter(|r| &r.approach == approach).collect();
+        let least = runs.iter().filter_map(|r| r.get(Metric::MinSepMoving)).reduce(f64::min);
+        md.push_str(&format!(
+            "| {approach} | {} | {} | {} |\n",
+            least.map_or("–".into(), |v| format!("{v:.4}")),
+            list(&runs, Metric::ContactWithinVh),
+            list(&runs, Metric::ContactBeyondVh)
+        ));
     }
     md
 }
