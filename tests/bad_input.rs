@@ -302,12 +302,14 @@ fn the_validation_holes_are_closed() {
     for (name, ordering, needle) in [
         ("one", "metric = \"t_time_s\"\norder = [\"1\"]", "names 1 approach(es)"),
         ("none", "metric = \"t_time_s\"\norder = []", "names 0 approach(es)"),
-        ("metric", "metric = \"t_time\"\norder = [\"1\", \"2\"]", "\"t_time\" is not a runs.csv column"),
+        ("metric", "metric = \"t_time\"\norder = [\"1\", \"2\"]", "\"t_time\" is not a runs.csv column; allowed: t_time_s, "),
     ] {
         let file = dir.join(format!("baseline-{name}.toml"));
         std::fs::write(&file, format!("[[ordering]]\n{ordering}\n")).unwrap();
         let err = safezones::check::read_baseline(&file).unwrap_err().to_string();
-        assert!(err.contains("ordering[0]") && err.contains(needle), "{name}: {err}");
+        // A metric is parsed as the file is read: the parser names the line instead of the key.
+        let at = if name == "metric" { "line 2" } else { "ordering[0]" };
+        assert!(err.contains(at) && err.contains(needle) && err.contains(&format!("baseline-{name}.toml")), "{name}: {err}");
     }
     // Zero simulations, set through the library.
     let file = dir.join("smoke.toml");
