@@ -102,7 +102,7 @@ fn main() -> anyhow::Result<()> {
 
     let opts = RunOptions { threads, force: true, ..RunOptions::new(&out) };
     let finished = run_experiment(&experiment, &opts)?;
-    eprintln!("{} runs in {:.1} s wall; results in {}", finished.timings.len(), finished.wall_s, out.display());
+    eprintln!("{} runs in {:.1} s wall; results in {}", finished.timing.runs(), finished.wall_s, out.display());
     if let Some(e) = finished.divergence() {
         return Err(e.into());
     }

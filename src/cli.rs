@@ -329,7 +329,7 @@ fn run_command(experiment: &Path, out: Option<PathBuf>, args: RunArgs) -> Result
     let finished = run_experiment(&loaded, &opts)?;
     eprintln!(
         "{} runs in {:.1} s wall on {} threads ({:.1} simulated s per wall s); results in {}",
-        finished.timings.len(),
+        finished.timing.runs(),
         finished.wall_s,
         finished.threads,
         finished.speed(),

@@ -80,7 +80,7 @@ fn an_approach_added_in_code_joins_every_point_and_the_leaderboard() {
         .unwrap();
     let out = dir.join("out");
     let finished = run_experiment(&experiment, &RunOptions::new(&out)).unwrap();
-    assert_eq!(finished.timings.len(), 2 * 2 * 4, "two points, two tasks, four approaches");
+    assert_eq!(finished.timing.runs(), 2 * 2 * 4, "two points, two tasks, four approaches");
     for k in 0..2 {
         assert!(common::read(&out.join(format!("points/{k}/runs.csv"))).contains(",mine,fixed-time,"));
     }

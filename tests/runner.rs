@@ -175,7 +175,7 @@ fn a_user_strategy_runs_beside_the_papers_approaches_on_the_same_tasks() {
     experiment.set_simulations(1).unwrap();
     let lib_out = dir.join("lib-out");
     let finished = run_experiment(&experiment, &RunOptions::new(&lib_out)).unwrap();
-    assert!(finished.divergence().is_none() && finished.timings.len() == 4);
+    assert!(finished.divergence().is_none() && finished.timing.runs() == 4);
     assert_eq!(read(&lib_out.join("runs.csv")), runs, "the library's runs.csv is the CLI's");
     let body = |p: &Path| {
         let mut m: toml::Table = toml::from_str(&read(p)).unwrap();

@@ -17,7 +17,8 @@ use std::path::{Path, PathBuf};
 
 use super::load::Experiment;
 use super::outputs::{write_reports, write_sweep_reports, write_timing};
-use super::runner::{run_plan, run_sweep, RunOptions, RunTiming, TRACKING_LOST_RAD};
+use super::runner::{run_plan, run_sweep, RunOptions, TRACKING_LOST_RAD};
+use super::timing::{BatchTiming, RunNote, RunProblem};
 use crate::error::{Error, Result};
 use crate::folder::ResultsFolder;
 
@@ -30,8 +31,8 @@ pub const COMMITTED_RESULTS: &str = "results";
 pub struct Finished {
     /// Its results folder.
     pub out: ResultsFolder,
-    /// Timing of every run this batch did (a resumed batch: the new ones).
-    pub timings: Vec<RunTiming>,
+    /// Timing of the runs this batch did (a resumed batch: the new ones), aggregated.
+    pub timing: BatchTiming,
     /// Wall time \[s\].
     pub wall_s: f64,
     /// Worker threads.
@@ -45,37 +46,38 @@ pub struct Finished {
 impl Finished {
     /// Simulated seconds per wall second.
     pub fn speed(&self) -> f64 {
-        self.timings.iter().map(|t| t.simulated_s).sum::<f64>() / self.wall_s.max(1e-9)
+        self.timing.simulated_s() / self.wall_s.max(1e-9)
+    }
+
+    /// The notes of one kind, one line each.
+    fn lines(&self, line: impl Fn(&RunNote) -> Option<String>) -> Vec<String> {
+        self.timing.notes.iter().filter_map(line).collect()
     }
 
     /// The runs that lost tracking (|q − q_d| above [`TRACKING_LOST_RAD`]), one line each.
     pub fn lost_tracking(&self) -> Vec<String> {
-        self.timings
-            .iter()
-            .filter_map(|t| {
-                t.lost_tracking.map(|(err, at)| format!("{}{err:.3} rad at t = {at:.3} s)", run_label(t, " (")))
-            })
-            .collect()
+        self.lines(|n| match n.problem {
+            RunProblem::LostTracking { error, at } => Some(format!("{}{error:.3} rad at t = {at:.3} s)", run_label(n, " ("))),
+            _ => None,
+        })
     }
 
-    /// The runs that diverged, one line each.
+    /// The runs that diverged, one line each with the cause.
     pub fn diverged(&self) -> Vec<String> {
-        self.timings
-            .iter()
-            .filter_map(|t| t.diverged_at.map(|at| format!("{}at t = {at:.3} s", run_label(t, " "))))
-            .collect()
+        self.lines(|n| match &n.problem {
+            RunProblem::Diverged { at, cause } => Some(format!("{}at t = {at:.3} s: {cause}", run_label(n, " "))),
+            _ => None,
+        })
     }
 
     /// The runs the robot's safety layer faulted, one line each (reflex, 1-based joint, time).
     pub fn faults(&self) -> Vec<String> {
-        self.timings
-            .iter()
-            .filter_map(|t| {
-                t.fault.map(|f| {
-                    format!("{}{} of joint {} at t = {:.3} s)", run_label(t, " ("), f.reason, f.joint + 1, f.at_s)
-                })
-            })
-            .collect()
+        self.lines(|n| match n.problem {
+            RunProblem::Fault(f) => {
+                Some(format!("{}{} of joint {} at t = {:.3} s)", run_label(n, " ("), f.reason, f.joint + 1, f.at_s))
+            }
+            _ => None,
+        })
     }
 
     /// The note about faulted runs, if any faulted.
@@ -113,7 +115,8 @@ impl Finished {
                 self.out.runs(),
                 "status",
                 format!(
-                    "{} run(s) diverged (state not finite): {}; all other runs finished and every output was written",
+                    "{} run(s) diverged (a value not finite, or a panic; diverged_cause in runs.csv): {}; all other \
+                     runs finished and every output was written",
                     diverged.len(),
                     diverged.join("; ")
                 ),
@@ -123,7 +126,7 @@ impl Finished {
 }
 
 /// `point K sim S approach A` then `sep`.
-fn run_label(t: &RunTiming, sep: &str) -> String {
+fn run_label(t: &RunNote, sep: &str) -> String {
     let point = t.point.map_or(String::new(), |p| format!("point {p} "));
     format!("{point}sim {} approach {}{sep}", t.sim, t.approach)
 }
@@ -134,19 +137,15 @@ fn run_label(t: &RunTiming, sep: &str) -> String {
 pub fn run_experiment(experiment: &Experiment, opts: &RunOptions) -> Result<Finished> {
     let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
     let out = ResultsFolder::new(&opts.out);
-    let (timings, wall_s, order) = match experiment {
-        Experiment::Single(plan) => {
-            let outcome = run_plan(plan, opts)?;
-            (outcome.timing, outcome.wall_s, plan.approaches.iter().map(|a| a.name.clone()).collect::<Vec<_>>())
-        }
+    let (outcome, order) = match experiment {
+        Experiment::Single(plan) => (run_plan(plan, opts)?, plan.approaches.iter().map(|a| a.name.clone()).collect()),
         Experiment::Sweep(sweep) => {
-            let outcomes = run_sweep(sweep, opts)?;
-            let wall_s = outcomes.first().map_or(0.0, |o| o.wall_s);
-            let order = sweep.points[0].plan.approaches.iter().map(|a| a.name.clone()).collect();
-            (outcomes.into_iter().flat_map(|o| o.timing).collect(), wall_s, order)
+            let order: Vec<String> = sweep.points[0].plan.approaches.iter().map(|a| a.name.clone()).collect();
+            (run_sweep(sweep, opts)?, order)
         }
     };
-    let timing_text = write_timing(out.dir(), &timings, &order, wall_s, threads)?;
+    let (timing, wall_s) = (outcome.timing, outcome.wall_s);
+    let timing_text = write_timing(out.dir(), &timing, &order, wall_s, threads)?;
     let mut sweep_reports = Vec::new();
     if opts.shard.is_none() {
         match experiment {
@@ -156,7 +155,7 @@ pub fn run_experiment(experiment: &Experiment, opts: &RunOptions) -> Result<Fini
             Experiment::Sweep(_) => sweep_reports = write_sweep_reports(out.dir())?,
         }
     }
-    Ok(Finished { out, timings, wall_s, threads, timing_text, sweep_reports })
+    Ok(Finished { out, timing, wall_s, threads, timing_text, sweep_reports })
 }
 
 /// The results folder `run` uses without `--out`: `runs/NAME/`, never the committed

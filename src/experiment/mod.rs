@@ -10,6 +10,7 @@ pub mod runner;
 pub mod slurm;
 pub mod spec;
 pub mod sweep;
+pub mod timing;
 pub mod toml_path;
 pub mod trace;
 

@@ -5,7 +5,7 @@
 use crate::metrics::Metric;
 use std::path::{Path, PathBuf};
 
-use super::runner::RunTiming;
+use super::timing::BatchTiming;
 use super::spec::ObjectiveSpec;
 use super::sweep::{Grid, GridAxis};
 use crate::error::{parse_toml, Error, Result};
@@ -378,29 +378,23 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-fn percentile(sorted: &[u32], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
-    sorted[i] as f64 / 1000.0
-}
-
 /// `timing.csv`: per approach and in total, simulated seconds per wall second, the wall time
 /// of one supervisor decision (p50, p99, max) \[µs\], and the shares of the runs' wall time
 /// spent in the plant, the supervisor (decisions and zone tests), the controller and the
 /// metrics \[%\]. Machine-dependent, so never in `runs.csv`.
 /// Rows follow `order` (the experiment's approaches); approaches without runs in this batch
 /// (all resumed, or another shard's) are left out.
-pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: f64, threads: usize) -> Result<String> {
+pub fn write_timing(dir: &Path, timing: &BatchTiming, order: &[String], wall_s: f64, threads: usize) -> Result<String> {
     let mut text = String::from(
         "approach,strategy,runs,simulated_s,run_wall_s,sim_s_per_wall_s,tick_p50_us,tick_p99_us,tick_max_us,\
          plant_pct,supervisor_pct,controller_pct,metrics_pct,threads\n",
     );
     // Shares of the runs' wall time: the loop's stages and the metrics (the rest: bookkeeping).
-    let shares = |runs: &[&RunTiming]| {
+    let shares = |runs: &[&crate::experiment::timing::ApproachTiming]| {
         let wall: f64 = runs.iter().map(|t| t.wall_s).sum::<f64>() * 1e9;
-        let pct = |f: &dyn Fn(&RunTiming) -> u64| 100.0 * runs.iter().map(|t| f(t) as f64).sum::<f64>() / wall.max(1.0);
+        let pct = |f: &dyn Fn(&crate::experiment::timing::ApproachTiming) -> u64| {
+            100.0 * runs.iter().map(|t| f(t) as f64).sum::<f64>() / wall.max(1.0)
+        };
         format!(
             "{:.1},{:.1},{:.1},{:.1}",
             pct(&|t| t.stages.plant),
@@ -410,30 +404,25 @@ pub fn write_timing(dir: &Path, timing: &[RunTiming], order: &[String], wall_s: 
         )
     };
     for a in order {
-        let runs: Vec<&RunTiming> = timing.iter().filter(|t| &t.approach == a).collect();
-        if runs.is_empty() {
-            continue;
-        }
-        let sim: f64 = runs.iter().map(|t| t.simulated_s).sum();
-        let wall: f64 = runs.iter().map(|t| t.wall_s).sum();
-        let mut ns: Vec<u32> = runs.iter().flat_map(|t| t.decisions_ns.iter().copied()).collect();
-        ns.sort_unstable();
+        let Some(t) = timing.approaches.iter().find(|t| &t.approach == a) else { continue };
         text.push_str(&format!(
-            "{a},{},{},{sim:.3},{wall:.3},{:.2},{:.1},{:.1},{:.1},{},{threads}\n",
-            runs[0].strategy,
-            runs.len(),
-            sim / wall,
-            percentile(&ns, 0.5),
-            percentile(&ns, 0.99),
-            percentile(&ns, 1.0),
-            shares(&runs)
+            "{a},{},{},{:.3},{:.3},{:.2},{:.1},{:.1},{:.1},{},{threads}\n",
+            t.strategy,
+            t.runs,
+            t.simulated_s,
+            t.wall_s,
+            t.simulated_s / t.wall_s,
+            t.decision_us(0.5),
+            t.decision_us(0.99),
+            t.decision_us(1.0),
+            shares(&[t])
         ));
     }
-    let sim: f64 = timing.iter().map(|t| t.simulated_s).sum();
-    let all: Vec<&RunTiming> = timing.iter().collect();
+    let sim = timing.simulated_s();
+    let all: Vec<&crate::experiment::timing::ApproachTiming> = timing.approaches.iter().collect();
     text.push_str(&format!(
         "all,,{},{sim:.3},{wall_s:.3},{:.2},,,,{},{threads}\n",
-        timing.len(),
+        timing.runs(),
         sim / wall_s,
         shares(&all)
     ));

@@ -5,10 +5,9 @@
 use std::collections::HashSet;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
-
-use rayon::prelude::*;
 
 use super::plan::Plan;
 use super::sweep::Sweep;
@@ -16,7 +15,8 @@ use crate::error::{Error, Result};
 use crate::folder::ResultsFolder as F;
 use crate::io::write_atomic;
 use crate::metrics::run_metrics;
-use crate::report::csv::{read_runs_exact, runs_header, runs_text, RunRow};
+use super::timing::{BatchTiming, RunRecord};
+use crate::report::csv::{read_runs_exact, runs_header, RunRow};
 use crate::rng::run_seed;
 use crate::sim::{run_episode, Trace};
 use crate::trajectory::{random_task, Task};
@@ -43,36 +43,6 @@ impl RunOptions {
     }
 }
 
-/// Timing of one run (kept out of `runs.csv`).
-#[derive(Debug, Clone)]
-pub struct RunTiming {
-    /// Approach name.
-    pub approach: String,
-    /// Strategy name.
-    pub strategy: String,
-    /// Simulated time \[s\].
-    pub simulated_s: f64,
-    /// Wall time \[s\].
-    pub wall_s: f64,
-    /// Wall time of each decision \[ns\].
-    pub decisions_ns: Vec<u32>,
-    /// Simulation index.
-    pub sim: usize,
-    /// Sweep point, for a point of a sweep.
-    pub point: Option<usize>,
-    /// Wall time of the loop's stages (plant, supervisor, controller) \[ns\].
-    pub stages: crate::sim::StageTimes,
-    /// Wall time of the metrics computed from the trace \[ns\].
-    pub metrics_ns: u64,
-    /// Time \[s\] at which the run diverged, if it did.
-    pub diverged_at: Option<f64>,
-    /// The largest tracking error max_i |q_i − q_d,i| \[rad\] and when \[s\], where it exceeds
-    /// [`TRACKING_LOST_RAD`].
-    pub lost_tracking: Option<(f64, f64)>,
-    /// The robot safety layer's fault, if it faulted the run.
-    pub fault: Option<crate::sim::Fault>,
-}
-
 /// A tracking error above which a run is reported as having lost tracking \[rad\]: the
 /// controller follows feasible references to ~1e-4 rad, so only a stop that the torque limits
 /// cannot follow (the clipped torques let the arm run away from its reference) gets there.
@@ -84,12 +54,13 @@ pub fn lost_tracking(trace: &crate::sim::Trace) -> Option<(f64, f64)> {
     (err > TRACKING_LOST_RAD).then_some((err, at))
 }
 
-/// What a batch produced.
+/// What a batch produced: how many rows its folders hold, what its runs took (in memory that
+/// does not grow with the batch) and its wall time.
 pub struct Outcome {
-    /// All rows of the folder, sorted.
-    pub rows: Vec<RunRow>,
+    /// Rows written to each job's `runs.csv`, in job order.
+    pub rows: Vec<usize>,
     /// Timing of the runs done by this invocation.
-    pub timing: Vec<RunTiming>,
+    pub timing: BatchTiming,
     /// Wall time of this invocation \[s\].
     pub wall_s: f64,
 }
@@ -223,13 +194,13 @@ fn prepare_folder(out: &F, opts: &RunOptions) -> Result<Vec<RunRow>> {
 pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
     let _lock = F::new(&opts.out).lock()?;
     let jobs = [Job { plan, out: F::new(&opts.out) }];
-    Ok(run_jobs(&jobs, opts)?.pop().expect("one job, one outcome"))
+    run_jobs(&jobs, opts)
 }
 
 /// Runs every point of a sweep into `opts.out/points/<k>/`, after writing the sweep's
 /// manifest to `opts.out`; the folder is locked throughout. With `--force`, point folders
 /// beyond the grid (left by a larger sweep) are removed at the end.
-pub fn run_sweep(sweep: &Sweep, opts: &RunOptions) -> Result<Vec<Outcome>> {
+pub fn run_sweep(sweep: &Sweep, opts: &RunOptions) -> Result<Outcome> {
     let _lock = F::new(&opts.out).lock()?;
     let manifest = sweep.manifest();
     let top = F::new(&opts.out);
@@ -261,103 +232,167 @@ fn remove_points_beyond(dir: &Path, n: usize) -> Result<()> {
 /// approach) are numbered job by job in canonical order, and a shard K/N takes those whose
 /// number is K − 1 modulo N. Every folder is checked before any is written. The caller holds
 /// the lock of the folder that contains them.
-pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Vec<Outcome>> {
+///
+/// Memory does not grow with the batch: workers take the triples in order from a shared
+/// counter, each finished row is appended to its folder's `runs.partial.csv` (what `--resume`
+/// reads) and, through a small reorder buffer, to its sorted `runs.csv` (written to a temporary
+/// file and renamed when the folder is complete), and the runs' timing is aggregated
+/// ([`BatchTiming`]) instead of kept.
+pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
     let start = Instant::now();
     let manifests: Vec<String> = jobs.iter().map(|j| j.plan.manifest()).collect();
     for (job, manifest) in jobs.iter().zip(&manifests) {
         let source = format!("experiment, robot, human or seed than {}", job.plan.file.display());
         check_folder(&job.out, manifest, &source, opts)?;
     }
-    let mut done = Vec::with_capacity(jobs.len());
+    let mut sinks = Vec::with_capacity(jobs.len());
     let mut todo: Vec<(usize, usize, usize)> = Vec::new();
     let mut offset = 0;
     for (j, (job, manifest)) in jobs.iter().zip(&manifests).enumerate() {
-        let rows = prepare_folder(&job.out, opts)?;
+        let kept = prepare_folder(&job.out, opts)?;
         write_atomic(&job.out.manifest(), manifest.as_bytes())?;
-        // Rows go to the partial file as they finish; it is rewritten first with the rows kept.
-        let mut text = runs_header() + "\n";
-        for r in &rows {
-            text.push_str(&r.to_line());
-            text.push('\n');
-        }
-        let partial = job.out.partial();
-        std::fs::write(&partial, text).map_err(Error::io(&partial, "cannot write"))?;
-        let keys: HashSet<(usize, &str)> = rows.iter().map(|r| (r.sim, r.approach.as_str())).collect();
         let n_app = job.plan.approaches.len();
+        let keys: HashSet<(usize, &str)> = kept.iter().map(|r| (r.sim, r.approach.as_str())).collect();
+        let mut mine = Vec::new();
         for (sim, a) in pairs(job.plan, None) {
             let global = offset + sim * n_app + a;
             let in_shard = opts.shard.is_none_or(|(k, n)| global % n == k - 1);
             if in_shard && !keys.contains(&(sim, job.plan.approaches[a].name.as_str())) {
                 todo.push((j, sim, a));
+                mine.push((sim, job.plan.approaches[a].name.clone()));
             }
         }
         offset += job.plan.spec.experiment.simulations * n_app;
-        done.push(rows);
+        sinks.push(Mutex::new(RowSink::open(&job.out, job.plan, kept, mine)?));
     }
 
-    // One append at a time; files are opened per row so that a sweep of many points holds
-    // no descriptor per point.
-    let sink = Mutex::new(());
     let progress = Progress::new(todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::invalid(&opts.out, "--threads", e.to_string()))?;
-    let results: Vec<Result<(usize, RunRow, RunTiming)>> = pool.install(|| {
-        todo.par_iter()
-            .map(|&(j, sim, a)| {
-                let plan = jobs[j].plan;
-                let approach = &plan.approaches[a];
-                let clock = Instant::now();
-                let one = run_one(plan, sim, a)?;
-                let (trace, row) = (&one.trace, one.row);
-                let timing = RunTiming {
-                    approach: approach.name.clone(),
-                    strategy: approach.strategy_name.clone(),
-                    simulated_s: trace.t.len() as f64 * trace.dt,
-                    wall_s: clock.elapsed().as_secs_f64(),
-                    decisions_ns: trace.ticks.iter().filter(|t| t.decision.is_some()).map(|t| t.decision_ns).collect(),
-                    sim,
-                    point: plan.point.as_ref().map(|p| p.index),
-                    stages: trace.stage_ns,
-                    metrics_ns: one.metrics_ns,
-                    diverged_at: trace.diverged_at,
-                    lost_tracking: lost_tracking(trace),
-                    fault: trace.fault,
-                };
-                let partial = jobs[j].out.partial();
-                {
-                    let _guard = sink.lock().expect("no writer panics while holding the lock");
-                    std::fs::OpenOptions::new()
-                        .append(true)
-                        .open(&partial)
-                        .and_then(|mut f| writeln!(f, "{}", row.to_line()))
-                        .map_err(Error::io(&partial, "cannot append"))?;
-                }
-                let point = plan.point.as_ref().map_or(String::new(), |p| format!("point {} ", p.index));
-                progress.tick(&format!("{point}sim {sim} approach {}", approach.name));
-                Ok((j, row, timing))
-            })
-            .collect()
+    let next = AtomicUsize::new(0);
+    let failed: Mutex<Option<Error>> = Mutex::new(None);
+    let timing = Mutex::new(BatchTiming::default());
+    pool.broadcast(|_| loop {
+        let i = next.fetch_add(1, Ordering::SeqCst);
+        if i >= todo.len() || failed.lock().expect("no panic holds it").is_some() {
+            return;
+        }
+        let (j, sim, a) = todo[i];
+        let plan = jobs[j].plan;
+        let approach = &plan.approaches[a];
+        let clock = Instant::now();
+        let done = run_one(plan, sim, a).and_then(|one| {
+            timing.lock().expect("no panic holds it").add(RunRecord {
+                approach: &approach.name,
+                strategy: &approach.strategy_name,
+                point: plan.point.as_ref().map(|p| p.index),
+                sim,
+                trace: &one.trace,
+                wall_s: clock.elapsed().as_secs_f64(),
+                metrics_ns: one.metrics_ns,
+            });
+            sinks[j].lock().expect("no panic holds it").push(one.row)
+        });
+        if let Err(e) = done {
+            failed.lock().expect("no panic holds it").get_or_insert(e);
+            return;
+        }
+        let point = plan.point.as_ref().map_or(String::new(), |p| format!("point {} ", p.index));
+        progress.tick(&format!("{point}sim {sim} approach {}", approach.name));
     });
     progress.finish();
-    let mut outcomes: Vec<Outcome> =
-        done.into_iter().map(|rows| Outcome { rows, timing: Vec::new(), wall_s: 0.0 }).collect();
-    for r in results {
-        let (j, row, t) = r?;
-        outcomes[j].rows.push(row);
-        outcomes[j].timing.push(t);
+    if let Some(e) = failed.into_inner().expect("no panic holds it") {
+        return Err(e);
     }
-    let wall_s = start.elapsed().as_secs_f64();
-    for (job, outcome) in jobs.iter().zip(&mut outcomes) {
-        let order: Vec<String> = job.plan.approaches.iter().map(|a| a.name.clone()).collect();
-        let text = runs_text(&mut outcome.rows, &order);
-        write_atomic(&job.out.runs(), text.as_bytes())?;
-        let partial = job.out.partial();
-        std::fs::remove_file(&partial).map_err(Error::io(&partial, "cannot remove"))?;
-        outcome.wall_s = wall_s;
+    let mut rows = Vec::with_capacity(sinks.len());
+    for sink in sinks {
+        rows.push(sink.into_inner().expect("no panic holds it").finish()?);
     }
-    Ok(outcomes)
+    Ok(Outcome { rows, timing: timing.into_inner().expect("no panic holds it"), wall_s: start.elapsed().as_secs_f64() })
+}
+
+/// Where one folder's rows go as runs finish: appended to `runs.partial.csv` in the order they
+/// finish, and in `runs.csv`'s order to its temporary file as soon as every row before them is
+/// there (rows kept from an interrupted batch are merged in their place).
+struct RowSink {
+    partial: PathBuf,
+    sorted: std::io::BufWriter<std::fs::File>,
+    sorted_tmp: PathBuf,
+    runs: PathBuf,
+    /// Every row of the folder by its place in `runs.csv`'s order: kept rows are `Some` from the
+    /// start, new ones when they finish.
+    slots: Vec<Option<String>>,
+    /// The place of each (sim, approach) still to come.
+    place: std::collections::HashMap<(usize, String), usize>,
+    /// Rows written to the sorted file so far.
+    written: usize,
+}
+
+impl RowSink {
+    fn open(out: &F, plan: &Plan, kept: Vec<RunRow>, new: Vec<(usize, String)>) -> Result<RowSink> {
+        // The partial file is rewritten first with the rows kept.
+        let partial = out.partial();
+        let mut text = runs_header() + "\n";
+        for r in &kept {
+            text.push_str(&r.to_line());
+            text.push('\n');
+        }
+        std::fs::write(&partial, text).map_err(Error::io(&partial, "cannot write"))?;
+        // runs.csv's order (as `runs_text` sorts): by simulation, then the plan's approach order.
+        let order: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+        let rank = |a: &str| order.iter().position(|n| *n == a).unwrap_or(usize::MAX);
+        let mut all: Vec<(usize, usize, String, Option<String>)> =
+            kept.iter().map(|r| (r.sim, rank(&r.approach), r.approach.clone(), Some(r.to_line()))).collect();
+        all.extend(new.into_iter().map(|(sim, a)| (sim, rank(&a), a, None)));
+        all.sort_by(|x, y| (x.0, x.1, &x.2).cmp(&(y.0, y.1, &y.2)));
+        let place = all.iter().enumerate().filter(|(_, x)| x.3.is_none()).map(|(i, x)| ((x.0, x.2.clone()), i)).collect();
+        let slots = all.into_iter().map(|x| x.3).collect();
+        let runs = out.runs();
+        let sorted_tmp = crate::io::temporary_sibling(&runs, "");
+        let file = std::fs::File::create(&sorted_tmp).map_err(Error::io(&sorted_tmp, "cannot create"))?;
+        let mut sink =
+            RowSink { partial, sorted: std::io::BufWriter::new(file), sorted_tmp, runs, slots, place, written: 0 };
+        let header = runs_header() + "\n";
+        sink.sorted.write_all(header.as_bytes()).map_err(Error::io(&sink.sorted_tmp, "cannot write"))?;
+        sink.flush_ready()?;
+        Ok(sink)
+    }
+
+    /// Appends a finished row to the partial file, puts it in its place and writes every row
+    /// that is now next in order.
+    fn push(&mut self, row: RunRow) -> Result<()> {
+        let line = row.to_line();
+        // Opened per row, so that a sweep of many points holds no descriptor per point.
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&self.partial)
+            .and_then(|mut f| writeln!(f, "{line}"))
+            .map_err(Error::io(&self.partial, "cannot append"))?;
+        let at = self.place.remove(&(row.sim, row.approach)).expect("a row the folder expects, once");
+        self.slots[at] = Some(line);
+        self.flush_ready()
+    }
+
+    fn flush_ready(&mut self) -> Result<()> {
+        while let Some(line) = self.slots.get_mut(self.written).and_then(Option::take) {
+            writeln!(self.sorted, "{line}").map_err(Error::io(&self.sorted_tmp, "cannot write"))?;
+            self.written += 1;
+        }
+        Ok(())
+    }
+
+    /// Renames the complete sorted file to `runs.csv` and removes the partial file; returns the
+    /// rows written.
+    fn finish(mut self) -> Result<usize> {
+        assert_eq!(self.written, self.slots.len(), "every row of the folder was written");
+        self.sorted.flush().map_err(Error::io(&self.sorted_tmp, "cannot write"))?;
+        self.sorted.get_ref().sync_all().map_err(Error::io(&self.sorted_tmp, "cannot sync"))?;
+        crate::io::rename_into_place(&self.sorted_tmp, &self.runs)?;
+        std::fs::remove_file(&self.partial).map_err(Error::io(&self.partial, "cannot remove"))?;
+        Ok(self.written)
+    }
 }
 
 /// A progress bar on a terminal, plain lines (every 10 %) otherwise.

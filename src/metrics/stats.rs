@@ -93,8 +93,10 @@ pub struct Bootstrap {
     indices: std::collections::HashMap<usize, Vec<u32>>,
 }
 
-/// Largest index table (resamples × n) a [`Bootstrap`] keeps per sample size.
-const BOOTSTRAP_CACHE: usize = 1 << 24;
+/// Most resample indices a [`Bootstrap`] keeps, over all sample sizes (16 MB of `u32`): a
+/// table for a sample size is cached while it fits, and drawn afresh for every sample beyond
+/// (the same indices either way), so a report's memory does not grow with the batch.
+const BOOTSTRAP_CACHE: usize = 1 << 22;
 
 impl Bootstrap {
     /// A bootstrap of `resamples` ≥ 1 resamples at confidence `level` ∈ (0, 1).
@@ -120,7 +122,8 @@ impl Bootstrap {
         let shift = values[0];
         let mean_of = |idx: &[u32]| shift + idx.iter().map(|&i| values[i as usize] - shift).sum::<f64>() / n as f64;
         let mut means = Vec::with_capacity(r);
-        if r * n <= BOOTSTRAP_CACHE {
+        let cached: usize = self.indices.values().map(Vec::len).sum();
+        if self.indices.contains_key(&n) || cached + r * n <= BOOTSTRAP_CACHE {
             let table = self.indices.entry(n).or_insert_with(|| Self::draw(seed, r, n).collect());
             means.extend(table.chunks_exact(n).map(mean_of));
         } else {
@@ -155,4 +158,28 @@ pub fn sample_stats(values: &[f64], bootstrap: &mut Bootstrap) -> Option<SampleS
     sorted.sort_by(f64::total_cmp);
     let mean_ci = bootstrap.mean_ci(values)?;
     Some(SampleStats { summary, median: quantile_sorted(&sorted, 0.5), mean_ci })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Beyond the cache's budget the resample indices are drawn afresh: the same interval as a
+    /// cached table gives, and the cache stays within its budget whatever the sample sizes.
+    #[test]
+    fn the_bootstrap_cache_is_bounded_and_changes_no_interval() {
+        let sample = |n: usize| (0..n).map(|i| ((i * 7919) % 1000) as f64 / 37.0).collect::<Vec<f64>>();
+        let mut filled = Bootstrap::new(10_000, 0.95, 42);
+        for n in [300, 350, 400] {
+            filled.mean_ci(&sample(n));
+        }
+        let cached: usize = filled.indices.values().map(Vec::len).sum();
+        assert!(cached <= BOOTSTRAP_CACHE && !filled.indices.contains_key(&400), "{cached}");
+        let mut fresh = Bootstrap::new(10_000, 0.95, 42);
+        for n in [400, 120, 7] {
+            let (streamed, table) = (filled.mean_ci(&sample(n)), fresh.mean_ci(&sample(n)));
+            assert_eq!(streamed, table, "n = {n}");
+        }
+        assert!(fresh.indices.contains_key(&400), "a fresh bootstrap caches it");
+    }
 }
