@@ -7,8 +7,7 @@ use common::ROOT;
 use std::collections::HashMap;
 use std::path::Path;
 
-use rayon::prelude::*;
-use safezones::experiment::{run_one, Plan};
+use safezones::experiment::Plan;
 
 use common::read_rel as read;
 
@@ -55,13 +54,13 @@ fn free_final_stops_sooner_with_smaller_zones_than_approach_1_and_keeps_its_dist
 fn every_stop_free_final_engaged_over_results_beyond_is_feasible_and_never_saturates() {
     let plan = Plan::load(&Path::new(ROOT).join("experiments/beyond.toml")).unwrap();
     let a = plan.approaches.iter().position(|a| a.name == "free-final").unwrap();
-    let committed = rows_of("free-final");
-    let stops: Vec<usize> = (0..plan.spec.experiment.simulations)
-        .into_par_iter()
-        .map(|sim| {
-            let one = run_one(&plan, sim, a).unwrap();
-            let trace = one.trace;
-            assert_eq!(one.row.to_line(), committed[sim].0, "sim {sim} reproduces its committed row");
+    let pairs: Vec<(usize, usize)> = (0..plan.spec.experiment.simulations).map(|sim| (sim, a)).collect();
+    let runs = common::assert_reproduces(&plan, "results/beyond/runs.csv", &pairs);
+    let stops: Vec<usize> = runs
+        .iter()
+        .zip(0..)
+        .map(|(one, sim)| {
+            let trace = &one.trace;
             for s in &trace.stops {
                 assert!(
                     s.feasible,
@@ -130,10 +129,12 @@ fn glide_and_brake_fallbacks_keep_tracking_where_the_worst_case_faults() {
         panic!("a sweep")
     };
     for (k, faults) in [(0, true), (1, false), (2, false)] {
-        let committed = read(&format!("results/sweep-fallback/points/{k}/runs.csv"));
-        for sim in [37, 86] {
-            let one = run_one(&s.points[k].plan, sim, 0).unwrap();
-            assert!(committed.lines().any(|l| l == one.row.to_line()), "point {k} sim {sim} reproduces its row");
+        let runs = common::assert_reproduces(
+            &s.points[k].plan,
+            &format!("results/sweep-fallback/points/{k}/runs.csv"),
+            &[(37, 0), (86, 0)],
+        );
+        for (one, sim) in runs.iter().zip([37, 86]) {
             assert_eq!(one.row.status == RunStatus::Fault, faults, "point {k} sim {sim}: {}", one.row.to_line());
             if !faults {
                 assert_eq!(one.row.status, RunStatus::Ok);

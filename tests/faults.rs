@@ -110,8 +110,10 @@ fn readers_never_see_a_half_written_report() {
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
 
-/// A full disk: the batch fails with a clear error, no panic. Needs root to mount a tiny tmpfs
-/// (CI runs as root); elsewhere it says so and does nothing.
+/// A full disk: the batch fails with a clear error naming the file, no panic. As root (CI) on a
+/// 12 KB tmpfs, which fills up; otherwise under a 16 KB file-size limit (the shell ignores the
+/// limit's signal, so a write past it fails with "File too large"): either way the outputs
+/// cannot be written, and the test always runs.
 #[test]
 fn a_full_disk_is_a_clear_error() {
     let dir = temp_dir("fulldisk");
@@ -120,18 +122,27 @@ fn a_full_disk_is_a_clear_error() {
     let mounted = Command::new("mount")
         .args(["-t", "tmpfs", "-o", "size=12k", "tmpfs"])
         .arg(&mnt)
+        .stderr(std::process::Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
-    if !mounted {
-        eprintln!("a_full_disk_is_a_clear_error: cannot mount a tmpfs here (not root?); not checked");
-        return;
-    }
     let out = mnt.join("out");
-    let o = bin().args(["run", "experiments/smoke.toml", "--simulations", "1", "--out"]).arg(&out).output().unwrap();
-    let _ = Command::new("umount").arg(&mnt).status();
+    let o = if mounted {
+        bin().args(["run", "experiments/smoke.toml", "--simulations", "1", "--out"]).arg(&out).output().unwrap()
+    } else {
+        let script = format!(
+            "trap '' XFSZ; ulimit -f 32; exec {:?} run experiments/smoke.toml --simulations 1 --out {:?}",
+            env!("CARGO_BIN_EXE_safezones"),
+            out
+        );
+        Command::new("bash").args(["-c", &script]).current_dir(common::ROOT).output().unwrap()
+    };
+    if mounted {
+        let _ = Command::new("umount").arg(&mnt).status();
+    }
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("No space left on device") && err.contains(&out.display().to_string()), "{err}");
+    let full = if mounted { "No space left on device" } else { "File too large" };
+    assert!(err.contains(full) && err.contains(&out.display().to_string()), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
 

@@ -1,8 +1,9 @@
-//! The staged identification (`results/identify-staged/`, README "What was identified, from
-//! what") read back: each stage's J is recomputed here from its points' runs and its protocol
-//! file, the flagged points are the minima (per value of `per`), each stage's points are those
-//! its `[sweep.from]` keeps of the stage before, and the default human and supervisor (Table 2's)
-//! carry the chosen exposure and release rule.
+//! The staged identification before the v_h contract (`results/identify-staged/`, kept as the
+//! record of revision 7a2b11b; README "What was identified, from what") read back: each stage's
+//! J is recomputed here from its points' runs and its protocol file, the flagged points are the
+//! minima (per value of `per`), and each stage's points are those its `[sweep.from]` keeps of the
+//! stage before. Its scenarios move the human faster than v_h, which this version refuses, so it
+//! is not re-simulated (stage 4, tests/identify_contract.rs, is); a test says so.
 mod common;
 use common::ROOT;
 
@@ -12,7 +13,6 @@ use std::path::{Path, PathBuf};
 use safezones::experiment::spec::{ObjectiveSpec, SweepSpec};
 use safezones::experiment::sweep::Grid;
 use safezones::experiment::Experiment;
-use safezones::experiment::Plan;
 use safezones::report::csv::{read_runs, RunRow};
 use safezones::sim::RunStatus;
 
@@ -155,82 +155,17 @@ fn each_stage_runs_the_points_its_from_keeps_of_the_stage_before() {
     }
 }
 
+/// The pre-contract protocol cannot run on this version: its stage-1 grid holds humans faster
+/// than v_h without a reason in their file, so loading it is refused naming the key (which is why
+/// its results are a record, not regenerated).
 #[test]
-fn the_default_human_and_supervisor_carry_the_chosen_exposure_and_release_rule() {
-    // Stage 3's points carry stage 2's chosen exposure (its [sweep.from]); the chosen release rule
-    // is stage 3's flagged point of the default family, named in the protocol.
-    let Experiment::Sweep(s3) = Experiment::load(&path("experiments/identify-staged/stage3.toml")).unwrap() else {
-        panic!("stage 3 is a sweep")
-    };
-    let table2 = Plan::load(&path("experiments/table2.toml")).unwrap();
-    assert_eq!(table2.human_file, path("experiments/../humans/operator-p95.toml"));
-    let chosen = &s3.points[0].plan.human;
-    for i in 0..3000 {
-        let t = i as f64 * 0.01;
-        assert_eq!(table2.human.state_at(t), chosen.state_at(t), "t = {t}: the default human is stage 2's choice");
-    }
-    let rows = objective_csv("stage3");
-    // The default family, as the criterion written in stage3.toml picked it, is the rule of the
-    // predictions (experiments/identify-staged/predictions.toml).
-    let Experiment::Sweep(pred) = Experiment::load(&path("experiments/identify-staged/predictions.toml")).unwrap()
-    else {
-        panic!("the predictions are a sweep over the stage-1 set")
-    };
-    let family = pred.base.supervisor.restart;
-    assert_eq!(pred.base.supervisor, table2.spec.supervisor, "the predictions run Table 2's supervisor");
-    let point = s3
-        .points
-        .iter()
-        .zip(&rows)
-        .find(|(p, (_, chosen))| *chosen && p.plan.spec.supervisor.restart == family)
-        .map(|(p, _)| p)
-        .expect("the default family has a chosen point");
-    let (a, b) = (&table2.spec.supervisor, &point.plan.spec.supervisor);
-    assert_eq!(
-        (a.restart, a.restart_hold_s, a.restart_dwell_s, a.restart_horizon_s),
-        (b.restart, b.restart_hold_s, b.restart_dwell_s, b.restart_horizon_s),
-        "Table 2's release rule is stage 3's choice"
-    );
-    assert_eq!(a, b, "and the rest of its supervisor is the protocol's");
-}
-
-#[test]
-fn sampled_runs_of_every_stage_are_reproduced_byte_for_byte_from_the_protocol() {
-    // The committed stages must stay what the committed code produces: for each stage (and the
-    // predictions), the first and the last point, a few simulations of each approach (the
-    // pinned Table 1 task where the stage has one) re-simulated from the protocol file.
-    use rayon::prelude::*;
-    let stages = STAGES.iter().copied().chain(["predictions", "families"]);
-    let mut checked = 0;
-    for stage in stages {
-        let Experiment::Sweep(s) =
-            Experiment::load(&path(&format!("experiments/identify-staged/{stage}.toml"))).unwrap()
-        else {
-            panic!("{stage} is a sweep")
+fn the_pre_contract_protocol_is_refused_by_the_v_h_contract() {
+    for stage in ["stage1-screen", "stage1", "stage2", "stage3", "predictions", "families"] {
+        let file = path(&format!("experiments/identify-staged/{stage}.toml"));
+        let err = match Experiment::load(&file) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("{stage}: loads, though its humans are faster than v_h"),
         };
-        let last = s.points.len() - 1;
-        for k in [0, last] {
-            let plan = &s.points[k].plan;
-            let committed =
-                read_runs(&path(&format!("results/identify-staged/{stage}/points/{k}/runs.csv")), false).unwrap();
-            let sims: Vec<usize> = [0, 3, plan.spec.experiment.simulations - 1].into_iter().collect();
-            let pairs: Vec<(usize, usize)> =
-                sims.iter().flat_map(|&i| (0..plan.approaches.len()).map(move |a| (i, a))).collect();
-            let rows: Vec<(String, String)> = pairs
-                .par_iter()
-                .map(|&(sim, a)| {
-                    let fresh = safezones::experiment::run_one(plan, sim, a).unwrap().row;
-                    let old =
-                        committed.iter().find(|r| r.sim == sim && r.approach == fresh.approach).unwrap().to_line();
-                    let fresh = fresh.to_line();
-                    (fresh, old)
-                })
-                .collect();
-            for (fresh, old) in rows {
-                assert_eq!(fresh, old, "{stage} point {k}");
-                checked += 1;
-            }
-        }
+        assert!(err.contains("motion.exceeds_v_h") && err.contains("faster than the v_h the zones assume"), "{stage}: {err}");
     }
-    assert!(checked >= 40, "{checked} runs checked");
 }

@@ -3,7 +3,7 @@
 //! points' runs.csv give.
 mod common;
 
-use safezones::experiment::{run_one, Experiment};
+use safezones::experiment::Experiment;
 use safezones::report::csv::read_runs;
 use safezones::report::leaderboard::{leaderboard_markdown, ranking, Scenario};
 
@@ -13,23 +13,12 @@ fn path(rel: &str) -> std::path::PathBuf {
 
 #[test]
 fn sampled_runs_of_every_scenario_reproduce_their_committed_rows() {
-    use rayon::prelude::*;
     let Experiment::Sweep(s) = Experiment::load(&path("experiments/leaderboard.toml")).unwrap() else {
         panic!("the leaderboard is a sweep")
     };
-    let checks: Vec<(usize, usize, usize)> =
-        (0..s.points.len()).flat_map(|k| [(k, 0, 0), (k, 99, 3 + k % 3)]).collect();
-    let rows: Vec<(String, String)> = checks
-        .par_iter()
-        .map(|&(k, sim, a)| {
-            let fresh = run_one(&s.points[k].plan, sim, a).unwrap().row;
-            let committed = read_runs(&path(&format!("results/leaderboard/points/{k}/runs.csv")), false).unwrap();
-            let old = committed.iter().find(|r| r.sim == sim && r.approach == fresh.approach).unwrap().to_line();
-            (fresh.to_line(), old)
-        })
-        .collect();
-    for (fresh, old) in rows {
-        assert_eq!(fresh, old);
+    for k in 0..s.points.len() {
+        let committed = format!("results/leaderboard/points/{k}/runs.csv");
+        common::assert_reproduces(&s.points[k].plan, &committed, &[(0, 0), (99, 3 + k % 3)]);
     }
 }
 
@@ -66,7 +55,7 @@ fn an_approach_added_in_code_joins_every_point_and_the_leaderboard() {
     use safezones::experiment::{run_experiment, RunOptions};
     let registry = safezones::safety::Registry::builtin();
     let dir = common::temp_dir("leaderboard-add");
-    let text = common::smoke_text().replace("simulations = 4", "simulations = 2").replace("waypoints = 5 ", "waypoints = 2 ")
+    let text = common::edit(&common::edit(&common::smoke_text(), "simulations = 4", "simulations = 2"), "waypoints = 5 ", "waypoints = 2 ")
         + &format!(
             "\n[sweep]\n[[sweep.axis]]\nkey = \"experiment.human\"\nvalues = [\"{r}/humans/operator-p95-literal.toml\", \"{r}/humans/suite/crossing.toml\"]\n",
             r = common::ROOT

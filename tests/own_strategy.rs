@@ -9,7 +9,7 @@ mod common;
 mod own_strategy;
 
 use safezones::experiment::spec::ApproachSpec;
-use safezones::experiment::{run_one, Experiment};
+use safezones::experiment::Experiment;
 use safezones::safety::Registry;
 
 #[test]
@@ -29,9 +29,5 @@ fn the_examples_strategy_reproduces_its_committed_rows() {
     };
     let mine = ApproachSpec { name: "speed".into(), strategy: "speed-time".into(), params: toml::Table::new() };
     plan.add_approach(mine, &registry).unwrap();
-    let committed = common::read_rel("results/own-strategy/runs.csv");
-    for sim in [0, 57, 99] {
-        let row = run_one(&plan, sim, 3).unwrap().row.to_line();
-        assert!(committed.lines().any(|l| l == row), "sim {sim}: {row} is not committed");
-    }
+    common::assert_reproduces(&plan, "results/own-strategy/runs.csv", &[(0, 3), (57, 3), (99, 3)]);
 }

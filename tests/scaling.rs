@@ -382,10 +382,7 @@ fn the_committed_scaling_results_regenerate_and_keep_their_clearance() {
         Experiment::Single(plan) => plan,
         Experiment::Sweep(_) => panic!("one experiment"),
     };
-    for (approach, sim) in [(3, 11), (4, 5), (5, 42), (6, 77)] {
-        let row = run_one(&plan, sim, approach).unwrap().row.to_line();
-        assert!(committed.lines().any(|l| l == row), "approach {approach}, sim {sim}: {row} is not committed");
-    }
+    common::assert_reproduces(&plan, "results/scaling/runs.csv", &[(11, 3), (5, 4), (42, 5), (77, 6)]);
 }
 
 /// Commands a path speed that is not a number once the robot is under way (before the first fix

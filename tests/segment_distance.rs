@@ -33,7 +33,9 @@ proptest! {
     #[test]
     fn distance_is_symmetric_non_negative_and_minimal(a in segment(), b in segment()) {
         let d = segment_distance(&a, &b);
-        prop_assert!(d >= 0.0);
+        // Never beyond the nearest pair of end points, which are points of the segments.
+        let ends = [(a.a, b.a), (a.a, b.b), (a.b, b.a), (a.b, b.b)].map(|(p, q)| (p - q).norm());
+        prop_assert!(d <= ends.iter().copied().fold(f64::INFINITY, f64::min) + 1e-12);
         prop_assert!((d - segment_distance(&b, &a)).abs() < 1e-12);
         // The closest points lie on the segments and realise the distance.
         let (p, q) = closest_points(&a, &b);

@@ -90,7 +90,12 @@ proptest! {
         prop_assert_eq!(inside + b.outliers.len(), values.len());
         prop_assert!(b.outliers.iter().all(|v| *v < b.q1 - 1.5 * iqr || *v > b.q3 + 1.5 * iqr));
         let s = summarize(&values).unwrap();
-        prop_assert!(s.min <= s.mean + 1e-9 && s.mean <= s.max + 1e-9 && s.std >= 0.0);
+        prop_assert!(s.min <= s.mean + 1e-9 && s.mean <= s.max + 1e-9);
+        // The sample std from its definition, written out here.
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = if values.len() > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+        prop_assert!((s.std - var.sqrt()).abs() <= 1e-9 * (1.0 + var.sqrt()), "std {} vs {}", s.std, var.sqrt());
     }
 }
 

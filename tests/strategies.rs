@@ -214,8 +214,11 @@ fn directed_stop_distances_never_exceed_undirected_ones_and_radii_cover_the_caps
             let undirected = stop_distances(&robot, &stop, params.zone_samples, None);
             for k in 0..4 {
                 assert!(directed[k] <= undirected[k] + 1e-12, "capsule {k}: {} > {}", directed[k], undirected[k]);
-                assert!(directed[k] >= 0.0);
             }
+            // The base capsule (frame 0 to frame 2's origin, on the fixed axis) never moves; the
+            // others do in a stop from a moving state, towards the human or not.
+            assert_eq!((directed[0], undirected[0]), (0.0, 0.0), "state {i}, t_s {t_s}: the base capsule moved");
+            assert!(undirected[1..].iter().sum::<f64>() > 0.0, "state {i}, t_s {t_s}: the arm did not move");
         }
         let radii = with_ctx(reaction, 0.05 * i as f64, &params, |ctx| ctx.dynamic_radii(0.1, true));
         for k in 0..4 {

@@ -179,3 +179,31 @@ pub fn with_ctx<R>(
     };
     f(&mut ctx)
 }
+
+/// Re-simulates the (simulation, approach index) pairs of `plan` on all cores and asserts that
+/// each row is, byte for byte, the row of the same simulation and approach in the committed
+/// `runs.csv` at `committed` (relative to the crate root): the committed results are what the
+/// committed code produces. Returns the re-simulated runs (each with its trace) in `pairs`' order.
+pub fn assert_reproduces(
+    plan: &safezones::experiment::Plan,
+    committed: &str,
+    pairs: &[(usize, usize)],
+) -> Vec<safezones::experiment::OneRun> {
+    use rayon::prelude::*;
+    let rows = safezones::report::csv::read_runs(&std::path::Path::new(ROOT).join(committed), false)
+        .unwrap_or_else(|e| panic!("{committed}: {e}"));
+    assert!(!pairs.is_empty(), "{committed}: no run to check");
+    pairs
+        .par_iter()
+        .map(|&(sim, a)| {
+            let one = safezones::experiment::run_one(plan, sim, a).unwrap();
+            let name = &plan.approaches[a].name;
+            let old = rows
+                .iter()
+                .find(|r| r.sim == sim && &r.approach == name)
+                .unwrap_or_else(|| panic!("{committed}: no committed row of sim {sim} approach {name}"));
+            assert_eq!(one.row.to_line(), old.to_line(), "{committed}: sim {sim} approach {name}");
+            one
+        })
+        .collect()
+}

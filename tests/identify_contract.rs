@@ -1,0 +1,233 @@
+//! Stage 4 of the identification (`results/identify-contract/`, README "What was identified, from
+//! what") read back: each stage's J is recomputed from its points' runs and its protocol file and
+//! the flagged points are its minima (per value of `per`); each stage runs the points its
+//! `[sweep.from]` keeps; every combination the v_h contract filtered out has a human faster than
+//! v_h or a turn that cannot keep within it, and every point kept obeys it; the default human and
+//! supervisor (Table 2's) carry the joint variant's choice; sampled runs of every stage reproduce
+//! their committed rows.
+mod common;
+use common::ROOT;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use safezones::experiment::spec::{ObjectiveSpec, SweepSpec};
+use safezones::experiment::sweep::Grid;
+use safezones::experiment::{Experiment, Plan};
+use safezones::report::csv::{read_runs, RunRow};
+use safezones::sim::RunStatus;
+
+/// The stages in the order they ran, each with the stage its `[sweep.from]` reads.
+const STAGES: [(&str, Option<&str>); 5] = [
+    ("stage1-screen", None),
+    ("stage1", Some("stage1-screen")),
+    ("stage2", Some("stage1")),
+    ("stage3", Some("stage2")),
+    ("joint-receding", Some("stage1")),
+];
+
+fn path(rel: &str) -> PathBuf {
+    Path::new(ROOT).join(rel)
+}
+
+fn protocol(stage: &str) -> SweepSpec {
+    let text = common::read_rel(&format!("experiments/identify-contract/{stage}.toml"));
+    let file: toml::Table = text.parse().unwrap();
+    file["sweep"].clone().try_into().unwrap()
+}
+
+fn grid(stage: &str) -> Grid {
+    let text = common::read_rel(&format!("results/identify-contract/{stage}/manifest.toml"));
+    let mut manifest: toml::Table = text.parse().unwrap();
+    manifest.remove("grid").expect("a sweep's manifest").try_into().unwrap()
+}
+
+/// objective.csv as (J, chosen) per point.
+fn objective_csv(stage: &str) -> Vec<(Option<f64>, bool)> {
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(path(&format!("results/identify-contract/{stage}/objective.csv")))
+        .unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let at = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (point, j, chosen) = (at("point"), at("j"), at("chosen"));
+    r.records()
+        .enumerate()
+        .map(|(k, rec)| {
+            let rec = rec.unwrap();
+            assert_eq!(rec[point].parse::<usize>().unwrap(), k, "{stage}: rows in point order");
+            (rec[j].parse().ok(), &rec[chosen] == "true")
+        })
+        .collect()
+}
+
+/// J of one point recomputed from its runs (written out here, independently of the library's
+/// objective): None where a run a term is taken over timed out or diverged; a faulted run
+/// counts in no term.
+fn j_of(o: &ObjectiveSpec, runs: &[RunRow]) -> Option<f64> {
+    let of = |approach: &Option<String>, sims: &Option<[usize; 2]>| -> Vec<&RunRow> {
+        let a = approach.as_deref().unwrap_or(&o.approach);
+        runs.iter()
+            .filter(|r| r.approach == a && sims.is_none_or(|[lo, hi]| (lo..=hi).contains(&r.sim)))
+            .filter(|r| r.status != RunStatus::Fault)
+            .collect()
+    };
+    let mut j = 0.0;
+    let mut finished = true;
+    for t in &o.mean {
+        let rs = of(&t.approach, &t.sims);
+        finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
+        let mean = rs.iter().map(|r| r.get(t.metric).unwrap_or(f64::NAN)).sum::<f64>() / rs.len() as f64;
+        j += ((mean - t.target) / t.scale).powi(2);
+    }
+    for t in &o.share_not {
+        let rs = of(&t.approach, &t.sims);
+        finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
+        let off = rs.iter().filter(|r| r.get(t.metric) != Some(t.value)).count() as f64 / rs.len() as f64;
+        j += (off / t.scale).powi(2);
+    }
+    for t in &o.share {
+        let rs = of(&t.approach, &t.sims);
+        finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
+        let on = rs.iter().filter(|r| r.get(t.metric) == Some(t.value)).count() as f64 / rs.len() as f64;
+        j += ((on - t.target) / t.scale).powi(2);
+    }
+    finished.then_some(j)
+}
+
+#[test]
+fn every_stage_flags_the_minimum_of_its_objective_recomputed_from_its_runs() {
+    for (stage, _) in STAGES {
+        let o = protocol(stage).objective.expect("every stage has an objective");
+        let g = grid(stage);
+        let rows = objective_csv(stage);
+        assert_eq!(rows.len(), g.point.len(), "{stage}: one row per point");
+        let keys: Vec<&str> = g.axis.iter().map(|a| a.key.as_str()).collect();
+        let per = o.per.as_deref().map(|p| keys.iter().position(|k| *k == p).unwrap());
+        let mut best: HashMap<String, (f64, usize)> = HashMap::new();
+        for (p, (j_file, _)) in g.point.iter().zip(&rows) {
+            let runs =
+                read_runs(&path(&format!("results/identify-contract/{stage}/points/{}/runs.csv", p.index)), false)
+                    .unwrap();
+            let j = j_of(&o, &runs);
+            match (j, j_file) {
+                (Some(j), Some(f)) => {
+                    assert!((j - f).abs() <= 1e-9 * j.max(1.0), "{stage} point {}: {j} vs {f}", p.index)
+                }
+                (None, None) => {}
+                _ => panic!("{stage} point {}: J {j:?} recomputed, {j_file:?} in objective.csv", p.index),
+            }
+            let group = per.map_or(String::new(), |k| p.values[k].to_string());
+            if let Some(j) = j {
+                let e = best.entry(group).or_insert((j, p.index));
+                if j < e.0 {
+                    *e = (j, p.index);
+                }
+            }
+        }
+        let mut expected: Vec<usize> = best.values().map(|b| b.1).collect();
+        expected.sort();
+        let flagged: Vec<usize> = rows.iter().enumerate().filter(|(_, r)| r.1).map(|(k, _)| k).collect();
+        assert_eq!(flagged, expected, "{stage}: objective.csv flags the minima");
+    }
+}
+
+#[test]
+fn each_stage_runs_the_points_its_from_keeps_of_the_stage_it_reads() {
+    for (stage, before) in STAGES {
+        let Some(before) = before else { continue };
+        let from = protocol(stage).from.expect("a later stage starts from an earlier one");
+        assert_eq!(from.folder, format!("../../results/identify-contract/{before}"));
+        let (g0, rows) = (grid(before), objective_csv(before));
+        let kept: Vec<&Vec<toml::Value>> = g0
+            .point
+            .iter()
+            .zip(&rows)
+            .filter(|(_, (j, chosen))| match from.max_j {
+                Some(m) => j.is_some_and(|j| j <= m),
+                None => *chosen,
+            })
+            .map(|(p, _)| &p.values)
+            .collect();
+        let g = grid(stage);
+        assert!(g.skipped.is_empty(), "{stage}: every point kept from {before} keeps the contract");
+        let n0 = g0.axis.len();
+        let own = g.point.len() / kept.len();
+        assert_eq!(g.point.len(), kept.len() * own, "{stage}");
+        for (i, p) in g.point.iter().enumerate() {
+            assert_eq!(&p.values[..n0], &kept[i / own][..], "{stage} point {i}: the kept points, slowest");
+        }
+    }
+}
+
+/// The hard filter: the screen's skipped combinations are exactly those whose human breaks the
+/// contract (a turn that cannot keep within v_h), and every point kept obeys it.
+#[test]
+fn the_contract_filtered_out_exactly_the_humans_that_break_it() {
+    let Experiment::Sweep(s) = Experiment::load(&path("experiments/identify-contract/stage1-screen.toml")).unwrap()
+    else {
+        panic!("the screen is a sweep")
+    };
+    let g = grid("stage1-screen");
+    let values = |k: &[safezones::experiment::sweep::SkippedPoint]| k.iter().map(|k| k.values.clone()).collect::<Vec<_>>();
+    assert_eq!(values(&s.skipped), values(&g.skipped), "the committed manifest lists what the protocol file skips");
+    assert_eq!(s.points.len() + s.skipped.len(), 7 * 3 * 2 * 3 * 7, "the grid's product");
+    assert!(!s.skipped.is_empty());
+    for k in &s.skipped {
+        assert!(k.reason.contains("motion.turn") || k.reason.contains("motion.exceeds_v_h"), "{}", k.reason);
+        assert!(k.values[0].to_string().contains("reaching"), "only reaching arms cannot turn within v_h: {k:?}");
+    }
+    for p in &s.points {
+        let r = &p.plan.human_speed;
+        assert!(!r.faster_than_v_h && r.fastest_point_mps <= 1.6 * 1.001, "point {}: {r:?}", p.index);
+    }
+}
+
+#[test]
+fn the_default_human_and_supervisor_carry_the_joint_variants_choice() {
+    let Experiment::Sweep(joint) = Experiment::load(&path("experiments/identify-contract/joint-receding.toml")).unwrap()
+    else {
+        panic!("the joint variant is a sweep")
+    };
+    let rows = objective_csv("joint-receding");
+    let chosen: Vec<usize> = rows.iter().enumerate().filter(|(_, r)| r.1).map(|(k, _)| k).collect();
+    assert_eq!(chosen.len(), 1, "one default");
+    let point = &joint.points[chosen[0]].plan;
+    let table2 = Plan::load(&path("experiments/table2.toml")).unwrap();
+    assert_eq!(table2.human_file, path("experiments/../humans/operator-p95.toml"));
+    for i in 0..3000 {
+        let t = i as f64 * 0.01;
+        assert_eq!(table2.human.state_at(t), point.human.state_at(t), "t = {t}: the default human is the choice");
+    }
+    assert_eq!(table2.spec.supervisor, point.spec.supervisor, "Table 2's supervisor is the chosen rule's");
+    let fastest = table2.human_speed.fastest_point_mps;
+    assert!(fastest <= 1.6 * 1.005 && !table2.human_speed.faster_than_v_h, "the default human obeys v_h: {fastest}");
+    // The predictions run the chosen rule over the stage-1 set.
+    let Experiment::Sweep(pred) = Experiment::load(&path("experiments/identify-contract/predictions.toml")).unwrap()
+    else {
+        panic!("the predictions are a sweep")
+    };
+    assert_eq!(pred.base.supervisor, table2.spec.supervisor);
+    assert_eq!(pred.points.len(), objective_csv("stage1").iter().filter(|r| r.0.is_some_and(|j| j <= 2.0)).count());
+}
+
+#[test]
+fn sampled_runs_of_every_stage_are_reproduced_byte_for_byte_from_the_protocol() {
+    let mut checked = 0;
+    for stage in STAGES.iter().map(|s| s.0).chain(["predictions"]) {
+        let Experiment::Sweep(s) =
+            Experiment::load(&path(&format!("experiments/identify-contract/{stage}.toml"))).unwrap()
+        else {
+            panic!("{stage} is a sweep")
+        };
+        for k in [0, s.points.len() - 1] {
+            let plan = &s.points[k].plan;
+            let last = plan.spec.experiment.simulations - 1;
+            let pairs: Vec<(usize, usize)> =
+                [0, 3, last].iter().flat_map(|&i| (0..plan.approaches.len()).map(move |a| (i, a))).collect();
+            let committed = format!("results/identify-contract/{stage}/points/{k}/runs.csv");
+            checked += common::assert_reproduces(plan, &committed, &pairs).len();
+        }
+    }
+    assert!(checked >= 40, "{checked} runs checked");
+}
