@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
 # Regenerates every committed result folder under results/ and the CI baseline, in the order
-# their inputs need (the staged identification's stages read the stage before). ~80 min on the
-# 2-core CI machine. Run it after a change that alters runs.csv, then commit results/.
+# their inputs need (stage 4 of the identification's stages read the stage before). ~2 h on the
+# 2-core CI machine, ~65 min of it the identification. Run it after a change that alters
+# runs.csv, then commit results/.
 #   bash tools/regenerate-results.sh            # everything
 #   bash tools/regenerate-results.sh table2 ci  # only the named steps (see `steps` below)
+# results/identify/ and results/identify-staged/ are not regenerated: they are the record of the
+# identifications before the v_h contract (revision 7a2b11b), whose scenarios this version
+# refuses; stage 4 (identify-contract) replaces them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --bin safezones --example own_strategy
 bin=./target/release/safezones
 run() { "$bin" run "experiments/$1.toml" --out "results/$2" --force; }
-steps=(table2 traces table1 table2-literal beyond plant-equivalence sweeps own-strategy scaling identify
-  identify-staged leaderboard ci)
+steps=(human-path table2 traces table1 table2-literal beyond plant-equivalence sweeps own-strategy scaling
+  identify-contract leaderboard ci)
 [ $# -gt 0 ] && steps=("$@")
 for step in "${steps[@]}"; do
   start=$(date +%s)
   case "$step" in
-    table2 | table1 | table2-literal | beyond | plant-equivalence | scaling | identify | leaderboard) run "$step" "$step" ;;
+    table2 | table1 | table2-literal | beyond | plant-equivalence | scaling | leaderboard) run "$step" "$step" ;;
+    human-path) "$bin" human --plot results/human-path.png ;;
     traces)
       "$bin" trace experiments/table2.toml --sim 5 --approach 1 --html
       "$bin" trace experiments/table2.toml --sim 5 --approach 1,2,3 --html --gif
@@ -25,9 +30,16 @@ for step in "${steps[@]}"; do
         run "$s" "$s"
       done ;;
     own-strategy) ./target/release/examples/own_strategy --out results/own-strategy ;;
-    identify-staged)
-      for s in stage1-screen stage1 stage2 stage3 predictions families; do
-        run "identify-staged/$s" "identify-staged/$s"
+    identify-contract)
+      # The family of the joint variant is the one stage 3's criterion names (stage3.toml):
+      # receding + dwell (results/identify-contract/stage3/objective.csv).
+      for s in stage1-screen stage1 stage2 stage3 joint-receding predictions; do
+        run "identify-contract/$s" "identify-contract/$s"
+      done ;;
+    identify-contract-reports)
+      # The identification's reports re-rendered from its committed runs.csv, without simulating.
+      for s in stage1-screen stage1 stage2 stage3 joint-receding predictions; do
+        "$bin" report "results/identify-contract/$s" > /dev/null
       done ;;
     ci)
       "$bin" run experiments/ci.toml --out target/ci-results --force
