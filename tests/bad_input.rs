@@ -41,7 +41,7 @@ fn assert_clear(name: &str, text: &str, needles: &[&str]) {
 #[test]
 fn speed_scaling_keys_are_checked() {
     let with = |line: &str| smoke().replace("human_speed_mps = 1.6", &format!("human_speed_mps = 1.6\n{line}"));
-    assert_clear("speed-rate", &with("speed_rate_max_per_s = 0.0"), &["speed_rate_max_per_s", "is 0", "> 0"]);
+    assert_clear("speed-rate", &with("speed_rate_max_per_s = 0.0"), &["speed_rate_max_per_s", "is 0", "0 < speed_rate_max_per_s"]);
     let approach = |params: &str, strategy: &str| {
         smoke() + &format!("\n[[approach]]\nname = \"s\"\nstrategy = \"{strategy}\"\n[approach.params]\n{params}\n")
     };
@@ -135,7 +135,12 @@ fn value_out_of_range() {
     assert_clear(
         "range2",
         &smoke().replace("human_speed_mps = 1.6", "human_speed_mps = -1.6"),
-        &["supervisor.human_speed_mps", "> 0"],
+        &["supervisor.human_speed_mps", "0 < human_speed_mps <= 100 m/s"],
+    );
+    assert_clear(
+        "range-bounded",
+        &common::edit(&smoke(), "reaction_time_s = 0.005", "reaction_time_s = 1e300"),
+        &["supervisor.reaction_time_s", "0 < reaction_time_s <= 1 s"],
     );
     assert_clear("range3", &smoke().replace("w1 = 0.5", "w1 = -0.5"), &["approach[0].params", "w1", ">= 0"]);
 }
