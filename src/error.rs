@@ -124,6 +124,24 @@ pub mod check {
         }
     }
 
+    /// `v` is a finite number in (0, `max`], with `unit` for the message.
+    pub fn positive_at_most(key: &str, v: f64, max: f64, unit: &str) -> Result<(), Problem> {
+        if v.is_finite() && v > 0.0 && v <= max {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: 0 < {key} <= {max} {unit}")))
+        }
+    }
+
+    /// `v` is a finite number in [0, `max`], with `unit` for the message.
+    pub fn nonnegative_at_most(key: &str, v: f64, max: f64, unit: &str) -> Result<(), Problem> {
+        if v.is_finite() && v >= 0.0 && v <= max {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: 0 <= {key} <= {max} {unit}")))
+        }
+    }
+
     /// `v` lies in `lo..=hi`.
     pub fn within(key: &str, v: usize, lo: usize, hi: usize) -> Result<(), Problem> {
         if (lo..=hi).contains(&v) {

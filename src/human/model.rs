@@ -467,11 +467,16 @@ impl HumanModel {
         Self::from_spec(path, file)
     }
 
-    /// The 95th-percentile operator shipped with the crate (`humans/operator-p95.toml`).
+    /// The 95th-percentile operator shipped with the crate (`humans/operator-p95.toml`), loaded
+    /// once per process (its `within-speed` turn is fitted when it is built).
     pub fn operator_p95() -> Self {
-        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/operator-p95.toml"));
-        Self::from_toml_str(path, include_str!("../../humans/operator-p95.toml"))
-            .expect("the shipped humans/operator-p95.toml is valid")
+        static P95: std::sync::OnceLock<HumanModel> = std::sync::OnceLock::new();
+        P95.get_or_init(|| {
+            let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/operator-p95.toml"));
+            Self::from_toml_str(path, include_str!("../../humans/operator-p95.toml"))
+                .expect("the shipped humans/operator-p95.toml is valid")
+        })
+        .clone()
     }
 
     /// Validates a parsed file.

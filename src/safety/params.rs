@@ -145,10 +145,11 @@ impl Default for SupervisorParams {
 impl crate::error::Validate for SupervisorParams {
     fn validate(&self) -> Result<(), crate::error::Problem> {
         use crate::error::{check, Problem};
-        check::positive("reaction_time_s", self.reaction_time_s)?;
-        check::positive("human_speed_mps", self.human_speed_mps)?;
-        check::positive("stop_time_min_s", self.stop_time_min_s)?;
-        check::positive("stop_time_worst_case_s", self.stop_time_worst_case_s)?;
+        // Bounds far beyond any robot cell, so that a typo (1e300) is refused rather than run.
+        check::positive_at_most("reaction_time_s", self.reaction_time_s, 1.0, "s")?;
+        check::positive_at_most("human_speed_mps", self.human_speed_mps, 100.0, "m/s")?;
+        check::positive_at_most("stop_time_min_s", self.stop_time_min_s, 10.0, "s")?;
+        check::positive_at_most("stop_time_worst_case_s", self.stop_time_worst_case_s, 10.0, "s")?;
         if self.stop_time_min_s >= self.stop_time_worst_case_s {
             return Err(Problem::new(
                 "stop_time_min_s",
@@ -158,18 +159,18 @@ impl crate::error::Validate for SupervisorParams {
                 ),
             ));
         }
-        check::nonnegative("xi_m", self.xi_m)?;
+        check::nonnegative_at_most("xi_m", self.xi_m, 100.0, "m")?;
         if !(self.torque_margin.is_finite() && (0.0..0.5).contains(&self.torque_margin)) {
             return Err(Problem::new(
                 "torque_margin",
                 format!("is {}, allowed: 0 <= torque_margin < 0.5", self.torque_margin),
             ));
         }
-        check::positive("restart_horizon_s", self.restart_horizon_s)?;
-        check::positive("speed_rate_max_per_s", self.speed_rate_max_per_s)?;
-        check::nonnegative("restart_hold_s", self.restart_hold_s)?;
-        check::nonnegative("restart_dwell_s", self.restart_dwell_s)?;
-        check::positive("restart_min_s", self.restart_min_s)?;
+        check::positive_at_most("restart_horizon_s", self.restart_horizon_s, 60.0, "s")?;
+        check::positive_at_most("speed_rate_max_per_s", self.speed_rate_max_per_s, 1e6, "1/s")?;
+        check::nonnegative_at_most("restart_hold_s", self.restart_hold_s, 3600.0, "s")?;
+        check::nonnegative_at_most("restart_dwell_s", self.restart_dwell_s, 3600.0, "s")?;
+        check::positive_at_most("restart_min_s", self.restart_min_s, 60.0, "s")?;
         // With two samples a stop is checked only where it starts and where it rests, so every
         // t_s would pass: at least one sample inside it.
         check::within("feasibility_samples", self.feasibility_samples, 3, 10_000)?;

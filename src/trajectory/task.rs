@@ -90,7 +90,7 @@ impl crate::error::Validate for TaskSpec {
         if self.explicit_rad.is_none() {
             check::within("waypoints", self.waypoints, 1, MAX_WAYPOINTS)?;
         }
-        check::positive("segment_time_s", self.segment_time_s)?;
+        check::positive_at_most("segment_time_s", self.segment_time_s, 600.0, "s")?;
         check::within("check_samples", self.check_samples, 2, 100_000)?;
         if !(0.0..0.5).contains(&self.limit_margin) {
             return Err(Problem::new("limit_margin", format!("is {}, allowed: 0 <= limit_margin < 0.5", self.limit_margin)));
