@@ -19,14 +19,14 @@ fn table2() -> Plan {
     Plan::load(&Path::new(ROOT).join("experiments/table2.toml")).unwrap()
 }
 
-/// Table 2's simulation 37, approach (1): a stop falls back to the paper's t_s,wc stop, which the
+/// Table 2's simulation 66, approach (1): a stop falls back to the paper's t_s,wc stop, which the
 /// torque limits cannot follow; the arm runs away from it. With the safety layer the run ends as
 /// a joint-velocity fault with the joint and the time; without it, it finishes `ok` with a
 /// tracking error above the bound, i.e. the row a real Panda could never produce.
 #[test]
 fn the_runaway_of_an_infeasible_fallback_is_a_fault_with_its_reason() {
     let mut plan = table2();
-    let one = run_one(&plan, 37, 0).unwrap();
+    let one = run_one(&plan, 66, 0).unwrap();
     assert_eq!(one.row.status, RunStatus::Fault);
     let (reason, joint, at) = one.row.fault.expect("a fault's reason");
     let fault = one.trace.fault.unwrap();
@@ -40,11 +40,11 @@ fn the_runaway_of_an_infeasible_fallback_is_a_fault_with_its_reason() {
     assert!(one.row.get(Metric::SaturatedSteps).unwrap() > 0.0);
     assert_eq!(one.row.get(Metric::TTime), None, "a faulted run has no T-TIME");
     let line = one.row.to_line();
-    assert!(line.starts_with(&format!("37,1,optimal,{},fault,joint-velocity,{},", one.row.seed, joint + 1)), "{line}");
+    assert!(line.starts_with(&format!("66,1,optimal,{},fault,joint-velocity,{},", one.row.seed, joint + 1)), "{line}");
     assert_eq!(parse_line(&line), Some(one.row.clone()), "the fault columns read back");
 
     plan.spec.robot_safety.enabled = false;
-    let off = run_one(&plan, 37, 0).unwrap();
+    let off = run_one(&plan, 66, 0).unwrap();
     assert_eq!(off.row.status, RunStatus::Ok);
     assert!(off.row.get(Metric::MaxTrackingError).unwrap() > 0.1, "{:?}", off.row.get(Metric::MaxTrackingError));
 }
