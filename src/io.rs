@@ -10,6 +10,27 @@ pub fn temporary_sibling(path: &Path, suffix: &str) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp{}{suffix}", std::process::id()))
 }
 
+/// Whether `name` is a temporary sibling's file name (`.NAME.tmpPID…`, see [`temporary_sibling`]).
+fn is_temporary_name(name: &str) -> bool {
+    name.strip_prefix('.')
+        .and_then(|rest| rest.rsplit_once(".tmp"))
+        .is_some_and(|(base, pid)| !base.is_empty() && pid.starts_with(|c: char| c.is_ascii_digit()))
+}
+
+/// Removes the temporary siblings a killed process left in `dir` (its own files only, not
+/// subfolders). Call it with the folder's lock held: then no live writer owns one.
+pub fn remove_stale_temporaries(dir: &Path) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    for entry in entries.flatten() {
+        let stale = entry.file_type().is_ok_and(|t| t.is_file())
+            && entry.file_name().to_str().is_some_and(is_temporary_name);
+        if stale {
+            std::fs::remove_file(entry.path()).map_err(Error::io(&entry.path(), "cannot remove"))?;
+        }
+    }
+    Ok(())
+}
+
 /// Moves a finished temporary file onto `path`; on failure the temporary file is removed.
 pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<()> {
     std::fs::rename(tmp, path).map_err(|e| {
@@ -110,5 +131,22 @@ impl Drop for FolderLock {
     fn drop(&mut self) {
         // Removed while still held, so no one can lock the old file and find it gone later.
         let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_temporary_siblings_are_stale_temporaries() {
+        let sibling = temporary_sibling(Path::new("/x/runs.csv"), "");
+        assert!(is_temporary_name(sibling.file_name().unwrap().to_str().unwrap()));
+        for name in [".runs.csv.tmp123", ".summary.csv.tmp9.png"] {
+            assert!(is_temporary_name(name), "{name}");
+        }
+        for name in [LOCK, "runs.csv", ".tmp12", "runs.csv.tmp12", ".runs.csv.tmpx", ".hidden"] {
+            assert!(!is_temporary_name(name), "{name}");
+        }
     }
 }

@@ -35,8 +35,8 @@ const AXES_2X2: &str = r#"
 key = "supervisor.reaction_time_s"
 values = [0.005, 0.01]
 [[sweep.axis]]
-key = "human.motion.speed_mps"
-values = [1.6, 1.8]
+key = "human.motion.start_time_s"
+values = [2.0, 2.5]
 "#;
 
 #[test]
@@ -46,10 +46,11 @@ fn every_point_of_a_2x2_sweep_equals_its_experiment_written_by_hand() {
     let out = dir.join("sweep-out");
     run_ok(&[sweep.to_str().unwrap()], &out);
     let human = read(&Path::new(ROOT).join("humans/operator-p95.toml"));
-    let points = [(0.005, "1.6"), (0.005, "1.8"), (0.01, "1.6"), (0.01, "1.8")];
-    for (k, (t_r, speed)) in points.iter().enumerate() {
-        let human_k = human.replace("speed_mps = 1.6", &format!("speed_mps = {speed}"));
-        assert_ne!(human_k.contains("speed_mps = 1.6"), *speed != "1.6", "the human file changed shape");
+    // A human-file key: every value keeps the human within v_h (a faster walk would be refused).
+    let points = [(0.005, "2.0"), (0.005, "2.5"), (0.01, "2.0"), (0.01, "2.5")];
+    for (k, (t_r, start)) in points.iter().enumerate() {
+        let human_k = human.replace("\nstart_time_s = 2.0", &format!("\nstart_time_s = {start}"));
+        assert_ne!(human_k.contains("\nstart_time_s = 2.0"), *start != "2.0", "the human file changed shape");
         let human_file = write(&dir, &format!("human-{k}.toml"), &human_k);
         let by_hand = short_base()
             .replace("reaction_time_s = 0.005", &format!("reaction_time_s = {t_r}"))
@@ -69,7 +70,7 @@ fn every_point_of_a_2x2_sweep_equals_its_experiment_written_by_hand() {
     let csv = read(&out.join("sweep.csv"));
     assert!(read(&out.join("README.md")).contains("sweep.csv`: one row per sweep point") && csv.starts_with("point,"));
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    assert_eq!(&header[..4], &["point", "supervisor.reaction_time_s", "human.motion.speed_mps", "approach"]);
+    assert_eq!(&header[..4], &["point", "supervisor.reaction_time_s", "human.motion.start_time_s", "approach"]);
     assert!(header.contains(&"t_time_s_ci_lo") && header.contains(&"r_stops_median"));
     assert_eq!(csv.lines().count(), 1 + 4 * 3);
     for a in ["1", "2", "3"] {
@@ -266,7 +267,8 @@ fn bad_sweeps_exit_2_with_one_message_naming_file_and_key() {
         (
             "objective-unknown-metric",
             objective("3", "supervisor.xi_m", "t_tme_s", "1.0"),
-            vec!["key `sweep.objective.mean[0].metric`", "t_tme_s", "r_idle_pct"],
+            // A metric is parsed as the file is read: the parser names the line and shows the key.
+            vec!["TOML parse error at line", "metric = \"t_tme_s\"", "is not a runs.csv column", "r_idle_pct"],
         ),
         (
             "objective-zero-scale",
@@ -289,7 +291,11 @@ fn bad_sweeps_exit_2_with_one_message_naming_file_and_key() {
     for (name, tail, needles) in cases {
         let (code, err) = validate(&dir, &format!("{name}.toml"), &tail);
         assert_eq!(code, Some(2), "{name}: {err}");
-        assert_eq!(err.lines().count(), 1, "{name}: one message: {err}");
+        // One message: one line, or the TOML parser's with its source excerpt under its first line.
+        assert_eq!(err.lines().filter(|l| l.starts_with("error:")).count(), 1, "{name}: one message: {err}");
+        if !err.contains("TOML parse error") {
+            assert_eq!(err.lines().count(), 1, "{name}: one message: {err}");
+        }
         assert!(err.contains(&format!("{name}.toml")), "{name} names the file: {err}");
         for n in needles {
             assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
@@ -410,7 +416,9 @@ fn a_pinned_task_takes_its_simulation_and_leaves_the_others_as_they_were() {
     use safezones::experiment::Experiment;
     let dir = temp_dir("pinned");
     let plain = write(&dir, "plain.toml", &smoke_text());
-    let pin = "\n[[task.pinned]]\nsim = 2\nexplicit_rad = [[0.469, -0.619, -2.637, -2.721, 1.101, 3.440, -2.208], \
+    // The paper's Table 1 task, whose first 0.55 s put the hand capsule on the table plane: it
+    // runs unchecked, as in experiments/table1.toml (the checks are bad_input's).
+    let pin = "\ncheck_explicit = false\n[[task.pinned]]\nsim = 2\nexplicit_rad = [[0.469, -0.619, -2.637, -2.721, 1.101, 3.440, -2.208], \
                [2.788, 1.602, -2.541, -2.080, 0.014, 0.817, 0.103]]\n";
     let pinned =
         write(&dir, "pinned.toml", &(smoke_text().replacen("\n[[approach]]", &format!("{pin}\n[[approach]]"), 1)));
@@ -459,12 +467,12 @@ fn the_objective_figure_of_listed_points_has_one_column_per_distinct_value() {
     run_ok(&[a.to_str().unwrap()], &dir.join("a-out"));
     let b_text = short_base()
         + "\n[sweep.from]\nfolder = \"a-out\"\nmax_j = 1e9\n"
-        + "\n[[sweep.axis]]\nkey = \"human.motion.speed_mps\"\nvalues = [1.6, 1.8]\n"
-        + &objective("human.motion.speed_mps");
+        + "\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nvalues = [0.0, 0.01]\n"
+        + &objective("supervisor.xi_m");
     let b = write(&dir, "b.toml", &b_text);
     let b_out = dir.join("b-out");
     run_ok(&[b.to_str().unwrap()], &b_out);
-    assert_eq!(validated_points(&b).len(), 8, "4 listed points × 2 speeds");
+    assert_eq!(validated_points(&b).len(), 8, "4 listed points × 2 values of ξ");
     let (width, _) = png_size(&b_out.join("objective.png"));
     assert_eq!(width, 2 * 620, "two columns, one per reaction time");
 }

@@ -178,6 +178,8 @@ fn check_folder(out: &F, manifest: &str, source: &str, opts: &RunOptions) -> Res
 /// Prepares a checked folder: with `resume` returns the rows already done, else clears them.
 fn prepare_folder(out: &F, opts: &RunOptions) -> Result<Vec<RunRow>> {
     std::fs::create_dir_all(out.dir()).map_err(Error::io(out.dir(), "cannot create folder"))?;
+    // A killed batch leaves its temporary sorted runs.csv behind; the lock is held, so it is stale.
+    crate::io::remove_stale_temporaries(out.dir())?;
     let mut done = Vec::new();
     for f in [F::RUNS, F::PARTIAL] {
         let path = out.file(f);
