@@ -8,14 +8,11 @@
 mod common;
 use common::ROOT;
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use safezones::experiment::spec::{ObjectiveSpec, SweepSpec};
+use common::identification::Protocol;
 use safezones::experiment::sweep::Grid;
 use safezones::experiment::{Experiment, Plan};
-use safezones::report::csv::{read_runs, RunRow};
-use safezones::sim::RunStatus;
 
 /// The stages in the order they ran, each with the stage its `[sweep.from]` reads.
 const STAGES: [(&str, Option<&str>); 5] = [
@@ -30,105 +27,20 @@ fn path(rel: &str) -> PathBuf {
     Path::new(ROOT).join(rel)
 }
 
-fn protocol(stage: &str) -> SweepSpec {
-    let text = common::read_rel(&format!("experiments/identify-contract/{stage}.toml"));
-    let file: toml::Table = text.parse().unwrap();
-    file["sweep"].clone().try_into().unwrap()
-}
+const STAGE4: Protocol = Protocol("identify-contract");
 
 fn grid(stage: &str) -> Grid {
-    let text = common::read_rel(&format!("results/identify-contract/{stage}/manifest.toml"));
-    let mut manifest: toml::Table = text.parse().unwrap();
-    manifest.remove("grid").expect("a sweep's manifest").try_into().unwrap()
+    STAGE4.grid(stage)
 }
 
-/// objective.csv as (J, chosen) per point.
 fn objective_csv(stage: &str) -> Vec<(Option<f64>, bool)> {
-    let mut r = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .from_path(path(&format!("results/identify-contract/{stage}/objective.csv")))
-        .unwrap();
-    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-    let at = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let (point, j, chosen) = (at("point"), at("j"), at("chosen"));
-    r.records()
-        .enumerate()
-        .map(|(k, rec)| {
-            let rec = rec.unwrap();
-            assert_eq!(rec[point].parse::<usize>().unwrap(), k, "{stage}: rows in point order");
-            (rec[j].parse().ok(), &rec[chosen] == "true")
-        })
-        .collect()
-}
-
-/// J of one point recomputed from its runs (written out here, independently of the library's
-/// objective): None where a run a term is taken over timed out or diverged; a faulted run
-/// counts in no term.
-fn j_of(o: &ObjectiveSpec, runs: &[RunRow]) -> Option<f64> {
-    let of = |approach: &Option<String>, sims: &Option<[usize; 2]>| -> Vec<&RunRow> {
-        let a = approach.as_deref().unwrap_or(&o.approach);
-        runs.iter()
-            .filter(|r| r.approach == a && sims.is_none_or(|[lo, hi]| (lo..=hi).contains(&r.sim)))
-            .filter(|r| r.status != RunStatus::Fault)
-            .collect()
-    };
-    let mut j = 0.0;
-    let mut finished = true;
-    for t in &o.mean {
-        let rs = of(&t.approach, &t.sims);
-        finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
-        let mean = rs.iter().map(|r| r.get(t.metric).unwrap_or(f64::NAN)).sum::<f64>() / rs.len() as f64;
-        j += ((mean - t.target) / t.scale).powi(2);
-    }
-    for t in &o.share_not {
-        let rs = of(&t.approach, &t.sims);
-        finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
-        let off = rs.iter().filter(|r| r.get(t.metric) != Some(t.value)).count() as f64 / rs.len() as f64;
-        j += (off / t.scale).powi(2);
-    }
-    for t in &o.share {
-        let rs = of(&t.approach, &t.sims);
-        finished &= !rs.is_empty() && rs.iter().all(|r| r.status == RunStatus::Ok);
-        let on = rs.iter().filter(|r| r.get(t.metric) == Some(t.value)).count() as f64 / rs.len() as f64;
-        j += ((on - t.target) / t.scale).powi(2);
-    }
-    finished.then_some(j)
+    STAGE4.objective_csv(stage)
 }
 
 #[test]
 fn every_stage_flags_the_minimum_of_its_objective_recomputed_from_its_runs() {
     for (stage, _) in STAGES {
-        let o = protocol(stage).objective.expect("every stage has an objective");
-        let g = grid(stage);
-        let rows = objective_csv(stage);
-        assert_eq!(rows.len(), g.point.len(), "{stage}: one row per point");
-        let keys: Vec<&str> = g.axis.iter().map(|a| a.key.as_str()).collect();
-        let per = o.per.as_deref().map(|p| keys.iter().position(|k| *k == p).unwrap());
-        let mut best: HashMap<String, (f64, usize)> = HashMap::new();
-        for (p, (j_file, _)) in g.point.iter().zip(&rows) {
-            let runs =
-                read_runs(&path(&format!("results/identify-contract/{stage}/points/{}/runs.csv", p.index)), false)
-                    .unwrap();
-            let j = j_of(&o, &runs);
-            match (j, j_file) {
-                (Some(j), Some(f)) => {
-                    assert!((j - f).abs() <= 1e-9 * j.max(1.0), "{stage} point {}: {j} vs {f}", p.index)
-                }
-                (None, None) => {}
-                _ => panic!("{stage} point {}: J {j:?} recomputed, {j_file:?} in objective.csv", p.index),
-            }
-            let group = per.map_or(String::new(), |k| p.values[k].to_string());
-            if let Some(j) = j {
-                let e = best.entry(group).or_insert((j, p.index));
-                if j < e.0 {
-                    *e = (j, p.index);
-                }
-            }
-        }
-        let mut expected: Vec<usize> = best.values().map(|b| b.1).collect();
-        expected.sort();
-        let flagged: Vec<usize> = rows.iter().enumerate().filter(|(_, r)| r.1).map(|(k, _)| k).collect();
-        assert_eq!(flagged, expected, "{stage}: objective.csv flags the minima");
+        STAGE4.assert_flags_the_minima(stage);
     }
 }
 
@@ -136,27 +48,8 @@ fn every_stage_flags_the_minimum_of_its_objective_recomputed_from_its_runs() {
 fn each_stage_runs_the_points_its_from_keeps_of_the_stage_it_reads() {
     for (stage, before) in STAGES {
         let Some(before) = before else { continue };
-        let from = protocol(stage).from.expect("a later stage starts from an earlier one");
-        assert_eq!(from.folder, format!("../../results/identify-contract/{before}"));
-        let (g0, rows) = (grid(before), objective_csv(before));
-        let kept: Vec<&Vec<toml::Value>> = g0
-            .point
-            .iter()
-            .zip(&rows)
-            .filter(|(_, (j, chosen))| match from.max_j {
-                Some(m) => j.is_some_and(|j| j <= m),
-                None => *chosen,
-            })
-            .map(|(p, _)| &p.values)
-            .collect();
-        let g = grid(stage);
-        assert!(g.skipped.is_empty(), "{stage}: every point kept from {before} keeps the contract");
-        let n0 = g0.axis.len();
-        let own = g.point.len() / kept.len();
-        assert_eq!(g.point.len(), kept.len() * own, "{stage}");
-        for (i, p) in g.point.iter().enumerate() {
-            assert_eq!(&p.values[..n0], &kept[i / own][..], "{stage} point {i}: the kept points, slowest");
-        }
+        STAGE4.assert_runs_what_its_from_keeps(stage, before);
+        assert!(grid(stage).skipped.is_empty(), "{stage}: every point kept from {before} keeps the contract");
     }
 }
 

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod fault_nan;
+pub mod identification;
 
 use safezones::safety::strategies::{Registry, StopStrategy};
 use safezones::JointVec;
