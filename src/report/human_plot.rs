@@ -4,9 +4,17 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plot::{err, stadium, write_png, FONT};
+use super::plot::{err, fitting_font_size, stadium, write_png, FONT};
 use crate::error::Result;
 use crate::human::{HumanModel, Motion};
+
+/// The top view's width \[px\] and the width its caption may take.
+const WIDTH: u32 = 1400;
+const CAPTION_WIDTH: u32 = WIDTH - 60;
+
+fn caption_of(human: &HumanModel) -> String {
+    format!("{} — top view, robot base frame", human.name)
+}
 
 /// Draws the top view at the instants `times` \[s\] into `path` (PNG).
 pub fn draw_human_top_view(human: &HumanModel, workspace_radius: f64, times: &[f64], path: &Path) -> Result<()> {
@@ -21,11 +29,13 @@ pub fn draw_human_top_view(human: &HumanModel, workspace_radius: f64, times: &[f
     let (x0, x1) = xs.clone().fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let (y0, y1) = ys.clone().fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    let width = 1400u32;
+    let width = WIDTH;
     let height = ((width as f64 - 120.0) * (y1 - y0) / (x1 - x0)) as u32 + 120;
+    let caption = caption_of(human);
+    let caption_size = fitting_font_size(&caption, CAPTION_WIDTH, 22.0, 10.0);
     write_png(path, (width, height), |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(format!("{} — top view, robot base frame", human.name), (FONT, 22))
+            .caption(&caption, (FONT, caption_size))
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(55)
@@ -90,4 +100,20 @@ pub fn draw_human_top_view(human: &HumanModel, workspace_radius: f64, times: &[f
             .map_err(err)?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default human's caption fits the figure (at the old fixed 22 px it ran past both edges).
+    #[test]
+    fn the_default_humans_caption_fits_the_width() {
+        let caption = caption_of(&HumanModel::operator_p95());
+        let size = fitting_font_size(&caption, CAPTION_WIDTH, 22.0, 10.0);
+        let width = |s: f64| FontDesc::new(FontFamily::Name(FONT), s, FontStyle::Normal).box_size(&caption).unwrap().0;
+        assert!(width(22.0) > CAPTION_WIDTH, "the caption is long enough to need shrinking");
+        assert!(size < 22.0 && size >= 10.0 && width(size) <= CAPTION_WIDTH, "size {size}: {} px", width(size));
+        assert!(width(size + 1.0) > CAPTION_WIDTH, "the largest size that fits");
+    }
 }

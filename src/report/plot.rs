@@ -22,6 +22,20 @@ pub fn init_fonts() {
     });
 }
 
+/// The largest whole font size from `max` down to `min` at which `text` is at most `width`
+/// pixels wide in the embedded font (`min` if none is): a long title shrinks instead of being
+/// clipped at both ends.
+pub fn fitting_font_size(text: &str, width: u32, max: f64, min: f64) -> f64 {
+    init_fonts();
+    let fits =
+        |size: f64| FontDesc::new(FontFamily::Name(FONT), size, FontStyle::Normal).box_size(text).is_ok_and(|(w, _)| w <= width);
+    let mut size = max;
+    while size > min && !fits(size) {
+        size -= 1.0;
+    }
+    size.max(min)
+}
+
 /// Draws a PNG of `size` pixels with `draw` into a temporary file beside `path`, then renames
 /// it into place, so that a reader never sees a half-written plot.
 pub fn write_png(
