@@ -160,7 +160,11 @@ pub fn read_baseline(path: &Path) -> Result<Baseline> {
             ));
         }
         if let Some(dup) = o.order.iter().enumerate().find(|(k, a)| o.order[..*k].contains(a)).map(|(_, a)| a) {
-            return Err(Error::invalid(path, format!("ordering[{i}].order"), format!("names {dup:?} twice; allowed: each once")));
+            return Err(Error::invalid(
+                path,
+                format!("ordering[{i}].order"),
+                format!("names {dup:?} twice; allowed: each once"),
+            ));
         }
     }
     for (i, c) in b.paired.iter().enumerate() {

@@ -22,8 +22,8 @@ fn is_temporary_name(name: &str) -> bool {
 pub fn remove_stale_temporaries(dir: &Path) -> Result<()> {
     let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
     for entry in entries.flatten() {
-        let stale = entry.file_type().is_ok_and(|t| t.is_file())
-            && entry.file_name().to_str().is_some_and(is_temporary_name);
+        let stale =
+            entry.file_type().is_ok_and(|t| t.is_file()) && entry.file_name().to_str().is_some_and(is_temporary_name);
         if stale {
             std::fs::remove_file(entry.path()).map_err(Error::io(&entry.path(), "cannot remove"))?;
         }

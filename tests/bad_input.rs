@@ -41,7 +41,11 @@ fn assert_clear(name: &str, text: &str, needles: &[&str]) {
 #[test]
 fn speed_scaling_keys_are_checked() {
     let with = |line: &str| smoke().replace("human_speed_mps = 1.6", &format!("human_speed_mps = 1.6\n{line}"));
-    assert_clear("speed-rate", &with("speed_rate_max_per_s = 0.0"), &["speed_rate_max_per_s", "is 0", "0 < speed_rate_max_per_s"]);
+    assert_clear(
+        "speed-rate",
+        &with("speed_rate_max_per_s = 0.0"),
+        &["speed_rate_max_per_s", "is 0", "0 < speed_rate_max_per_s"],
+    );
     let approach = |params: &str, strategy: &str| {
         smoke() + &format!("\n[[approach]]\nname = \"s\"\nstrategy = \"{strategy}\"\n[approach.params]\n{params}\n")
     };
@@ -291,30 +295,45 @@ fn the_validation_holes_are_closed() {
         &table,
         &["task.explicit_rad", "segment 0", "check sample 0 of 41", "table plane", "check_explicit = false"],
     );
-    let (code, err) = validate("through-table-opted-out", &table.replace("max_attempts = 100000", "max_attempts = 100000\ncheck_explicit = false"));
+    let (code, err) = validate(
+        "through-table-opted-out",
+        &table.replace("max_attempts = 100000", "max_attempts = 100000\ncheck_explicit = false"),
+    );
     assert_eq!(code, 0, "an explicit opt-out runs it unchecked: {err}");
     // The robot's reach against its capsules.
     let dir = temp_dir("reach");
     let robot = common::read_rel("robots/panda.toml");
-    for (name, reach, needle) in [("tiny", "0.01", "beyond the base capsule's radius 0.085 m"), ("huge", "100.0", "at most 1.")] {
+    for (name, reach, needle) in
+        [("tiny", "0.01", "beyond the base capsule's radius 0.085 m"), ("huge", "100.0", "at most 1.")]
+    {
         let edited = common::edit(&robot, "reach_m = 0.855", &format!("reach_m = {reach}"));
         let file = dir.join(format!("{name}.toml"));
         std::fs::write(&file, edited).unwrap();
         let err = RobotModel::from_file(&file).unwrap_err().to_string();
-        assert!(err.contains("robot.reach_m") && err.contains(needle) && err.contains(&format!("{name}.toml")), "{err}");
+        assert!(
+            err.contains("robot.reach_m") && err.contains(needle) && err.contains(&format!("{name}.toml")),
+            "{err}"
+        );
     }
     // A baseline ordering of one name, of none, or of a metric runs.csv does not have.
     for (name, ordering, needle) in [
         ("one", "metric = \"t_time_s\"\norder = [\"1\"]", "names 1 approach(es)"),
         ("none", "metric = \"t_time_s\"\norder = []", "names 0 approach(es)"),
-        ("metric", "metric = \"t_time\"\norder = [\"1\", \"2\"]", "\"t_time\" is not a runs.csv column; allowed: t_time_s, "),
+        (
+            "metric",
+            "metric = \"t_time\"\norder = [\"1\", \"2\"]",
+            "\"t_time\" is not a runs.csv column; allowed: t_time_s, ",
+        ),
     ] {
         let file = dir.join(format!("baseline-{name}.toml"));
         std::fs::write(&file, format!("[[ordering]]\n{ordering}\n")).unwrap();
         let err = safezones::check::read_baseline(&file).unwrap_err().to_string();
         // A metric is parsed as the file is read: the parser names the line instead of the key.
         let at = if name == "metric" { "line 2" } else { "ordering[0]" };
-        assert!(err.contains(at) && err.contains(needle) && err.contains(&format!("baseline-{name}.toml")), "{name}: {err}");
+        assert!(
+            err.contains(at) && err.contains(needle) && err.contains(&format!("baseline-{name}.toml")),
+            "{name}: {err}"
+        );
     }
     // Zero simulations, set through the library.
     let file = dir.join("smoke.toml");

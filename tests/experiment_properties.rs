@@ -185,6 +185,11 @@ fn mutated_experiment_files_are_refused_by_key_or_run_to_a_finite_status() {
         })
         .collect();
     let ran = outcomes.iter().filter(|o| o.0).count();
-    println!("{} cases: {ran} ran ({} runs), {} refused", outcomes.len(), outcomes.iter().map(|o| o.1).sum::<usize>(), outcomes.len() - ran);
+    println!(
+        "{} cases: {ran} ran ({} runs), {} refused",
+        outcomes.len(),
+        outcomes.iter().map(|o| o.1).sum::<usize>(),
+        outcomes.len() - ran
+    );
     assert!(ran > 200 && ran < 1900, "the mutations both pass and fail validation: {ran} ran");
 }

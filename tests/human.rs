@@ -419,9 +419,12 @@ fn validate_refuses_a_human_faster_than_v_h_unless_his_file_says_why() {
         "left = { shoulder_flexion = { offset_rad = 0.0, amplitude_rad = 0.6, period_s = 1.0 },",
     );
     assert_ne!(swinging, literal);
-    let declared = swinging.replace("lap_time_s = 10.0\n", "lap_time_s = 10.0\nexceeds_v_h = \"a test's swinging arm\"\n");
+    let declared =
+        swinging.replace("lap_time_s = 10.0\n", "lap_time_s = 10.0\nexceeds_v_h = \"a test's swinging arm\"\n");
     assert_ne!(declared, swinging);
-    for (name, text, outcome) in [("literal", &literal, "silent"), ("swinging", &swinging, "refused"), ("declared", &declared, "warns")] {
+    for (name, text, outcome) in
+        [("literal", &literal, "silent"), ("swinging", &swinging, "refused"), ("declared", &declared, "warns")]
+    {
         let human = dir.join(format!("{name}.toml"));
         std::fs::write(&human, text).unwrap();
         let experiment = dir.join(format!("exp-{name}.toml"));
@@ -451,7 +454,8 @@ fn validate_refuses_a_human_faster_than_v_h_unless_his_file_says_why() {
         let warning = err.lines().find(|l| l.starts_with("warning:"));
         assert_eq!(warning.is_some(), outcome == "warns", "{name}: {err}");
         if let Some(w) = warning {
-            for part in [&human.display().to_string(), "supervisor.human_speed_mps = 1.6 m/s", "a test's swinging arm"] {
+            for part in [&human.display().to_string(), "supervisor.human_speed_mps = 1.6 m/s", "a test's swinging arm"]
+            {
                 assert!(w.contains(part), "{part} missing from {w}");
             }
         }
@@ -473,7 +477,11 @@ fn every_shipped_human_obeys_v_h_or_says_why() {
     for f in files {
         let m = HumanModel::from_file(&f).unwrap();
         let (fastest, at) = m.fastest_point_over_lap();
-        assert!(fastest <= 1.6 * 1.001 || m.exceeds_v_h.is_some(), "{}: {fastest} m/s at {at} s, undeclared", f.display());
+        assert!(
+            fastest <= 1.6 * 1.001 || m.exceeds_v_h.is_some(),
+            "{}: {fastest} m/s at {at} s, undeclared",
+            f.display()
+        );
         if m.exceeds_v_h.is_some() {
             assert!(fastest > 1.6 * 1.001, "{}: declared faster than v_h but is not ({fastest} m/s)", f.display());
         }
@@ -516,7 +524,12 @@ fn a_within_speed_turn_is_the_shortest_that_keeps_every_point_within_the_speed()
     // clear error naming the key.
     let ahead = within.replace("heading_offset_rad = 0.5235987755982988", "heading_offset_rad = 0.0");
     let err = HumanModel::from_toml_str(Path::new("ahead.toml"), &ahead).unwrap_err().to_string();
-    assert!(err.contains("key `motion.turn`") && err.contains("no turn from turn_time_s = 0.6 s") && err.contains("m/s at best"), "{err}");
+    assert!(
+        err.contains("key `motion.turn`")
+            && err.contains("no turn from turn_time_s = 0.6 s")
+            && err.contains("m/s at best"),
+        "{err}"
+    );
 }
 
 /// The gait swing: the arms swing in opposition, by the walking speed's coupling: `within-speed`

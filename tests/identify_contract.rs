@@ -62,7 +62,8 @@ fn the_contract_filtered_out_exactly_the_humans_that_break_it() {
         panic!("the screen is a sweep")
     };
     let g = grid("stage1-screen");
-    let values = |k: &[safezones::experiment::sweep::SkippedPoint]| k.iter().map(|k| k.values.clone()).collect::<Vec<_>>();
+    let values =
+        |k: &[safezones::experiment::sweep::SkippedPoint]| k.iter().map(|k| k.values.clone()).collect::<Vec<_>>();
     assert_eq!(values(&s.skipped), values(&g.skipped), "the committed manifest lists what the protocol file skips");
     assert_eq!(s.points.len() + s.skipped.len(), 7 * 3 * 2 * 3 * 7, "the grid's product");
     assert!(!s.skipped.is_empty());
@@ -78,7 +79,8 @@ fn the_contract_filtered_out_exactly_the_humans_that_break_it() {
 
 #[test]
 fn the_default_human_and_supervisor_carry_the_joint_variants_choice() {
-    let Experiment::Sweep(joint) = Experiment::load(&path("experiments/identify-contract/joint-receding.toml")).unwrap()
+    let Experiment::Sweep(joint) =
+        Experiment::load(&path("experiments/identify-contract/joint-receding.toml")).unwrap()
     else {
         panic!("the joint variant is a sweep")
     };

@@ -45,6 +45,9 @@ fn the_pre_contract_protocol_is_refused_by_the_v_h_contract() {
             Err(e) => e.to_string(),
             Ok(_) => panic!("{stage}: loads, though its humans are faster than v_h"),
         };
-        assert!(err.contains("motion.exceeds_v_h") && err.contains("faster than the v_h the zones assume"), "{stage}: {err}");
+        assert!(
+            err.contains("motion.exceeds_v_h") && err.contains("faster than the v_h the zones assume"),
+            "{stage}: {err}"
+        );
     }
 }

@@ -407,6 +407,9 @@ fn a_path_speed_that_is_not_a_number_ends_the_run_diverged_at_once() {
     assert_eq!(trace.diverged_at, Some(1005.0 * 1e-3), "the first tick after 1 s (step 1005)");
     let cause = trace.diverged_cause.as_deref().unwrap();
     assert!(cause.contains("the strategy's decision: path speed is NaN"), "{cause}");
-    assert!(trace.q_d.iter().all(|q| q.iter().all(|v| v.is_finite())), "no reference that is not a number was followed");
+    assert!(
+        trace.q_d.iter().all(|q| q.iter().all(|v| v.is_finite())),
+        "no reference that is not a number was followed"
+    );
     assert_eq!(trace.fault, None);
 }

@@ -57,7 +57,9 @@ impl Finished {
     /// The runs that lost tracking (|q − q_d| above [`TRACKING_LOST_RAD`]), one line each.
     pub fn lost_tracking(&self) -> Vec<String> {
         self.lines(|n| match n.problem {
-            RunProblem::LostTracking { error, at } => Some(format!("{}{error:.3} rad at t = {at:.3} s)", run_label(n, " ("))),
+            RunProblem::LostTracking { error, at } => {
+                Some(format!("{}{error:.3} rad at t = {at:.3} s)", run_label(n, " (")))
+            }
             _ => None,
         })
     }

@@ -5,9 +5,9 @@
 use crate::metrics::Metric;
 use std::path::{Path, PathBuf};
 
-use super::timing::BatchTiming;
 use super::spec::ObjectiveSpec;
 use super::sweep::{Grid, GridAxis};
+use super::timing::BatchTiming;
 use crate::error::{parse_toml, Error, Result};
 use crate::folder::ResultsFolder as F;
 use crate::io::write_atomic;

@@ -314,7 +314,6 @@ impl Plan {
         ))
     }
 
-
     /// Adds an approach after the file's, as one more `[[approach]]` of the file would be: it is
     /// validated the same way, recorded in the manifest, runs on the same tasks and is paired
     /// with the others in the reports. Its strategy is resolved in `registry`.

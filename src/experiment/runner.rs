@@ -11,11 +11,11 @@ use std::time::Instant;
 
 use super::plan::Plan;
 use super::sweep::Sweep;
+use super::timing::{BatchTiming, RunRecord};
 use crate::error::{Error, Result};
 use crate::folder::ResultsFolder as F;
 use crate::io::write_atomic;
 use crate::metrics::run_metrics;
-use super::timing::{BatchTiming, RunRecord};
 use crate::report::csv::{read_runs_exact, runs_header, RunRow};
 use crate::rng::run_seed;
 use crate::sim::{run_episode, Trace};
@@ -349,7 +349,8 @@ impl RowSink {
             kept.iter().map(|r| (r.sim, rank(&r.approach), r.approach.clone(), Some(r.to_line()))).collect();
         all.extend(new.into_iter().map(|(sim, a)| (sim, rank(&a), a, None)));
         all.sort_by(|x, y| (x.0, x.1, &x.2).cmp(&(y.0, y.1, &y.2)));
-        let place = all.iter().enumerate().filter(|(_, x)| x.3.is_none()).map(|(i, x)| ((x.0, x.2.clone()), i)).collect();
+        let place =
+            all.iter().enumerate().filter(|(_, x)| x.3.is_none()).map(|(i, x)| ((x.0, x.2.clone()), i)).collect();
         let slots = all.into_iter().map(|x| x.3).collect();
         let runs = out.runs();
         let sorted_tmp = crate::io::temporary_sibling(&runs, "");

@@ -116,10 +116,7 @@ fn draw_panel(
 }
 
 fn column(rows: &[RunRow], approach: &str, metric: Metric) -> Vec<f64> {
-    rows.iter()
-        .filter(|r| r.approach == approach && r.status == RunStatus::Ok)
-        .filter_map(|r| r.get(metric))
-        .collect()
+    rows.iter().filter(|r| r.approach == approach && r.status == RunStatus::Ok).filter_map(|r| r.get(metric)).collect()
 }
 
 /// Fig. 10: (a) RMS stop time, (b) RMS zone radius per capsule, (c) T-TIME, (d) R-IDLE,
@@ -182,11 +179,7 @@ pub fn draw_fig11(rows: &[RunRow], approaches: &[String], tau_max: &[f64; 7], pa
         for j in 0..7 {
             for (i, a) in approaches.iter().enumerate() {
                 let x = j as f64 + (i as f64 - (n - 1.0) / 2.0) * 0.25;
-                items.push(BoxItem {
-                    x,
-                    values: column(rows, a, Metric::TauStopMax(j)),
-                    color: color(i),
-                });
+                items.push(BoxItem { x, values: column(rows, a, Metric::TauStopMax(j)), color: color(i) });
             }
         }
         let joints: Vec<String> = (1..=7).map(|j| format!("joint {j}")).collect();

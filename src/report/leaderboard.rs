@@ -8,10 +8,10 @@
 //! human moved faster than v_h (outside the contract) is listed beside it, not held against it.
 
 use super::csv::RunRow;
-use crate::metrics::Metric;
 use super::sweep::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE};
 use crate::metrics::rank::{friedman, nemenyi_critical_difference, Friedman};
 use crate::metrics::stats::{sample_stats, Bootstrap};
+use crate::metrics::Metric;
 use crate::sim::RunStatus;
 
 /// One scenario: its label and its runs.

@@ -53,8 +53,11 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
                 .mean
                 .iter()
                 .map(|t| {
-                    let v: Vec<f64> =
-                        of(t.runs()).iter().filter(|r| r.status == RunStatus::Ok).filter_map(|r| r.get(t.metric)).collect();
+                    let v: Vec<f64> = of(t.runs())
+                        .iter()
+                        .filter(|r| r.status == RunStatus::Ok)
+                        .filter_map(|r| r.get(t.metric))
+                        .collect();
                     summarize(&v).map(|s| s.mean)
                 })
                 .collect();
@@ -68,16 +71,12 @@ pub fn evaluate(spec: &ObjectiveSpec, points: &[PointRows]) -> Vec<ObjectiveRow>
             let shares: Vec<f64> = spec
                 .share_not
                 .iter()
-                .map(|t| {
-                    share(of(t.runs()), &|r| r.status != RunStatus::Ok || r.get(t.metric) != Some(t.value), 1.0)
-                })
+                .map(|t| share(of(t.runs()), &|r| r.status != RunStatus::Ok || r.get(t.metric) != Some(t.value), 1.0))
                 .collect();
             let shares_eq: Vec<f64> = spec
                 .share
                 .iter()
-                .map(|t| {
-                    share(of(t.runs()), &|r| r.status == RunStatus::Ok && r.get(t.metric) == Some(t.value), 0.0)
-                })
+                .map(|t| share(of(t.runs()), &|r| r.status == RunStatus::Ok && r.get(t.metric) == Some(t.value), 0.0))
                 .collect();
             let complete = !union.is_empty()
                 && ok + faults == union.len()
@@ -197,7 +196,13 @@ mod tests {
         ObjectiveSpec {
             approach: "3".into(),
             x: "k".into(),
-            mean: vec![MeanTerm { metric: crate::metrics::Metric::TTime, target: 29.0, scale: 0.5, approach: None, sims: None }],
+            mean: vec![MeanTerm {
+                metric: crate::metrics::Metric::TTime,
+                target: 29.0,
+                scale: 0.5,
+                approach: None,
+                sims: None,
+            }],
             share_not: vec![ShareTerm {
                 metric: crate::metrics::Metric::RStops,
                 value: 3.0,

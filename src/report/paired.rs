@@ -2,10 +2,10 @@
 //! tasks): `paired.csv`, the summary under Table 2 and the rows `paired.png` draws.
 
 use super::csv::RunRow;
-use crate::metrics::Metric;
 use super::sweep::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE};
 use crate::metrics::paired::{paired_stats, Better, PairedStats};
 use crate::metrics::stats::Bootstrap;
+use crate::metrics::Metric;
 use crate::sim::RunStatus;
 
 /// Which way a metric of `runs.csv` is better: higher for concurrent activity, clearances and

@@ -27,8 +27,9 @@ pub fn init_fonts() {
 /// clipped at both ends.
 pub fn fitting_font_size(text: &str, width: u32, max: f64, min: f64) -> f64 {
     init_fonts();
-    let fits =
-        |size: f64| FontDesc::new(FontFamily::Name(FONT), size, FontStyle::Normal).box_size(text).is_ok_and(|(w, _)| w <= width);
+    let fits = |size: f64| {
+        FontDesc::new(FontFamily::Name(FONT), size, FontStyle::Normal).box_size(text).is_ok_and(|(w, _)| w <= width)
+    };
     let mut size = max;
     while size > min && !fits(size) {
         size -= 1.0;

@@ -3,8 +3,8 @@
 //! the point's `ok` runs.
 
 use super::csv::RunRow;
-use crate::metrics::Metric;
 use crate::metrics::stats::{sample_stats, Bootstrap, SampleStats};
+use crate::metrics::Metric;
 use crate::sim::RunStatus;
 
 /// Resamples of the bootstrap interval.

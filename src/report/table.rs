@@ -1,8 +1,8 @@
 //! `summary.csv` (long format) and `table2.md` (the paper's Table 2 layout with its values).
 
 use super::csv::RunRow;
-use crate::metrics::Metric;
 use crate::metrics::stats::{summarize, Summary};
+use crate::metrics::Metric;
 use crate::sim::RunStatus;
 
 /// Summary of one (approach, metric) over the `ok` runs.
@@ -190,7 +190,9 @@ pub fn contacts_markdown(rows: &[RunRow], order: &[String]) -> String {
         let hits: Vec<String> = runs
             .iter()
             .filter_map(|r| r.get(m).map(|d| (d, r)))
-            .map(|(d, r)| format!("sim {} ({:.4} m, {:.2} m/s)", r.sim, d, r.get(Metric::ContactSpeed).unwrap_or(f64::NAN)))
+            .map(|(d, r)| {
+                format!("sim {} ({:.4} m, {:.2} m/s)", r.sim, d, r.get(Metric::ContactSpeed).unwrap_or(f64::NAN))
+            })
             .collect();
         if hits.is_empty() {
             "none".to_string()

@@ -71,7 +71,8 @@ impl crate::error::Validate for TaskSpec {
     fn validate(&self) -> Result<(), crate::error::Problem> {
         use crate::error::{check, Problem};
         let lists = self.explicit_rad.iter().map(|w| ("explicit_rad".to_string(), w));
-        let pinned = self.pinned.iter().enumerate().map(|(i, p)| (format!("pinned[{i}].explicit_rad"), &p.explicit_rad));
+        let pinned =
+            self.pinned.iter().enumerate().map(|(i, p)| (format!("pinned[{i}].explicit_rad"), &p.explicit_rad));
         for (key, w) in lists.chain(pinned) {
             if w.len() < 2 || w.len() > MAX_WAYPOINTS + 1 {
                 return Err(Problem::new(
@@ -93,7 +94,10 @@ impl crate::error::Validate for TaskSpec {
         check::positive_at_most("segment_time_s", self.segment_time_s, 600.0, "s")?;
         check::within("check_samples", self.check_samples, 2, 100_000)?;
         if !(0.0..0.5).contains(&self.limit_margin) {
-            return Err(Problem::new("limit_margin", format!("is {}, allowed: 0 <= limit_margin < 0.5", self.limit_margin)));
+            return Err(Problem::new(
+                "limit_margin",
+                format!("is {}, allowed: 0 <= limit_margin < 0.5", self.limit_margin),
+            ));
         }
         check::within("max_attempts", self.max_attempts, 1, usize::MAX)
     }
@@ -195,11 +199,17 @@ pub fn segment_problem(
         let t = duration * k as f64 / (samples - 1) as f64;
         let s = seg.eval(t);
         if let Some(j) = (0..N_JOINTS).find(|&j| s.dq[j].abs() > l.dq_max[j] * (1.0 + 1e-9)) {
-            return Some((k, format!("joint {} moves at {:.4} rad/s, beyond dq_max = {} rad/s", j + 1, s.dq[j], l.dq_max[j])));
+            return Some((
+                k,
+                format!("joint {} moves at {:.4} rad/s, beyond dq_max = {} rad/s", j + 1, s.dq[j], l.dq_max[j]),
+            ));
         }
         let tau = inverse_dynamics(model, rnea, &s.q, &s.dq, &s.ddq);
         if let Some(j) = (0..N_JOINTS).find(|&j| tau[j].abs() > l.tau_max[j]) {
-            return Some((k, format!("joint {} needs {:.2} N·m, beyond tau_max = {} N·m", j + 1, tau[j], l.tau_max[j])));
+            return Some((
+                k,
+                format!("joint {} needs {:.2} N·m, beyond tau_max = {} N·m", j + 1, tau[j], l.tau_max[j]),
+            ));
         }
         let segs = capsule_segments(model, &forward_kinematics(model, &s.q));
         let capsule = |c: usize| Capsule::new(segs[c], model.capsules[c].radius);
@@ -208,8 +218,10 @@ pub fn segment_problem(
         {
             return Some((k, format!("capsules {} and {} overlap (self-collision)", a + 1, b + 1)));
         }
-        if let Some(&c) =
-            model.table_capsules.iter().find(|&&c| segs[c].a.z.min(segs[c].b.z) - model.capsules[c].radius <= model.table_z)
+        if let Some(&c) = model
+            .table_capsules
+            .iter()
+            .find(|&&c| segs[c].a.z.min(segs[c].b.z) - model.capsules[c].radius <= model.table_z)
         {
             return Some((k, format!("capsule {} reaches the table plane z = {} m", c + 1, model.table_z)));
         }
