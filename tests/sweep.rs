@@ -522,3 +522,24 @@ fn a_sweep_over_the_human_file_runs_each_file_and_writes_a_leaderboard() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("sweep.axis[0].values[1]") && err.contains("no-such-human.toml"), "{err}");
 }
+
+/// A killed run leaves its temporary files (`.NAME.tmpPID`) behind; the next run into the folder
+/// removes them, at the top of a sweep and in its points, and keeps every other file.
+#[test]
+fn the_next_run_removes_what_a_killed_one_was_writing() {
+    let dir = temp_dir("stale-temporaries");
+    let sweep =
+        write(&dir, "sweep.toml", &(short_base() + "\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nvalues = [0.0]\n"));
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join("points/0")).unwrap();
+    let stale = [out.join(".sweep.csv.tmp4242"), out.join("points/0/.runs.csv.tmp4242")];
+    let kept = out.join("notes.txt");
+    for f in stale.iter().chain([&kept]) {
+        std::fs::write(f, "left by a killed run").unwrap();
+    }
+    run_ok(&[sweep.to_str().unwrap(), "--force"], &out);
+    for f in &stale {
+        assert!(!f.exists(), "{} is still there", f.display());
+    }
+    assert!(kept.exists(), "a file of the user's is kept");
+}

@@ -204,6 +204,8 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> Result<Outcome> {
 /// beyond the grid (left by a larger sweep) are removed at the end.
 pub fn run_sweep(sweep: &Sweep, opts: &RunOptions) -> Result<Outcome> {
     let _lock = F::new(&opts.out).lock()?;
+    // What a killed sweep was writing at the top (sweep.csv, figures): stale under the lock.
+    crate::io::remove_stale_temporaries(&opts.out)?;
     let manifest = sweep.manifest();
     let top = F::new(&opts.out);
     let source = format!("sweep, experiment, robot, human or seed than {}", sweep.file.display());
