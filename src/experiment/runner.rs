@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::folder::ResultsFolder as F;
 use crate::io::write_atomic;
 use crate::metrics::run_metrics;
-use crate::report::csv::{read_runs_exact, runs_header, RunRow};
+use crate::report::csv::{read_runs_exact, rows_text, run_order, runs_header, RunRow};
 use crate::rng::run_seed;
 use crate::sim::{run_episode, Trace};
 use crate::trajectory::{random_task, Task};
@@ -338,22 +338,16 @@ impl RowSink {
     fn open(out: &F, plan: &Plan, kept: Vec<RunRow>, new: Vec<(usize, String)>) -> Result<RowSink> {
         // The partial file is rewritten first with the rows kept.
         let partial = out.partial();
-        let mut text = runs_header() + "\n";
-        for r in &kept {
-            text.push_str(&r.to_line());
-            text.push('\n');
-        }
-        std::fs::write(&partial, text).map_err(Error::io(&partial, "cannot write"))?;
-        // runs.csv's order (as `runs_text` sorts): by simulation, then the plan's approach order.
+        std::fs::write(&partial, rows_text(&kept)).map_err(Error::io(&partial, "cannot write"))?;
+        // Every row of the folder, kept and to come, in runs.csv's order.
         let order: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
-        let rank = |a: &str| order.iter().position(|n| *n == a).unwrap_or(usize::MAX);
-        let mut all: Vec<(usize, usize, String, Option<String>)> =
-            kept.iter().map(|r| (r.sim, rank(&r.approach), r.approach.clone(), Some(r.to_line()))).collect();
-        all.extend(new.into_iter().map(|(sim, a)| (sim, rank(&a), a, None)));
-        all.sort_by(|x, y| (x.0, x.1, &x.2).cmp(&(y.0, y.1, &y.2)));
+        let mut all: Vec<(usize, String, Option<String>)> =
+            kept.iter().map(|r| (r.sim, r.approach.clone(), Some(r.to_line()))).collect();
+        all.extend(new.into_iter().map(|(sim, a)| (sim, a, None)));
+        all.sort_by(|x, y| run_order(x.0, &x.1, &order).cmp(&run_order(y.0, &y.1, &order)));
         let place =
-            all.iter().enumerate().filter(|(_, x)| x.3.is_none()).map(|(i, x)| ((x.0, x.2.clone()), i)).collect();
-        let slots = all.into_iter().map(|x| x.3).collect();
+            all.iter().enumerate().filter(|(_, x)| x.2.is_none()).map(|(i, x)| ((x.0, x.1.clone()), i)).collect();
+        let slots = all.into_iter().map(|x| x.2).collect();
         let runs = out.runs();
         let sorted_tmp = crate::io::temporary_sibling(&runs, "");
         let file = std::fs::File::create(&sorted_tmp).map_err(Error::io(&sorted_tmp, "cannot create"))?;

@@ -262,10 +262,22 @@ fn read_runs_with(path: &Path, tolerate_torn_tail: bool, earlier: bool) -> Resul
 
 /// The complete `runs.csv` text of `rows`, sorted by (sim, approach order).
 pub fn runs_text(rows: &mut [RunRow], approach_order: &[String]) -> String {
-    let rank = |a: &str| approach_order.iter().position(|n| n == a).unwrap_or(usize::MAX);
-    rows.sort_by(|a, b| (a.sim, rank(&a.approach), &a.approach).cmp(&(b.sim, rank(&b.approach), &b.approach)));
+    rows.sort_by(|a, b| {
+        run_order(a.sim, &a.approach, approach_order).cmp(&run_order(b.sim, &b.approach, approach_order))
+    });
+    rows_text(rows)
+}
+
+/// Where a row of simulation `sim` and approach `approach` goes in `runs.csv`: by simulation,
+/// then by the approach's place in `approach_order` (names not in it last, by name).
+pub fn run_order<'a>(sim: usize, approach: &'a str, approach_order: &[impl AsRef<str>]) -> (usize, usize, &'a str) {
+    (sim, approach_order.iter().position(|n| n.as_ref() == approach).unwrap_or(usize::MAX), approach)
+}
+
+/// The header and `rows`, one line each, in the order given.
+pub fn rows_text(rows: &[RunRow]) -> String {
     let mut text = runs_header() + "\n";
-    for r in rows.iter() {
+    for r in rows {
         text.push_str(&r.to_line());
         text.push('\n');
     }
