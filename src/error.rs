@@ -142,6 +142,24 @@ pub mod check {
         }
     }
 
+    /// `v` is a finite number in [0, `hi`) (a share of a range or of a limit).
+    pub fn fraction_below(key: &str, v: f64, hi: f64) -> Result<(), Problem> {
+        if v.is_finite() && (0.0..hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: 0 <= {key} < {hi}")))
+        }
+    }
+
+    /// `v` is at least `lo`.
+    pub fn at_least(key: &str, v: usize, lo: usize) -> Result<(), Problem> {
+        if v >= lo {
+            Ok(())
+        } else {
+            Err(Problem::new(key, format!("is {v}, allowed: >= {lo}")))
+        }
+    }
+
     /// `v` lies in `lo..=hi`.
     pub fn within(key: &str, v: usize, lo: usize, hi: usize) -> Result<(), Problem> {
         if (lo..=hi).contains(&v) {

@@ -71,13 +71,7 @@ impl crate::error::Validate for ExperimentSection {
             return Err(Problem::new("name", format!("is {:?}, allowed: letters, digits, '-', '_', '.'", self.name)));
         }
         check::within("simulations", self.simulations, 1, MAX_SIMULATIONS)?;
-        if !(self.timeout_s.is_finite() && self.timeout_s > 0.0 && self.timeout_s <= MAX_TIMEOUT_S) {
-            return Err(Problem::new(
-                "timeout_s",
-                format!("is {}, allowed: 0 < timeout_s <= {MAX_TIMEOUT_S}", self.timeout_s),
-            ));
-        }
-        Ok(())
+        check::positive_at_most("timeout_s", self.timeout_s, MAX_TIMEOUT_S, "s")
     }
 }
 

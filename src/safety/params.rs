@@ -160,12 +160,7 @@ impl crate::error::Validate for SupervisorParams {
             ));
         }
         check::nonnegative_at_most("xi_m", self.xi_m, 100.0, "m")?;
-        if !(self.torque_margin.is_finite() && (0.0..0.5).contains(&self.torque_margin)) {
-            return Err(Problem::new(
-                "torque_margin",
-                format!("is {}, allowed: 0 <= torque_margin < 0.5", self.torque_margin),
-            ));
-        }
+        check::fraction_below("torque_margin", self.torque_margin, 0.5)?;
         check::positive_at_most("restart_horizon_s", self.restart_horizon_s, 60.0, "s")?;
         check::positive_at_most("speed_rate_max_per_s", self.speed_rate_max_per_s, 1e6, "1/s")?;
         check::nonnegative_at_most("restart_hold_s", self.restart_hold_s, 3600.0, "s")?;

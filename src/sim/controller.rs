@@ -22,11 +22,8 @@ pub struct ControllerSpec {
 impl crate::error::Validate for ControllerSpec {
     fn validate(&self) -> Result<(), crate::error::Problem> {
         for (key, gains) in [("kp_per_s2", &self.kp_per_s2), ("kd_per_s", &self.kd_per_s)] {
-            if let Some(i) = gains.iter().position(|g| !(g.is_finite() && *g >= 0.0)) {
-                return Err(crate::error::Problem::new(
-                    format!("{key}[{i}]"),
-                    format!("is {}, allowed: a finite gain >= 0", gains[i]),
-                ));
+            for (i, &g) in gains.iter().enumerate() {
+                crate::error::check::nonnegative(&format!("{key}[{i}]"), g)?;
             }
         }
         Ok(())

@@ -70,10 +70,8 @@ pub struct PlantSpec {
 
 impl crate::error::Validate for PlantSpec {
     fn validate(&self) -> Result<(), crate::error::Problem> {
-        use crate::error::{check, Problem};
-        if !(self.dt_s.is_finite() && self.dt_s > 0.0 && self.dt_s <= 0.01) {
-            return Err(Problem::new("dt_s", format!("is {}, allowed: 0 < dt_s <= 0.01", self.dt_s)));
-        }
+        use crate::error::check;
+        check::positive_at_most("dt_s", self.dt_s, 0.01, "s")?;
         check::within("substeps", self.substeps as usize, 1, 100)
     }
 }

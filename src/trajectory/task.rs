@@ -93,13 +93,8 @@ impl crate::error::Validate for TaskSpec {
         }
         check::positive_at_most("segment_time_s", self.segment_time_s, 600.0, "s")?;
         check::within("check_samples", self.check_samples, 2, 100_000)?;
-        if !(0.0..0.5).contains(&self.limit_margin) {
-            return Err(Problem::new(
-                "limit_margin",
-                format!("is {}, allowed: 0 <= limit_margin < 0.5", self.limit_margin),
-            ));
-        }
-        check::within("max_attempts", self.max_attempts, 1, usize::MAX)
+        check::fraction_below("limit_margin", self.limit_margin, 0.5)?;
+        check::at_least("max_attempts", self.max_attempts, 1)
     }
 }
 
