@@ -62,7 +62,7 @@ impl StopStrategy for SpeedTime {
         let (t_min, t_wc) = (ctx.params.stop_time_min_s, ctx.params.stop_time_worst_case_s);
         let start = ctx.stop_start();
         let limits = &ctx.model.limits;
-        let need = (0..7).map(|i| start.dq[i].abs() / limits.ddq_max[i]).fold(0.0, f64::max);
+        let need = (0..ctx.model.dof()).map(|i| start.dq[i].abs() / limits.ddq_max[i]).fold(0.0, f64::max);
         let mut t_s = (self.peak_factor * need).clamp(t_min, t_wc);
         let mut feasible = ctx.feasible_in(StopFamily::Glide, t_s);
         while !feasible && t_s < t_wc {

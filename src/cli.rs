@@ -162,7 +162,8 @@ pub enum Command {
         /// Robot description (TOML).
         #[arg(long, default_value = "robots/panda.toml")]
         robot: PathBuf,
-        /// Input CSV with a header row and columns q1..q7, dq1..dq7, ddq1..ddq7 (rad, rad/s, rad/s²).
+        /// Input CSV with a header row and columns q1..qn, dq1..dqn, ddq1..ddqn for an n-joint robot
+        /// (rad, rad/s, rad/s²).
         #[arg(long)]
         input: PathBuf,
         /// Output CSV (stdout when absent).
@@ -261,7 +262,7 @@ fn run_other(cli: Cli) -> Result<()> {
         }
         Command::Dynamics { robot, input, output } => {
             let model = RobotModel::from_file(&robot)?;
-            let rows = crate::report::dynamics_csv::read_states(&input)?;
+            let rows = crate::report::dynamics_csv::read_states(&input, model.dof())?;
             let text = crate::report::dynamics_csv::dynamics_csv(&model, &rows);
             match output {
                 Some(path) => crate::io::write_atomic(&path, text.as_bytes()),

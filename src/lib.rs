@@ -53,4 +53,4 @@ pub mod sim;
 pub mod trajectory;
 
 pub use error::{Error, Result};
-pub use math::{JointMat, JointVec, Vec3, N_JOINTS};
+pub use math::{JointMat, JointVec, Vec3, MAX_JOINTS};

@@ -2,14 +2,18 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-/// Number of robot joints (the Panda has 7).
-pub const N_JOINTS: usize = 7;
+/// The most joints a robot may have. Joint-space vectors have this size at every joint count:
+/// an n-joint robot uses the first n entries and leaves the rest an inert tail (zero state,
+/// zero torque; see [`crate::robot::RobotModel`]), so the 1 kHz loop never allocates and the
+/// Panda (n = 7) runs the same fixed-size code as before robots of other sizes existed.
+pub const MAX_JOINTS: usize = 7;
 
-/// A joint-space vector (positions \[rad\], velocities [rad/s], torques [N·m], …), joints 1..7.
-pub type JointVec = SVector<f64, N_JOINTS>;
+/// A joint-space vector (positions \[rad\], velocities [rad/s], torques [N·m], …): joints 1..n,
+/// then zeros up to [`MAX_JOINTS`].
+pub type JointVec = SVector<f64, MAX_JOINTS>;
 
-/// A joint-space matrix, e.g. the mass matrix M(q) [kg·m²].
-pub type JointMat = SMatrix<f64, N_JOINTS, N_JOINTS>;
+/// A joint-space matrix, e.g. the mass matrix M(q) [kg·m²] (the inert tail's diagonal 1).
+pub type JointMat = SMatrix<f64, MAX_JOINTS, MAX_JOINTS>;
 
 /// A 3-vector [m, m/s, rad/s, …] in the frame stated where it is used.
 pub type Vec3 = Vector3<f64>;
@@ -44,7 +48,7 @@ pub fn parallel_axis(x: &Vec3) -> Mat3 {
 }
 
 /// Builds a [`JointVec`] from a fixed array.
-pub fn jv(values: [f64; N_JOINTS]) -> JointVec {
+pub fn jv(values: [f64; MAX_JOINTS]) -> JointVec {
     JointVec::from(values)
 }
 

@@ -32,6 +32,7 @@ fn reproduces_reference_torques_and_flange_positions() {
         .iter()
         .flat_map(|p| (1..=7).map(move |j| format!("{p}{j}")))
         .chain(["flange_x", "flange_y", "flange_z"].map(String::from))
+        .chain((1..=7).flat_map(|i| (1..=7).map(move |j| format!("m{i}_{j}"))))
         .collect();
     assert_eq!(lines.next().unwrap(), expected_header.join(","));
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();

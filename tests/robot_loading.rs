@@ -65,9 +65,175 @@ fn wrong_array_length_and_bad_frame_are_rejected() {
         &PANDA.replace("tau_max_nm       = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]", "tau_max_nm = [87.0, 12.0]"),
     )
     .unwrap_err();
-    assert!(err.contains("tau_max_nm") && err.contains("invalid length 2, expected an array of length 7"), "{err}");
+    assert!(err.contains("limits.tau_max_nm") && err.contains("2 entries, allowed: one per joint (7)"), "{err}");
     let err = load(&PANDA.replacen("frame = \"frame4\"", "frame = \"frame9\"", 1)).unwrap_err();
     assert!(err.contains("capsule[1].b.frame") && err.contains("flange"), "{err}");
     let err = load(&PANDA.replace("radius_m = 0.060", "radius_m = -0.06")).unwrap_err();
     assert!(err.contains("capsule[2].radius_m"), "{err}");
+}
+
+/// Joint counts: a DH chain of 1..=7 joints loads, with every per-joint list as long as a_m;
+/// none or more than seven joints are refused naming the key.
+#[test]
+fn dh_chains_of_one_to_seven_joints_and_no_others() {
+    let err = load(&PANDA.replace(
+        "a_m              = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088]",
+        "a_m = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0]",
+    ))
+    .unwrap_err();
+    assert!(err.contains("kinematics.d_m") && err.contains("one per joint (6, as a_m)"), "{err}");
+    let err = load(&PANDA.replace(
+        "a_m              = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088]",
+        "a_m = [0.0, 0.0, 0.0, 0.0825, -0.0825, 0.0, 0.088, 0.0]",
+    ))
+    .unwrap_err();
+    assert!(err.contains("kinematics.a_m") && err.contains("allowed: 1..=7"), "{err}");
+}
+
+const TWO_JOINTS: &str = r#"<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0 0 0.1"/><mass value="2"/>
+    <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" velocity="2" effort="40"/></joint>
+  <joint name="j2" type="JOINT2"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.2" rpy="1.5707963267948966 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1.5" velocity="3" effort="20"/></joint>
+  <joint name="tipj" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.3 0 0"/></joint>
+</robot>
+"#;
+
+const TWO_JOINTS_TOML: &str = r#"
+[robot]
+name = "two"
+gravity_mps2 = 9.81
+reach_m = 0.5
+
+[urdf]
+file = "two.urdf"
+base_link = "base"
+flange_link = "tip"
+
+[limits]
+ddq_max_radps2 = [10.0, 10.0]
+dddq_max_radps3 = [1000.0, 1000.0]
+dtau_max_nmps = [1000.0, 1000.0]
+
+[friction]
+phi1_nm = [0.0, 0.0]
+phi2_sprad = [0.0, 0.0]
+phi3_radps = [0.0, 0.0]
+
+[[capsule]]
+name = "a"
+radius_m = 0.05
+a = { frame = "frame0", offset_m = [0.0, 0.0, 0.0] }
+b = { frame = "frame1", offset_m = [0.0, 0.0, 0.0] }
+[[capsule]]
+name = "b"
+radius_m = 0.05
+a = { frame = "frame1", offset_m = [0.0, 0.0, 0.0] }
+b = { frame = "frame2", offset_m = [0.0, 0.0, 0.0] }
+[[capsule]]
+name = "c"
+radius_m = 0.05
+a = { frame = "frame2", offset_m = [0.0, 0.0, 0.0] }
+b = { frame = "flange", offset_m = [0.0, 0.0, 0.0] }
+encloses = ["l2"]
+[[capsule]]
+name = "d"
+radius_m = 0.04
+a = { frame = "flange", offset_m = [0.0, 0.0, 0.0] }
+b = { frame = "flange", offset_m = [0.0, 0.0, 0.05] }
+
+[collision]
+self_collision_pairs = [[1, 3]]
+table_z_m = 0.0
+table_capsules = [3]
+"#;
+
+/// A URDF robot in a folder of its own: `urdf` with joint 2 of type `joint2`, and the TOML.
+fn urdf_robot(name: &str, joint2: &str, toml: &str) -> Result<RobotModel, String> {
+    let dir = std::env::temp_dir().join(format!("safezones-urdf-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("two.urdf"), TWO_JOINTS.replace("JOINT2", joint2)).unwrap();
+    std::fs::write(dir.join("two.toml"), toml).unwrap();
+    RobotModel::from_file(&dir.join("two.toml")).map_err(|e| e.to_string())
+}
+
+/// A URDF chain: the joint count, the URDF's limits as used (recorded in the spec), fixed joints
+/// folded into the flange, and an axis other than z turned onto the frame's z.
+#[test]
+fn a_urdf_chain_loads_with_its_limits_and_folded_fixed_joints() {
+    let m = urdf_robot("ok", "revolute", TWO_JOINTS_TOML).unwrap();
+    assert_eq!(m.dof(), 2);
+    assert_eq!(&m.limits.tau_max.as_slice()[..2], &[40.0, 20.0]);
+    assert_eq!(&m.limits.q_min.as_slice()[..2], &[-2.0, -1.0]);
+    assert_eq!(m.spec.limits.dq_max_radps, Some(vec![2.0, 3.0]));
+    // The inert tail: no mass, pinned at zero.
+    assert!(m.links[2..].iter().all(|l| l.mass == 0.0));
+    assert_eq!(m.limits.q_max[6], 0.0);
+    // At q = 0 the tip is 0.3 m along l2's x from joint 2 at z = 0.5.
+    let p = safezones::robot::forward_kinematics(&m, &safezones::JointVec::zeros()).flange_position();
+    assert!((p - safezones::Vec3::new(0.3, 0.0, 0.5)).norm() < 1e-15, "{p}");
+    // Joint 2 turns about y of its joint frame, which the rpy (x by 90°) turns onto the base's z:
+    // frame 2's z is that axis.
+    let poses = safezones::robot::forward_kinematics(&m, &safezones::JointVec::zeros());
+    let axis = poses.rot[2].column(2).into_owned();
+    assert!((axis - safezones::Vec3::new(0.0, 0.0, 1.0)).norm() < 1e-15, "{axis}");
+}
+
+#[test]
+fn bad_urdf_chains_are_refused_naming_the_key() {
+    let err = urdf_robot("prismatic", "prismatic", TWO_JOINTS_TOML).unwrap_err();
+    assert!(
+        err.contains("two.toml") && err.contains("joint \"j2\"") && err.contains("revolute, continuous or fixed"),
+        "{err}"
+    );
+    let err =
+        urdf_robot("flange", "revolute", &TWO_JOINTS_TOML.replace("flange_link = \"tip\"", "flange_link = \"hand\""))
+            .unwrap_err();
+    assert!(err.contains("urdf.flange_link") && err.contains("not a link of the URDF"), "{err}");
+    let err = urdf_robot("missing", "revolute", &TWO_JOINTS_TOML.replace("two.urdf", "none.urdf")).unwrap_err();
+    assert!(err.contains("urdf.file") && err.contains("none.urdf"), "{err}");
+    let err = urdf_robot(
+        "override",
+        "revolute",
+        &TWO_JOINTS_TOML.replace("[limits]\n", "[limits]\ntau_max_nm = [30.0, 10.0]\n"),
+    )
+    .unwrap_err();
+    assert!(err.contains("limits.override_source") && err.contains("missing"), "{err}");
+    let m = urdf_robot(
+        "override-ok",
+        "revolute",
+        &TWO_JOINTS_TOML
+            .replace("[limits]\n", "[limits]\ntau_max_nm = [30.0, 10.0]\noverride_source = \"a datasheet\"\n"),
+    )
+    .unwrap();
+    assert_eq!(&m.limits.tau_max.as_slice()[..2], &[30.0, 10.0]);
+    let err =
+        urdf_robot("encloses", "revolute", &TWO_JOINTS_TOML.replace("encloses = [\"l2\"]", "encloses = [\"l9\"]"))
+            .unwrap_err();
+    assert!(err.contains("capsule[2].encloses") && err.contains("\"l9\""), "{err}");
+    let err = urdf_robot("frame", "revolute", &TWO_JOINTS_TOML.replace("frame = \"frame2\"", "frame = \"frame3\""))
+        .unwrap_err();
+    assert!(err.contains("frame3") && err.contains("\"frame2\" or \"flange\""), "{err}");
+}
+
+/// The shipped URDF arms load with their joint counts and the URDFs' torque and speed limits.
+#[test]
+fn the_shipped_urdf_arms_load() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let ur5 = RobotModel::from_file(&Path::new(root).join("robots/ur5.toml")).unwrap();
+    assert_eq!(ur5.dof(), 6);
+    assert_eq!(&ur5.limits.tau_max.as_slice()[..6], &[150.0, 150.0, 150.0, 28.0, 28.0, 28.0]);
+    assert_eq!(&ur5.limits.dq_max.as_slice()[..6], &[3.15, 3.15, 3.15, 3.2, 3.2, 3.2]);
+    let xarm = RobotModel::from_file(&Path::new(root).join("robots/xarm7.toml")).unwrap();
+    assert_eq!(xarm.dof(), 7);
+    assert_eq!(xarm.limits.tau_max.as_slice(), &[50.0, 50.0, 30.0, 30.0, 30.0, 20.0, 20.0]);
 }

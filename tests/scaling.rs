@@ -13,7 +13,7 @@ use safezones::experiment::spec::ApproachSpec;
 use safezones::experiment::{Experiment, Plan};
 use safezones::geometry::Segment;
 use safezones::human::HumanState;
-use safezones::math::{JointVec, Vec3, N_JOINTS};
+use safezones::math::{JointVec, Vec3, MAX_JOINTS};
 use safezones::report::csv::parse_line;
 use safezones::robot::{capsule_segments, forward_kinematics, rnea, RneaData, RobotModel, Terms};
 use safezones::safety::strategies::optimal::Optimal;
@@ -172,7 +172,7 @@ fn a_commanded_path_speed_keeps_its_rate_limit_the_torque_limits_and_the_path_on
                 last = Some(kappa);
                 slowed += usize::from(kappa < 0.999);
                 let tau = rnea(&robot, &mut rnea_data, &r.q, &r.dq, &r.ddq, Terms::ALL);
-                for i in 0..N_JOINTS {
+                for i in 0..MAX_JOINTS {
                     worst_ratio = worst_ratio.max(tau[i].abs() / robot.limits.tau_max[i]);
                 }
                 worst_path = worst_path.max(off_path(&task, &r.q));
@@ -210,7 +210,7 @@ fn a_path_stop_ends_at_rest_on_the_path_within_the_torque_limits_and_the_restart
                 worst_path = worst_path.max(off_path(&task, &r.q));
                 if mode == Mode::Stopping {
                     let tau = rnea(robot, &mut rnea_data, &r.q, &r.dq, &r.ddq, Terms::ALL);
-                    for i in 0..N_JOINTS {
+                    for i in 0..MAX_JOINTS {
                         worst_ratio = worst_ratio.max(tau[i].abs() / robot.limits.tau_max[i]);
                     }
                 }

@@ -24,8 +24,8 @@ use crate::report::sweep_plot::{
 };
 use crate::report::table::{contacts_markdown, summarize_runs, summary_text, table2_markdown};
 
-/// Torque limits recorded in a folder's manifest.
-fn manifest_tau_max(dir: &Path) -> Result<[f64; 7]> {
+/// Torque limits recorded in a folder's manifest, one per joint.
+fn manifest_tau_max(dir: &Path) -> Result<Vec<f64>> {
     let path = dir.join(F::MANIFEST);
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path, "cannot read"))?;
     let value: toml::Value =
@@ -34,7 +34,7 @@ fn manifest_tau_max(dir: &Path) -> Result<[f64; 7]> {
         value.get("robot").and_then(|r| r.get("limits")).and_then(|l| l.get("tau_max_nm")).and_then(|t| t.as_array());
     let parsed: Option<Vec<f64>> = limits.map(|a| a.iter().filter_map(|v| v.as_float()).collect());
     match parsed {
-        Some(v) if v.len() == 7 => Ok(std::array::from_fn(|i| v[i])),
+        Some(v) if (1..=crate::math::MAX_JOINTS).contains(&v.len()) => Ok(v),
         _ => Err(Error::invalid(path, "robot.limits.tau_max_nm", "missing; allowed: the manifest `run` writes")),
     }
 }

@@ -172,7 +172,7 @@ impl Plan {
         spec.sweep = None;
         let bad = |key: &str, msg: String| Error::invalid(file, key, msg);
         // Each section checks its own values (one idiom, `Validate`); what spans sections after.
-        let sections: [(&str, &dyn Validate); 7] = [
+        let sections: &[(&str, &dyn Validate)] = &[
             ("experiment", &spec.experiment),
             ("plant", &spec.plant),
             ("controller", &spec.controller),
@@ -181,7 +181,7 @@ impl Plan {
             ("metrics", &spec.metrics),
             ("robot_safety", &spec.robot_safety),
         ];
-        for (name, section) in sections {
+        for &(name, section) in sections {
             section.validate().map_err(|p| p.in_section(file, name))?;
         }
         let p = &spec.plant;
@@ -199,7 +199,7 @@ impl Plan {
         let lists = t.explicit_rad.iter().map(|w| ("task.explicit_rad".to_string(), w));
         let pinned =
             t.pinned.iter().enumerate().map(|(i, p)| (format!("task.pinned[{i}].explicit_rad"), &p.explicit_rad));
-        let explicit: Vec<(String, &Vec<[f64; crate::math::N_JOINTS]>)> = lists.chain(pinned).collect();
+        let explicit: Vec<(String, &Vec<Vec<f64>>)> = lists.chain(pinned).collect();
         for (i, p) in t.pinned.iter().enumerate() {
             let sims = spec.experiment.simulations;
             if p.sim >= sims {
@@ -237,10 +237,23 @@ impl Plan {
             Some(h) => HumanModel::from_spec(&human_file, h)?,
             None => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
         };
+        // The gains, one per joint of this robot (the manifest records them).
+        spec.controller = spec.controller.resolved(robot.dof()).map_err(|p| p.in_section(file, "controller"))?;
         let mut rnea = crate::robot::RneaData::default();
         for (key, w) in &explicit {
             for (i, q) in w.iter().enumerate() {
-                if !robot.within_position_limits(&crate::JointVec::from(*q)) {
+                if q.len() != robot.dof() {
+                    return Err(bad(
+                        &format!("{key}[{i}]"),
+                        format!(
+                            "has {} angles; allowed: one per joint of {} ({})",
+                            q.len(),
+                            robot_file.display(),
+                            robot.dof()
+                        ),
+                    ));
+                }
+                if !robot.within_position_limits(&RobotModel::joint_vec(q)) {
                     return Err(bad(
                         &format!("{key}[{i}]"),
                         format!("{q:?} lies outside the joint limits of {}", robot_file.display()),
@@ -253,7 +266,7 @@ impl Plan {
                 continue;
             }
             for (i, pair) in w.windows(2).enumerate() {
-                let (q0, q1) = (crate::JointVec::from(pair[0]), crate::JointVec::from(pair[1]));
+                let (q0, q1) = (RobotModel::joint_vec(&pair[0]), RobotModel::joint_vec(&pair[1]));
                 let n = t.check_samples;
                 if let Some((k, why)) =
                     crate::trajectory::task::segment_problem(&robot, &mut rnea, &q0, &q1, t.segment_time_s, n)
@@ -368,7 +381,7 @@ impl Plan {
             robot: &self.robot,
             human: &self.human,
             plant: self.spec.plant,
-            controller: self.spec.controller,
+            controller: &self.spec.controller,
             supervisor: self.spec.supervisor,
             timeout_s: self.spec.experiment.timeout_s,
             robot_safety: self.spec.robot_safety,

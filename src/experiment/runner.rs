@@ -70,9 +70,10 @@ pub fn task_for(plan: &Plan, sim: usize) -> Result<Task> {
     let t = &plan.spec.task;
     let pinned = t.pinned.iter().find(|p| p.sim == sim).map(|p| &p.explicit_rad);
     match pinned.or(t.explicit_rad.as_ref()) {
-        Some(w) => {
-            Ok(Task { waypoints: w.iter().map(|q| crate::JointVec::from(*q)).collect(), segment_s: t.segment_time_s })
-        }
+        Some(w) => Ok(Task {
+            waypoints: w.iter().map(|q| crate::robot::RobotModel::joint_vec(q)).collect(),
+            segment_s: t.segment_time_s,
+        }),
         None => random_task(&plan.robot, t, run_seed(plan.spec.experiment.seed, sim as u64))
             .map_err(|m| Error::invalid(&plan.file, "task", format!("simulation {sim}: {m}"))),
     }

@@ -2,7 +2,7 @@
 //! [`Metric::name`]; nothing outside parsing compares a column's name or reads a row by position.
 
 use super::fluency::RunMetrics;
-use crate::math::N_JOINTS;
+use crate::math::MAX_JOINTS;
 use crate::robot::N_ROBOT_CAPSULES;
 
 /// One metric column of `runs.csv` (paper Sect. 4.2, Table 2; SPEC §9), in the file's order.
@@ -20,7 +20,8 @@ pub enum Metric {
     TsRms,
     /// RMS of r_SZ,k \[m\] for capsule k = 0..4 (1-based on disk).
     RszRms(usize),
-    /// Max |commanded torque| of joint j = 0..7 while stopping \[N·m\] (1-based on disk).
+    /// Max |commanded torque| of joint j while stopping \[N·m\] (1-based on disk; one column per
+    /// joint up to [`MAX_JOINTS`], empty beyond the robot's joints).
     TauStopMax(usize),
     /// Least clearance while moving \[m\].
     MinSepMoving,
@@ -53,10 +54,10 @@ pub enum Metric {
 }
 
 /// How many metric columns `runs.csv` has.
-pub const N_METRICS: usize = 19 + N_ROBOT_CAPSULES + N_JOINTS;
+pub const N_METRICS: usize = 19 + N_ROBOT_CAPSULES + MAX_JOINTS;
 
 const RSZ: [&str; N_ROBOT_CAPSULES] = ["rsz_rms_m_1", "rsz_rms_m_2", "rsz_rms_m_3", "rsz_rms_m_4"];
-const TAU: [&str; N_JOINTS] = [
+const TAU: [&str; MAX_JOINTS] = [
     "tau_stop_max_nm_1",
     "tau_stop_max_nm_2",
     "tau_stop_max_nm_3",

@@ -1,7 +1,7 @@
 //! Per-run metrics (paper Sect. 4.2, Table 2; SPEC §9), computed from the recorded trace.
 
 use crate::human::HumanModel;
-use crate::math::N_JOINTS;
+use crate::math::MAX_JOINTS;
 use crate::robot::{capsule_segments, forward_kinematics, RobotModel, N_ROBOT_CAPSULES};
 use crate::safety::zones::clearance_below;
 use crate::safety::Mode;
@@ -96,7 +96,7 @@ pub struct RunMetrics {
     /// RMS of r_SZ,k over the ticks of [`MetricsSpec::rms_over`] \[m\].
     pub rsz_rms_m: [Option<f64>; N_ROBOT_CAPSULES],
     /// Max |commanded torque| per joint while stopping [N·m]; None without stops.
-    pub tau_stop_max_nm: [Option<f64>; N_JOINTS],
+    pub tau_stop_max_nm: [Option<f64>; MAX_JOINTS],
     /// Minimum actual clearance while the robot is active (‖dq‖ ≥ 1e-3 rad/s) and the
     /// supervisor has it moving or stopping \[m\]; None if it never moved. Once a stop has
     /// ended the robot is at rest by SSM's definition, however small its settling motion.
@@ -249,10 +249,10 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         .filter(|t| spec.rms_over == RmsTicks::All || moving_at(t.t))
         .filter_map(|t| t.decision)
         .collect();
-    let mut tau_stop: [Option<f64>; N_JOINTS] = [None; N_JOINTS];
+    let mut tau_stop: [Option<f64>; MAX_JOINTS] = [None; MAX_JOINTS];
     for (tau, mode) in trace.tau_cmd.iter().zip(&trace.mode) {
         if *mode == Mode::Stopping {
-            for j in 0..N_JOINTS {
+            for j in 0..robot.dof() {
                 tau_stop[j] = Some(tau_stop[j].map_or(tau[j].abs(), |m: f64| m.max(tau[j].abs())));
             }
         }

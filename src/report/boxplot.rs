@@ -14,8 +14,11 @@ use crate::error::Result;
 use crate::metrics::stats::box_stats;
 use crate::sim::RunStatus;
 
+/// How many colours the palette cycles through.
+pub const N_COLOURS: usize = 7;
+
 /// Colours of approaches (or joints) 1, 2, 3, … (cycled).
-pub const PALETTE: [RGBColor; 7] = [
+pub const PALETTE: [RGBColor; N_COLOURS] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -26,7 +29,7 @@ pub const PALETTE: [RGBColor; 7] = [
 ];
 
 /// Names of the [`PALETTE`] colours, for legends in titles.
-pub const COLOUR_NAMES: [&str; 7] = ["blue", "orange", "green", "red", "purple", "brown", "pink"];
+pub const COLOUR_NAMES: [&str; N_COLOURS] = ["blue", "orange", "green", "red", "purple", "brown", "pink"];
 
 /// One box: its x slot, the data, the colour.
 struct BoxItem {
@@ -170,20 +173,21 @@ pub fn draw_fig10(rows: &[RunRow], approaches: &[String], path: &Path) -> Result
     })
 }
 
-/// Fig. 11: maximum |commanded torque| during stops, per joint and approach, with the limits.
-pub fn draw_fig11(rows: &[RunRow], approaches: &[String], tau_max: &[f64; 7], path: &Path) -> Result<()> {
+/// Fig. 11: maximum |commanded torque| during stops, per joint and approach, with the limits
+/// (one per joint of the robot).
+pub fn draw_fig11(rows: &[RunRow], approaches: &[String], tau_max: &[f64], path: &Path) -> Result<()> {
     let color = |i: usize| PALETTE[i % PALETTE.len()];
     write_png(path, (1500, 650), |root| {
         let n = approaches.len().max(1) as f64;
         let mut items = Vec::new();
-        for j in 0..7 {
+        for j in 0..tau_max.len() {
             for (i, a) in approaches.iter().enumerate() {
                 let x = j as f64 + (i as f64 - (n - 1.0) / 2.0) * 0.25;
                 items.push(BoxItem { x, values: column(rows, a, Metric::TauStopMax(j)), color: color(i) });
             }
         }
-        let joints: Vec<String> = (1..=7).map(|j| format!("joint {j}")).collect();
-        let limits: Vec<(f64, f64, f64, String)> = (0..7)
+        let joints: Vec<String> = (1..=tau_max.len()).map(|j| format!("joint {j}")).collect();
+        let limits: Vec<(f64, f64, f64, String)> = (0..tau_max.len())
             .map(|j| (j as f64 - 0.45, j as f64 + 0.45, tau_max[j], format!("limit {} N·m", tau_max[j])))
             .collect();
         let legend = approaches

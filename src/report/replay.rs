@@ -59,8 +59,11 @@ struct Sampled {
     speed: Vec<f64>,
     /// Per frame the four robot axes (a, b), then the six human capsules (a, b, radius).
     robot: Vec<[[f64; 6]; 4]>,
-    human: Vec<[[f64; 7]; 6]>,
+    human: Vec<[[f64; HUMAN_CAPSULE_FIELDS]; 6]>,
 }
+
+/// A human capsule in a frame: its end points' coordinates, then its radius.
+const HUMAN_CAPSULE_FIELDS: usize = 7;
 
 /// What a replay shows of one run, per plant step: from a [`Trace`] or read back from the
 /// `trace.csv` that `trace` wrote (the two give the same replay to the byte).

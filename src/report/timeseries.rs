@@ -135,8 +135,10 @@ fn every<T: Copy>(trace: &Trace, f: impl Fn(usize) -> Option<T>) -> Vec<(f64, T)
     (0..trace.t.len()).step_by(5).filter_map(|i| f(i).map(|v| (trace.t[i], v))).collect()
 }
 
-/// Fig. 7-style plot: (a) q, (b) dq, (c) tau 1–4, (d) tau 5–7, (e) r_SZ, (f) t_s.
-pub fn draw_fig7(trace: &Trace, path: &Path) -> Result<()> {
+/// Fig. 7-style plot of an `n`-joint robot's run: (a) q, (b) dq, (c) tau of the first
+/// ⌈n/2⌉ joints (the Panda's 1–4), (d) the others' (5–7), (e) r_SZ, (f) t_s.
+pub fn draw_fig7(trace: &Trace, n: usize, path: &Path) -> Result<()> {
+    let split = n.div_ceil(2);
     let held = held_decisions(trace);
     write_png(path, (1400, 1500), |root| {
         let panels = root.split_evenly((6, 1));
@@ -144,10 +146,11 @@ pub fn draw_fig7(trace: &Trace, path: &Path) -> Result<()> {
             |f: &dyn Fn(usize, usize) -> f64, range: std::ops::Range<usize>| -> Vec<(String, Vec<(f64, f64)>)> {
                 range.map(|j| (format!("joint {}", j + 1), every(trace, |i| Some(f(i, j))))).collect()
             };
-        series_panel(&panels[0], trace, "q [rad]", &joints(&|i, j| trace.q[i][j], 0..7))?;
-        series_panel(&panels[1], trace, "dq [rad/s]", &joints(&|i, j| trace.dq[i][j], 0..7))?;
-        series_panel(&panels[2], trace, "tau 1-4 [N·m]", &joints(&|i, j| trace.tau_cmd[i][j], 0..4))?;
-        series_panel(&panels[3], trace, "tau 5-7 [N·m]", &joints(&|i, j| trace.tau_cmd[i][j], 4..7))?;
+        series_panel(&panels[0], trace, "q [rad]", &joints(&|i, j| trace.q[i][j], 0..n))?;
+        series_panel(&panels[1], trace, "dq [rad/s]", &joints(&|i, j| trace.dq[i][j], 0..n))?;
+        let (first, rest) = (format!("tau 1-{split} [N·m]"), format!("tau {}-{n} [N·m]", split + 1));
+        series_panel(&panels[2], trace, &first, &joints(&|i, j| trace.tau_cmd[i][j], 0..split))?;
+        series_panel(&panels[3], trace, &rest, &joints(&|i, j| trace.tau_cmd[i][j], split..n))?;
         let radii: Vec<(String, Vec<(f64, f64)>)> =
             (0..4).map(|k| (format!("r_SZ,{}", k + 1), every(trace, |i| held[i].map(|d| d.0[k])))).collect();
         series_panel(&panels[4], trace, "r_SZ [m]", &radii)?;
@@ -230,7 +233,7 @@ pub fn draw_frames(trace: &Trace, robot: &RobotModel, human: &HumanModel, times:
 pub fn write_trace(dir: &Path, trace: &Trace, robot: &RobotModel, human: &HumanModel) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(crate::Error::io(dir, "cannot create folder"))?;
     write_atomic(&dir.join("trace.csv"), trace_csv(trace, human).as_bytes())?;
-    draw_fig7(trace, &dir.join("fig7.png"))?;
+    draw_fig7(trace, robot.dof(), &dir.join("fig7.png"))?;
     draw_fig8(trace, human, &dir.join("fig8.png"))?;
     // Five frames: the start, around the first stop, and the end (or evenly spaced without stops).
     let t_end = trace.t.last().copied().unwrap_or(0.0);

@@ -8,7 +8,7 @@
 use std::arch::x86_64::*;
 
 use super::model::RobotModel;
-use crate::math::{JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{JointVec, Mat3, Vec3, MAX_JOINTS};
 
 pub(crate) type P = __m256d;
 
@@ -103,9 +103,9 @@ pub(crate) fn times_rot_z(m: [P; 3], (sin, cos): (f64, f64)) -> [P; 3] {
 /// The sines and cosines of q_i + θ_i, joint by joint.
 #[inline]
 #[target_feature(enable = "avx2")]
-pub(crate) fn joint_sin_cos(model: &RobotModel, q: &JointVec) -> [(f64, f64); N_JOINTS] {
-    let mut angles = [(0.0, 0.0); N_JOINTS];
-    for i in 0..N_JOINTS {
+pub(crate) fn joint_sin_cos(model: &RobotModel, q: &JointVec) -> [(f64, f64); MAX_JOINTS] {
+    let mut angles = [(0.0, 0.0); MAX_JOINTS];
+    for i in 0..MAX_JOINTS {
         angles[i] = (q[i] + model.joints[i].theta_offset).sin_cos();
     }
     angles

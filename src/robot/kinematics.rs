@@ -3,20 +3,21 @@
 
 use super::model::{Attachment, RobotModel, FLANGE, N_ROBOT_CAPSULES};
 use crate::geometry::Segment;
-use crate::math::{mul_rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{mul_rot_z, JointVec, Mat3, Vec3, MAX_JOINTS};
 
-/// Poses of frames 0..7 and the flange (index [`FLANGE`]) in the base frame.
+/// Poses of the frames 0..=MAX_JOINTS (an n-joint robot's 0..=n, then its inert tail's, at frame
+/// n's pose) and the flange (index [`FLANGE`]) in the base frame.
 #[derive(Debug, Clone, Copy)]
 pub struct FramePoses {
     /// Rotation of frame k in the base frame.
-    pub rot: [Mat3; N_JOINTS + 2],
+    pub rot: [Mat3; MAX_JOINTS + 2],
     /// Origin of frame k in the base frame \[m\].
-    pub pos: [Vec3; N_JOINTS + 2],
+    pub pos: [Vec3; MAX_JOINTS + 2],
 }
 
 impl Default for FramePoses {
     fn default() -> Self {
-        FramePoses { rot: [Mat3::identity(); N_JOINTS + 2], pos: [Vec3::zeros(); N_JOINTS + 2] }
+        FramePoses { rot: [Mat3::identity(); MAX_JOINTS + 2], pos: [Vec3::zeros(); MAX_JOINTS + 2] }
     }
 }
 
@@ -35,21 +36,21 @@ impl FramePoses {
 /// Forward kinematics: poses of all frames and the flange at `q`.
 pub fn forward_kinematics(model: &RobotModel, q: &JointVec) -> FramePoses {
     let mut poses = FramePoses::default();
-    for i in 0..N_JOINTS {
+    for i in 0..MAX_JOINTS {
         let j = &model.joints[i];
         let parent_rot = poses.rot[i];
         poses.pos[i + 1] = poses.pos[i] + parent_rot * j.origin;
         poses.rot[i + 1] = mul_rot_z(&(parent_rot * j.rot_alpha), q[i] + j.theta_offset);
     }
-    poses.pos[FLANGE] = poses.pos[N_JOINTS] + poses.rot[N_JOINTS] * model.flange_origin;
-    poses.rot[FLANGE] = poses.rot[N_JOINTS] * model.flange_rot;
+    poses.pos[FLANGE] = poses.pos[MAX_JOINTS] + poses.rot[MAX_JOINTS] * model.flange_origin;
+    poses.rot[FLANGE] = poses.rot[MAX_JOINTS] * model.flange_rot;
     poses
 }
 
 /// Linear velocity [m/s], in the base frame, of the point `p` (base-frame position) rigidly
 /// attached to `frame`: the sum over the joints j that move that frame of dq_j z_j × (p − o_j).
 pub fn point_velocity(poses: &FramePoses, frame: usize, p: &Vec3, dq: &JointVec) -> Vec3 {
-    let moving = frame.min(N_JOINTS);
+    let moving = frame.min(MAX_JOINTS);
     let mut v = Vec3::zeros();
     for j in 0..moving {
         let z = poses.rot[j + 1].column(2).into_owned();
@@ -86,15 +87,15 @@ pub fn capsule_endpoint_velocities_at(
     segments: &[Segment; N_ROBOT_CAPSULES],
     dq: &JointVec,
 ) -> [(Vec3, Vec3); N_ROBOT_CAPSULES] {
-    let mut omega = [Vec3::zeros(); N_JOINTS + 1];
-    let mut moment = [Vec3::zeros(); N_JOINTS + 1];
-    for j in 0..N_JOINTS {
+    let mut omega = [Vec3::zeros(); MAX_JOINTS + 1];
+    let mut moment = [Vec3::zeros(); MAX_JOINTS + 1];
+    for j in 0..MAX_JOINTS {
         let w = poses.rot[j + 1].column(2) * dq[j];
         omega[j + 1] = omega[j] + w;
         moment[j + 1] = moment[j] + w.cross(&poses.pos[j + 1]);
     }
     let velocity = |at: &Attachment, p: &Vec3| {
-        let f = at.frame.min(N_JOINTS);
+        let f = at.frame.min(MAX_JOINTS);
         omega[f].cross(p) - moment[f]
     };
     std::array::from_fn(|k| {
@@ -143,20 +144,20 @@ unsafe fn capsule_points_and_velocities_avx2(
     let zero = splat(0.0);
     let angles = joint_sin_cos(model, q);
     // forward_kinematics: rotations as columns.
-    let mut rot = [[zero; 3]; N_JOINTS + 2];
-    let mut pos = [zero; N_JOINTS + 2];
+    let mut rot = [[zero; 3]; MAX_JOINTS + 2];
+    let mut pos = [zero; MAX_JOINTS + 2];
     rot[0] = columns(&Mat3::identity());
-    for i in 0..N_JOINTS {
+    for i in 0..MAX_JOINTS {
         let j = &model.joints[i];
         pos[i + 1] = add(pos[i], mat_mul(&rot[i], load(&j.origin)));
         rot[i + 1] = times_rot_z(mat_mat(&rot[i], &j.rot_alpha), angles[i]);
     }
-    pos[FLANGE] = add(pos[N_JOINTS], mat_mul(&rot[N_JOINTS], load(&model.flange_origin)));
-    rot[FLANGE] = mat_mat(&rot[N_JOINTS], &model.flange_rot);
+    pos[FLANGE] = add(pos[MAX_JOINTS], mat_mul(&rot[MAX_JOINTS], load(&model.flange_origin)));
+    rot[FLANGE] = mat_mat(&rot[MAX_JOINTS], &model.flange_rot);
     // capsule_endpoint_velocities_at: ω_f and c_f per frame.
-    let mut omega = [zero; N_JOINTS + 1];
-    let mut moment = [zero; N_JOINTS + 1];
-    for j in 0..N_JOINTS {
+    let mut omega = [zero; MAX_JOINTS + 1];
+    let mut moment = [zero; MAX_JOINTS + 1];
+    for j in 0..MAX_JOINTS {
         let w = mul(rot[j + 1][2], splat(dq[j]));
         omega[j + 1] = add(omega[j], w);
         moment[j + 1] = add(moment[j], cross(w, pos[j + 1]));
@@ -168,7 +169,7 @@ unsafe fn capsule_points_and_velocities_avx2(
         let mut ends = [(zero, zero); 2];
         for (end, at) in ends.iter_mut().zip([&c.a, &c.b]) {
             let p = add(pos[at.frame], mat_mul(&rot[at.frame], load(&at.offset)));
-            let f = at.frame.min(N_JOINTS);
+            let f = at.frame.min(MAX_JOINTS);
             *end = (p, sub(cross(omega[f], p), moment[f]));
         }
         let [(a, va), (b, vb)] = ends;

@@ -10,7 +10,7 @@ use std::ops::{Add, Mul, Sub};
 use super::friction::friction_torque;
 use super::model::RobotModel;
 use super::rnea::Terms;
-use crate::math::{JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{JointVec, Mat3, Vec3, MAX_JOINTS};
 
 /// States evaluated together.
 pub const LANES: usize = 4;
@@ -213,7 +213,7 @@ fn rnea_lanes_impl(
     // Forward pass, with each link's force and moment about its frame origin as the scalar
     // routine's second pass computes them: (rotation, force, moment) per joint.
     let nothing = V([zero; 3]);
-    let mut links = [(Rot { c0: nothing, c1: nothing, c2: Vec3::zeros() }, nothing, nothing); N_JOINTS];
+    let mut links = [(Rot { c0: nothing, c1: nothing, c2: Vec3::zeros() }, nothing, nothing); MAX_JOINTS];
     for (i, link) in links.iter_mut().enumerate() {
         let j = &model.joints[i];
         let (mut sin, mut cos) = (zero, zero);
@@ -240,8 +240,8 @@ fn rnea_lanes_impl(
     }
     let mut f = V([zero; 3]);
     let mut n = V([zero; 3]);
-    for i in (0..N_JOINTS).rev() {
-        if i + 1 < N_JOINTS {
+    for i in (0..MAX_JOINTS).rev() {
+        if i + 1 < MAX_JOINTS {
             let rot_child = &links[i + 1].0;
             let f_child = rot_child.mul(&f);
             n = rot_child.mul(&n) + V::const_cross(&model.joints[i + 1].origin, &f_child);
@@ -290,13 +290,13 @@ mod tests {
                 let (mut dispatched, mut portable) = ([JointVec::zeros(); LANES], [JointVec::zeros(); LANES]);
                 rnea_lanes(&model, refs(&q), refs(&dq), refs(&ddq), terms, &mut dispatched);
                 rnea_lanes_impl(&model, refs(&q), refs(&dq), refs(&ddq), terms, &mut portable);
-                for (l, i) in (0..LANES).flat_map(|l| (0..N_JOINTS).map(move |i| (l, i))) {
+                for (l, i) in (0..LANES).flat_map(|l| (0..MAX_JOINTS).map(move |i| (l, i))) {
                     assert_eq!(dispatched[l][i].to_bits(), portable[l][i].to_bits(), "case {case} lane {l} joint {i}");
                 }
                 let lanes = dispatched;
                 for l in 0..LANES {
                     let scalar = *rnea(&model, &mut data, &q[l], &dq[l], &ddq[l], terms);
-                    for i in 0..N_JOINTS {
+                    for i in 0..MAX_JOINTS {
                         let (a, b) = (lanes[l][i], scalar[i]);
                         if a.to_bits() != b.to_bits() {
                             assert!(a == 0.0 && b == 0.0, "case {case} lane {l} joint {i}: {a:e} vs {b:e}");

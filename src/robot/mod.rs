@@ -8,6 +8,7 @@ pub mod kinematics;
 pub mod lanes;
 pub mod model;
 pub mod rnea;
+pub mod urdf;
 
 pub use crba::{crba, CrbaData};
 pub use friction::friction_torque;

@@ -6,29 +6,36 @@
 use std::path::Path;
 
 use crate::error::{read_toml, Error, Result};
-use crate::math::{parallel_axis, rot_x, JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{parallel_axis, rot_x, JointVec, Mat3, Vec3, MAX_JOINTS};
 
 /// Number of robot safety capsules (paper Sect. 4.3: four bounding volumes).
 pub const N_ROBOT_CAPSULES: usize = 4;
 
-/// Index of the flange in [`crate::robot::kinematics::FramePoses`] (frames 0..7 come first).
-pub const FLANGE: usize = N_JOINTS + 1;
+/// Index of the flange in [`crate::robot::kinematics::FramePoses`]: after the frames 0..=n of
+/// an n-joint robot and those of its inert tail (see [`RobotModel::dof`]), at every joint count.
+pub const FLANGE: usize = MAX_JOINTS + 1;
 
 /// Serde mirror of a robot TOML file.
 pub mod spec {
     use serde::{Deserialize, Serialize};
 
-    /// The whole file.
+    /// The whole file. The joint chain comes from `[kinematics]` and `[[link]]` (modified DH,
+    /// as `robots/panda.toml`) or from `[urdf]` (a URDF's serial chain), never from both.
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct RobotFile {
         /// `[robot]`
         pub robot: RobotSection,
-        /// `[kinematics]`
-        pub kinematics: Kinematics,
+        /// `[kinematics]`: a modified-DH chain.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub kinematics: Option<Kinematics>,
+        /// `[urdf]`: the chain of a URDF file.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub urdf: Option<Urdf>,
         /// `[limits]`
         pub limits: Limits,
-        /// `[[link]]`, one per joint, in order.
+        /// `[[link]]`, one per joint, in order (DH chains only; a URDF carries its inertials).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
         pub link: Vec<Link>,
         /// `[friction]`
         pub friction: Friction,
@@ -36,6 +43,19 @@ pub mod spec {
         pub capsule: Vec<Capsule>,
         /// `[collision]`
         pub collision: Collision,
+    }
+
+    /// `[urdf]`: the serial chain from `base_link` to `flange_link` of a URDF file; fixed joints
+    /// are folded into their parents, every other joint must be revolute.
+    #[derive(Debug, Clone, Deserialize, Serialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct Urdf {
+        /// The URDF file, relative to this robot file's folder.
+        pub file: String,
+        /// The link the chain starts from (fixed to the world).
+        pub base_link: String,
+        /// The link whose frame is the flange.
+        pub flange_link: String,
     }
 
     /// `[robot]`
@@ -55,13 +75,13 @@ pub mod spec {
     #[serde(deny_unknown_fields)]
     pub struct Kinematics {
         /// a_{i-1} \[m\]
-        pub a_m: [f64; 7],
+        pub a_m: Vec<f64>,
         /// d_i \[m\]
-        pub d_m: [f64; 7],
+        pub d_m: Vec<f64>,
         /// alpha_{i-1} \[rad\]
-        pub alpha_rad: [f64; 7],
+        pub alpha_rad: Vec<f64>,
         /// theta_i = q_i + theta_offset_i \[rad\]
-        pub theta_offset_rad: [f64; 7],
+        pub theta_offset_rad: Vec<f64>,
         /// Fixed transform frame 7 → flange.
         pub flange: Flange,
     }
@@ -80,24 +100,33 @@ pub mod spec {
         pub theta_rad: f64,
     }
 
-    /// `[limits]`
+    /// `[limits]`, one value per joint. A URDF chain takes q, dq and tau from its joints'
+    /// `<limit>` unless given here, and then `override_source` must say where the values are
+    /// from; the manifest records the values used.
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Limits {
         /// \[rad\]
-        pub q_min_rad: [f64; 7],
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub q_min_rad: Option<Vec<f64>>,
         /// \[rad\]
-        pub q_max_rad: [f64; 7],
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub q_max_rad: Option<Vec<f64>>,
         /// [rad/s]
-        pub dq_max_radps: [f64; 7],
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub dq_max_radps: Option<Vec<f64>>,
         /// [rad/s²]
-        pub ddq_max_radps2: [f64; 7],
+        pub ddq_max_radps2: Vec<f64>,
         /// [rad/s³]
-        pub dddq_max_radps3: [f64; 7],
+        pub dddq_max_radps3: Vec<f64>,
         /// [N·m]
-        pub tau_max_nm: [f64; 7],
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub tau_max_nm: Option<Vec<f64>>,
         /// [N·m/s]
-        pub dtau_max_nmps: [f64; 7],
+        pub dtau_max_nmps: Vec<f64>,
+        /// Where the values that replace a URDF's limits come from (URDF chains only).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub override_source: Option<String>,
     }
 
     /// `[[link]]`
@@ -117,11 +146,11 @@ pub mod spec {
     #[serde(deny_unknown_fields)]
     pub struct Friction {
         /// [N·m]
-        pub phi1_nm: [f64; 7],
+        pub phi1_nm: Vec<f64>,
         /// [s/rad]
-        pub phi2_sprad: [f64; 7],
+        pub phi2_sprad: Vec<f64>,
         /// [rad/s]
-        pub phi3_radps: [f64; 7],
+        pub phi3_radps: Vec<f64>,
     }
 
     /// `[[capsule]]`
@@ -136,6 +165,10 @@ pub mod spec {
         pub a: Attachment,
         /// Second end point.
         pub b: Attachment,
+        /// The URDF links whose collision meshes the capsule encloses (`safezones robot
+        /// fit-capsules` sizes radius_m from them).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        pub encloses: Vec<String>,
     }
 
     /// A point attached to a frame.
@@ -195,7 +228,7 @@ pub struct LinkInertia {
     pub inertia_origin: Mat3,
 }
 
-/// Joint-space limits, joints 1..7.
+/// Joint-space limits, joints 1..n (then the inert tail).
 #[derive(Debug, Clone, Copy)]
 pub struct Limits {
     /// Lower position limit \[rad\].
@@ -214,7 +247,7 @@ pub struct Limits {
     pub dtau_max: JointVec,
 }
 
-/// Sigmoid friction parameters of Gaz et al. (2019), joints 1..7.
+/// Sigmoid friction parameters of Gaz et al. (2019), joints 1..n (zero in the tail).
 #[derive(Debug, Clone, Copy)]
 pub struct FrictionParams {
     /// phi1 [N·m]
@@ -227,10 +260,10 @@ pub struct FrictionParams {
     pub offset: JointVec,
 }
 
-/// A point rigidly attached to a frame: `frame` is 0..7 (Craig frames) or [`FLANGE`].
+/// A point rigidly attached to a frame: `frame` is 0..=n (the joint frames) or [`FLANGE`].
 #[derive(Debug, Clone, Copy)]
 pub struct Attachment {
-    /// Frame index (0 = base, 1..7 = links, 8 = flange).
+    /// Frame index (0 = base, 1..=n = links, [`FLANGE`] = flange).
     pub frame: usize,
     /// Offset in that frame \[m\].
     pub offset: Vec3,
@@ -250,25 +283,33 @@ pub struct RobotCapsule {
 }
 
 /// The validated, immutable robot model.
+///
+/// An n-joint robot fills the first n entries of every joint-space array and vector; the
+/// entries n..[`MAX_JOINTS`] are an inert tail: joints with the identity transform, links of
+/// no mass, zero state and zero torque, so kinematics and dynamics over all `MAX_JOINTS`
+/// entries are the n-joint robot's to the bit (a product with the identity or a sum with an
+/// exact zero changes no bit), and the flange hangs from frame n as from frame `MAX_JOINTS`.
 #[derive(Debug, Clone)]
 pub struct RobotModel {
     /// Human-readable name.
     pub name: String,
+    /// Number of joints n (1..=[`MAX_JOINTS`]).
+    pub dof: usize,
     /// Gravity magnitude along −z0 [m/s²].
     pub gravity: f64,
     /// Workspace radius r_ws \[m\]: maximum horizontal reach from the base z axis.
     pub reach: f64,
-    /// Craig transforms of joints 1..7.
-    pub joints: [DhJoint; N_JOINTS],
-    /// Fixed transform frame 7 → flange: rotation.
+    /// Fixed part of each joint's transform, joints 1..n, then the inert tail.
+    pub joints: [DhJoint; MAX_JOINTS],
+    /// Fixed transform frame n → flange: rotation.
     pub flange_rot: Mat3,
-    /// Fixed transform frame 7 → flange: origin of the flange in frame 7 \[m\].
+    /// Fixed transform frame n → flange: origin of the flange in frame n \[m\].
     pub flange_origin: Vec3,
-    /// Link inertial parameters, links 1..7.
-    pub links: [LinkInertia; N_JOINTS],
-    /// Joint limits.
+    /// Link inertial parameters, links 1..n, then the inert tail (no mass).
+    pub links: [LinkInertia; MAX_JOINTS],
+    /// Joint limits (the tail's: q pinned at 0, every rate limit 1).
     pub limits: Limits,
-    /// Friction parameters.
+    /// Friction parameters (none in the tail).
     pub friction: FrictionParams,
     /// The four safety capsules.
     pub capsules: [RobotCapsule; N_ROBOT_CAPSULES],
@@ -278,8 +319,47 @@ pub struct RobotModel {
     pub table_z: f64,
     /// Capsules (0-based) that must stay above the table.
     pub table_capsules: Vec<usize>,
-    /// The file spec the model was built from (written into result manifests).
+    /// The file spec the model was built from (written into result manifests), with a URDF
+    /// chain's limits filled in as used.
     pub spec: spec::RobotFile,
+}
+
+/// The joint chain, whichever section it came from: per joint the fixed transform and the
+/// link, the flange, and the limits the chain's file gives (a URDF's; none for DH).
+pub(crate) struct Chain {
+    pub joints: Vec<DhJoint>,
+    pub links: Vec<LinkInertia>,
+    pub flange_rot: Mat3,
+    pub flange_origin: Vec3,
+    /// (q_min, q_max, dq_max, tau_max) per joint, from a URDF's `<limit>` elements.
+    pub limits: Option<[Vec<f64>; 4]>,
+    /// The URDF's link names (none for DH): what a capsule may enclose.
+    pub link_names: Vec<String>,
+}
+
+impl LinkInertia {
+    /// A link from its mass, centre of mass and inertia about the COM (frame of the link).
+    pub(crate) fn new(mass: f64, com: Vec3, inertia_com: Mat3) -> Self {
+        LinkInertia {
+            mass,
+            com,
+            first_moment: com * mass,
+            inertia_com,
+            inertia_origin: inertia_com + parallel_axis(&com) * mass,
+        }
+    }
+
+    /// The inert tail's link.
+    fn none() -> Self {
+        LinkInertia::new(0.0, Vec3::zeros(), Mat3::zeros())
+    }
+}
+
+impl DhJoint {
+    /// The inert tail's joint: the identity transform.
+    fn identity() -> Self {
+        DhJoint { rot_alpha: Mat3::identity(), origin: Vec3::zeros(), theta_offset: 0.0 }
+    }
 }
 
 impl RobotModel {
@@ -289,7 +369,8 @@ impl RobotModel {
         Self::from_spec(path, file)
     }
 
-    /// Parses and validates robot TOML text; `path` is used in messages only.
+    /// Parses and validates robot TOML text; `path` is used in messages only, and to find a
+    /// URDF the file names.
     pub fn from_toml_str(path: &Path, text: &str) -> Result<Self> {
         let file: spec::RobotFile = crate::error::parse_toml(path, text)?;
         Self::from_spec(path, file)
@@ -302,8 +383,20 @@ impl RobotModel {
             .expect("the shipped robots/panda.toml is valid")
     }
 
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// A joint-space vector from one value per joint (the inert tail zero). Panics when
+    /// `values` is longer than [`MAX_JOINTS`].
+    pub fn joint_vec(values: &[f64]) -> JointVec {
+        assert!(values.len() <= MAX_JOINTS, "{} values, at most {MAX_JOINTS} joints", values.len());
+        JointVec::from_fn(|i, _| values.get(i).copied().unwrap_or(0.0))
+    }
+
     /// Validates a parsed file and precomputes the model.
-    pub fn from_spec(path: &Path, s: spec::RobotFile) -> Result<Self> {
+    pub fn from_spec(path: &Path, mut s: spec::RobotFile) -> Result<Self> {
         let bad = |key: String, msg: String| Error::invalid(path, key, msg);
         let finite = |key: &str, v: &[f64]| -> Result<()> {
             match v.iter().position(|x| !x.is_finite()) {
@@ -321,79 +414,105 @@ impl RobotModel {
         if !(s.robot.reach_m.is_finite() && s.robot.reach_m > 0.0) {
             return Err(bad("robot.reach_m".into(), format!("is {}, allowed: a finite reach > 0 m", s.robot.reach_m)));
         }
-        let k = &s.kinematics;
-        finite("kinematics.a_m", &k.a_m)?;
-        finite("kinematics.d_m", &k.d_m)?;
-        finite("kinematics.alpha_rad", &k.alpha_rad)?;
-        finite("kinematics.theta_offset_rad", &k.theta_offset_rad)?;
-        finite("kinematics.flange", &[k.flange.a_m, k.flange.d_m, k.flange.alpha_rad, k.flange.theta_rad])?;
+        let chain = match (&s.kinematics, &s.urdf) {
+            (Some(k), None) => dh_chain(path, k, &s.link)?,
+            (None, Some(u)) => {
+                if !s.link.is_empty() {
+                    return Err(bad(
+                        "link".into(),
+                        "is given with [urdf]; allowed: [[link]] with [kinematics] only (a URDF carries its \
+                         inertials)"
+                            .into(),
+                    ));
+                }
+                super::urdf::chain(path, u)?
+            }
+            _ => {
+                return Err(bad(
+                    "kinematics".into(),
+                    "and [urdf] are both given or both missing; allowed: exactly one of them".into(),
+                ))
+            }
+        };
+        let n = chain.joints.len();
+        let per_joint = |key: &str, v: &[f64]| -> Result<()> {
+            if v.len() != n {
+                return Err(Error::invalid(
+                    path,
+                    key,
+                    format!("has {} entries, allowed: one per joint ({n})", v.len()),
+                ));
+            }
+            finite(key, v)
+        };
 
-        let l = &s.limits;
-        for (key, v) in [("limits.q_min_rad", &l.q_min_rad), ("limits.q_max_rad", &l.q_max_rad)] {
-            finite(key, v)?;
+        // The position, velocity and torque limits: the file's, else the URDF's (recorded in
+        // the spec as used).
+        let l = &mut s.limits;
+        let given = [&l.q_min_rad, &l.q_max_rad, &l.dq_max_radps, &l.tau_max_nm].map(|v| v.is_some());
+        match &chain.limits {
+            None if l.override_source.is_some() => {
+                return Err(bad(
+                    "limits.override_source".into(),
+                    "is given for a [kinematics] chain; allowed: with [urdf] only".into(),
+                ))
+            }
+            Some(_) if given.iter().any(|g| *g) && l.override_source.as_deref().is_none_or(str::is_empty) => {
+                return Err(bad(
+                    "limits.override_source".into(),
+                    "is missing; allowed: a non-empty source for the limits that replace the URDF's".into(),
+                ))
+            }
+            _ => {}
         }
-        for i in 0..N_JOINTS {
-            if l.q_min_rad[i] >= l.q_max_rad[i] {
+        let keys = ["limits.q_min_rad", "limits.q_max_rad", "limits.dq_max_radps", "limits.tau_max_nm"];
+        let slots = [&mut l.q_min_rad, &mut l.q_max_rad, &mut l.dq_max_radps, &mut l.tau_max_nm];
+        for (k, slot) in slots.into_iter().enumerate() {
+            if slot.is_none() {
+                match &chain.limits {
+                    Some(urdf) => *slot = Some(urdf[k].clone()),
+                    None => return Err(bad(keys[k].into(), "is missing; allowed: one value per joint".into())),
+                }
+            }
+        }
+        let l = &s.limits;
+        let (q_min, q_max, dq_max, tau_max) = (
+            l.q_min_rad.as_deref().expect("filled"),
+            l.q_max_rad.as_deref().expect("filled"),
+            l.dq_max_radps.as_deref().expect("filled"),
+            l.tau_max_nm.as_deref().expect("filled"),
+        );
+        per_joint("limits.q_min_rad", q_min)?;
+        per_joint("limits.q_max_rad", q_max)?;
+        for i in 0..n {
+            if q_min[i] >= q_max[i] {
                 return Err(bad(
                     format!("limits.q_min_rad[{i}]"),
-                    format!(
-                        "is {} but q_max_rad[{i}] is {}; allowed: q_min_rad < q_max_rad",
-                        l.q_min_rad[i], l.q_max_rad[i]
-                    ),
+                    format!("is {} but q_max_rad[{i}] is {}; allowed: q_min_rad < q_max_rad", q_min[i], q_max[i]),
                 ));
             }
         }
         for (key, v) in [
-            ("limits.dq_max_radps", &l.dq_max_radps),
+            ("limits.dq_max_radps", dq_max),
             ("limits.ddq_max_radps2", &l.ddq_max_radps2),
             ("limits.dddq_max_radps3", &l.dddq_max_radps3),
-            ("limits.tau_max_nm", &l.tau_max_nm),
+            ("limits.tau_max_nm", tau_max),
             ("limits.dtau_max_nmps", &l.dtau_max_nmps),
         ] {
+            if v.len() != n {
+                return Err(bad(key.into(), format!("has {} entries, allowed: one per joint ({n})", v.len())));
+            }
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
                 return Err(bad(format!("{key}[{i}]"), format!("is {}, allowed: a finite value > 0", v[i])));
             }
         }
-
-        if s.link.len() != N_JOINTS {
-            return Err(bad(
-                "link".into(),
-                format!("has {} entries, allowed: exactly {N_JOINTS} (one per joint)", s.link.len()),
-            ));
-        }
-        let mut links = [LinkInertia {
-            mass: 0.0,
-            com: Vec3::zeros(),
-            first_moment: Vec3::zeros(),
-            inertia_com: Mat3::zeros(),
-            inertia_origin: Mat3::zeros(),
-        }; N_JOINTS];
-        for (i, link) in s.link.iter().enumerate() {
-            let key = format!("link[{i}]");
-            if !(link.mass_kg.is_finite() && link.mass_kg > 0.0) {
-                return Err(bad(
-                    format!("{key}.mass_kg"),
-                    format!("is {}, allowed: a finite mass > 0 kg", link.mass_kg),
-                ));
-            }
-            finite(&format!("{key}.com_m"), &link.com_m)?;
-            finite(&format!("{key}.inertia_com_kgm2"), &link.inertia_com_kgm2)?;
-            let [ixx, ixy, ixz, iyy, iyz, izz] = link.inertia_com_kgm2;
-            let inertia = Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
-            check_inertia(&inertia).map_err(|m| bad(format!("{key}.inertia_com_kgm2"), m))?;
-            let com = Vec3::from(link.com_m);
-            links[i] = LinkInertia {
-                mass: link.mass_kg,
-                com,
-                first_moment: com * link.mass_kg,
-                inertia_com: inertia,
-                inertia_origin: inertia + parallel_axis(&com) * link.mass_kg,
-            };
-        }
+        // The inert tail: q pinned at 0 (its only value), every rate limit 1 (never reached).
+        let rate = |v: &[f64]| JointVec::from_fn(|i, _| v.get(i).copied().unwrap_or(1.0));
 
         let f = &s.friction;
-        finite("friction.phi1_nm", &f.phi1_nm)?;
-        finite("friction.phi3_radps", &f.phi3_radps)?;
+        per_joint("friction.phi1_nm", &f.phi1_nm)?;
+        per_joint("friction.phi2_sprad", &f.phi2_sprad)?;
+        per_joint("friction.phi3_radps", &f.phi3_radps)?;
         for (key, v) in [("friction.phi1_nm", &f.phi1_nm), ("friction.phi2_sprad", &f.phi2_sprad)] {
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
                 return Err(bad(
@@ -402,9 +521,9 @@ impl RobotModel {
                 ));
             }
         }
-        let phi1 = JointVec::from(f.phi1_nm);
-        let phi2 = JointVec::from(f.phi2_sprad);
-        let phi3 = JointVec::from(f.phi3_radps);
+        let phi1 = Self::joint_vec(&f.phi1_nm);
+        let phi2 = Self::joint_vec(&f.phi2_sprad);
+        let phi3 = Self::joint_vec(&f.phi3_radps);
         let offset = JointVec::from_fn(|i, _| phi1[i] / (1.0 + (-phi2[i] * phi3[i]).exp()));
 
         if s.capsule.len() != N_ROBOT_CAPSULES {
@@ -425,15 +544,25 @@ impl RobotModel {
             let attach = |which: &str, a: &spec::Attachment| -> Result<Attachment> {
                 finite(&format!("{key}.{which}.offset_m"), &a.offset_m)?;
                 Ok(Attachment {
-                    frame: parse_frame(&a.frame).ok_or_else(|| {
+                    frame: parse_frame(&a.frame, n).ok_or_else(|| {
                         bad(
                             format!("{key}.{which}.frame"),
-                            format!("is \"{}\", allowed: \"frame0\" … \"frame7\" or \"flange\"", a.frame),
+                            format!("is \"{}\", allowed: \"frame0\" … \"frame{n}\" or \"flange\"", a.frame),
                         )
                     })?,
                     offset: Vec3::from(a.offset_m),
                 })
             };
+            if let Some(name) = c.encloses.iter().find(|l| !chain.link_names.contains(l)) {
+                return Err(bad(
+                    format!("{key}.encloses"),
+                    if chain.link_names.is_empty() {
+                        "is given for a [kinematics] chain; allowed: with [urdf] only (URDF link names)".into()
+                    } else {
+                        format!("names {name:?}, not a link of the URDF; allowed: {}", chain.link_names.join(", "))
+                    },
+                ));
+            }
             capsules.push(RobotCapsule {
                 name: c.name.clone(),
                 radius: c.radius_m,
@@ -470,25 +599,25 @@ impl RobotModel {
             .map(|(i, k)| check_index(format!("collision.table_capsules[{i}]"), *k))
             .collect::<Result<Vec<_>>>()?;
 
-        let joints = std::array::from_fn(|i| DhJoint::new(k.a_m[i], k.d_m[i], k.alpha_rad[i], k.theta_offset_rad[i]));
-        let fl = &k.flange;
-        let flange = DhJoint::new(fl.a_m, fl.d_m, fl.alpha_rad, 0.0);
+        let joints = std::array::from_fn(|i| chain.joints.get(i).copied().unwrap_or_else(DhJoint::identity));
+        let links = std::array::from_fn(|i| chain.links.get(i).copied().unwrap_or_else(LinkInertia::none));
         let model = RobotModel {
             name: s.robot.name.clone(),
+            dof: n,
             gravity: s.robot.gravity_mps2,
             reach: s.robot.reach_m,
             joints,
-            flange_rot: flange.rot_alpha * crate::math::rot_z(fl.theta_rad),
-            flange_origin: flange.origin,
+            flange_rot: chain.flange_rot,
+            flange_origin: chain.flange_origin,
             links,
             limits: Limits {
-                q_min: JointVec::from(l.q_min_rad),
-                q_max: JointVec::from(l.q_max_rad),
-                dq_max: JointVec::from(l.dq_max_radps),
-                ddq_max: JointVec::from(l.ddq_max_radps2),
-                dddq_max: JointVec::from(l.dddq_max_radps3),
-                tau_max: JointVec::from(l.tau_max_nm),
-                dtau_max: JointVec::from(l.dtau_max_nmps),
+                q_min: Self::joint_vec(q_min),
+                q_max: Self::joint_vec(q_max),
+                dq_max: rate(dq_max),
+                ddq_max: rate(&l.ddq_max_radps2),
+                dddq_max: rate(&l.dddq_max_radps3),
+                tau_max: rate(tau_max),
+                dtau_max: rate(&l.dtau_max_nmps),
             },
             friction: FrictionParams { phi1, phi2, phi3, offset },
             capsules,
@@ -523,7 +652,7 @@ impl RobotModel {
             if frame == 0 {
                 return 0.0;
             }
-            let chain: f64 = self.joints[1..frame.min(N_JOINTS)].iter().map(|j| j.origin.norm()).sum();
+            let chain: f64 = self.joints[1..frame.min(MAX_JOINTS)].iter().map(|j| j.origin.norm()).sum();
             let flange = if frame == FLANGE { self.flange_origin.norm() } else { 0.0 };
             self.joints[0].origin.xy().norm() + chain + flange
         };
@@ -539,26 +668,81 @@ impl RobotModel {
 
     /// Whether `q` lies within the joint position limits (inclusive).
     pub fn within_position_limits(&self, q: &JointVec) -> bool {
-        (0..N_JOINTS).all(|i| q[i] >= self.limits.q_min[i] && q[i] <= self.limits.q_max[i])
+        (0..self.dof).all(|i| q[i] >= self.limits.q_min[i] && q[i] <= self.limits.q_max[i])
     }
 
     /// Whether every |tau_i| ≤ tau_max,i (eq. 7).
     pub fn within_torque_limits(&self, tau: &JointVec) -> bool {
-        (0..N_JOINTS).all(|i| tau[i].abs() <= self.limits.tau_max[i])
+        (0..self.dof).all(|i| tau[i].abs() <= self.limits.tau_max[i])
     }
 }
 
-fn parse_frame(name: &str) -> Option<usize> {
+fn parse_frame(name: &str, dof: usize) -> Option<usize> {
     if name == "flange" {
         return Some(FLANGE);
     }
     let k: usize = name.strip_prefix("frame")?.parse().ok()?;
-    (k <= N_JOINTS).then_some(k)
+    (k <= dof).then_some(k)
+}
+
+/// A modified-DH chain: `[kinematics]` and one `[[link]]` per joint.
+fn dh_chain(path: &Path, k: &spec::Kinematics, link: &[spec::Link]) -> Result<Chain> {
+    let bad = |key: String, msg: String| Error::invalid(path, key, msg);
+    let n = k.a_m.len();
+    if !(1..=MAX_JOINTS).contains(&n) {
+        return Err(bad("kinematics.a_m".into(), format!("has {n} entries, allowed: 1..={MAX_JOINTS} joints")));
+    }
+    for (key, v) in [
+        ("kinematics.a_m", &k.a_m),
+        ("kinematics.d_m", &k.d_m),
+        ("kinematics.alpha_rad", &k.alpha_rad),
+        ("kinematics.theta_offset_rad", &k.theta_offset_rad),
+    ] {
+        if v.len() != n {
+            return Err(bad(key.into(), format!("has {} entries, allowed: one per joint ({n}, as a_m)", v.len())));
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(bad(format!("{key}[{i}]"), "must be a finite number".into()));
+        }
+    }
+    let fl = &k.flange;
+    if [fl.a_m, fl.d_m, fl.alpha_rad, fl.theta_rad].iter().any(|x| !x.is_finite()) {
+        return Err(bad("kinematics.flange".into(), "must hold finite numbers".into()));
+    }
+    if link.len() != n {
+        return Err(bad("link".into(), format!("has {} entries, allowed: exactly {n} (one per joint)", link.len())));
+    }
+    let mut links = Vec::with_capacity(n);
+    for (i, link) in link.iter().enumerate() {
+        let key = format!("link[{i}]");
+        if !(link.mass_kg.is_finite() && link.mass_kg > 0.0) {
+            return Err(bad(format!("{key}.mass_kg"), format!("is {}, allowed: a finite mass > 0 kg", link.mass_kg)));
+        }
+        for (what, v) in [("com_m", &link.com_m[..]), ("inertia_com_kgm2", &link.inertia_com_kgm2[..])] {
+            if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+                return Err(bad(format!("{key}.{what}[{j}]"), "must be a finite number".into()));
+            }
+        }
+        let [ixx, ixy, ixz, iyy, iyz, izz] = link.inertia_com_kgm2;
+        let inertia = Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+        check_inertia(&inertia).map_err(|m| bad(format!("{key}.inertia_com_kgm2"), m))?;
+        links.push(LinkInertia::new(link.mass_kg, Vec3::from(link.com_m), inertia));
+    }
+    let joints = (0..n).map(|i| DhJoint::new(k.a_m[i], k.d_m[i], k.alpha_rad[i], k.theta_offset_rad[i])).collect();
+    let flange = DhJoint::new(fl.a_m, fl.d_m, fl.alpha_rad, 0.0);
+    Ok(Chain {
+        joints,
+        links,
+        flange_rot: flange.rot_alpha * crate::math::rot_z(fl.theta_rad),
+        flange_origin: flange.origin,
+        limits: None,
+        link_names: Vec::new(),
+    })
 }
 
 /// A physically valid inertia tensor about the COM is symmetric positive definite and its
 /// principal moments satisfy the triangle inequalities.
-fn check_inertia(i: &Mat3) -> std::result::Result<(), String> {
+pub(crate) fn check_inertia(i: &Mat3) -> std::result::Result<(), String> {
     let eig = i.symmetric_eigen().eigenvalues;
     let (a, b, c) = (eig[0], eig[1], eig[2]);
     if eig.iter().any(|&e| e <= 0.0) {

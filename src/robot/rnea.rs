@@ -3,7 +3,7 @@
 
 use super::friction::friction_torque;
 use super::model::RobotModel;
-use crate::math::{mul_rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{mul_rot_z, JointVec, Mat3, Vec3, MAX_JOINTS};
 
 /// Which terms of `tau = M ddq + C dq + g + tau_f` an RNEA call includes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,21 +26,21 @@ impl Terms {
 /// Per-call work buffers of RNEA (Model vs Data: the model stays immutable).
 #[derive(Debug, Clone)]
 pub struct RneaData {
-    rot: [Mat3; N_JOINTS],
-    omega: [Vec3; N_JOINTS],
-    domega: [Vec3; N_JOINTS],
-    dv: [Vec3; N_JOINTS],
-    force: [Vec3; N_JOINTS],
-    moment: [Vec3; N_JOINTS],
+    rot: [Mat3; MAX_JOINTS],
+    omega: [Vec3; MAX_JOINTS],
+    domega: [Vec3; MAX_JOINTS],
+    dv: [Vec3; MAX_JOINTS],
+    force: [Vec3; MAX_JOINTS],
+    moment: [Vec3; MAX_JOINTS],
     /// Result of the last call [N·m].
     pub tau: JointVec,
 }
 
 impl Default for RneaData {
     fn default() -> Self {
-        let z = [Vec3::zeros(); N_JOINTS];
+        let z = [Vec3::zeros(); MAX_JOINTS];
         RneaData {
-            rot: [Mat3::identity(); N_JOINTS],
+            rot: [Mat3::identity(); MAX_JOINTS],
             omega: z,
             domega: z,
             dv: z,
@@ -93,7 +93,7 @@ unsafe fn rnea_avx2(
     let mut domega = zero;
     let mut dv = if terms.gravity { load(&Vec3::new(0.0, 0.0, model.gravity)) } else { zero };
     // Per joint: the columns of R_{i−1,i} (the backward pass) and the link's force and moment.
-    let mut links = [([zero; 3], zero, zero); N_JOINTS];
+    let mut links = [([zero; 3], zero, zero); MAX_JOINTS];
     let angles = joint_sin_cos(model, q);
     for (i, link) in links.iter_mut().enumerate() {
         let j = &model.joints[i];
@@ -119,8 +119,8 @@ unsafe fn rnea_avx2(
     }
     let mut f = zero;
     let mut n = zero;
-    for i in (0..N_JOINTS).rev() {
-        if i + 1 < N_JOINTS {
+    for i in (0..MAX_JOINTS).rev() {
+        if i + 1 < MAX_JOINTS {
             let rot_child = &links[i + 1].0;
             let f_child = mat_mul(rot_child, f);
             n = add(mat_mul(rot_child, n), cross(load(&model.joints[i + 1].origin), f_child));
@@ -143,7 +143,7 @@ fn rnea_impl(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVe
     let mut omega = Vec3::zeros();
     let mut domega = Vec3::zeros();
     let mut dv = if terms.gravity { Vec3::new(0.0, 0.0, model.gravity) } else { Vec3::zeros() };
-    for i in 0..N_JOINTS {
+    for i in 0..MAX_JOINTS {
         let j = &model.joints[i];
         let rot = mul_rot_z(&j.rot_alpha, q[i] + j.theta_offset); // R_{i-1,i}
         let rt = rot.transpose();
@@ -162,7 +162,7 @@ fn rnea_impl(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVe
     }
     // Link forces and moments about each frame origin, from the inertia about the origin:
     // F = m dv + domega × h + omega × (omega × h),  N = I_o domega + omega × I_o omega + h × dv.
-    for i in 0..N_JOINTS {
+    for i in 0..MAX_JOINTS {
         let l = &model.links[i];
         let (w, dw, a) = (&data.omega[i], &data.domega[i], &data.dv[i]);
         let h = &l.first_moment;
@@ -172,8 +172,8 @@ fn rnea_impl(model: &RobotModel, data: &mut RneaData, q: &JointVec, dq: &JointVe
     // Backward pass: accumulate child wrenches into the parent frame.
     let mut f = Vec3::zeros();
     let mut n = Vec3::zeros();
-    for i in (0..N_JOINTS).rev() {
-        if i + 1 < N_JOINTS {
+    for i in (0..MAX_JOINTS).rev() {
+        if i + 1 < MAX_JOINTS {
             let rot_child = &data.rot[i + 1];
             let f_child = rot_child * f;
             n = rot_child * n + model.joints[i + 1].origin.cross(&f_child);

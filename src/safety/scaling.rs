@@ -13,7 +13,7 @@
 //! along the same path (a cubic κ(τ) from the current κ and κ̇ to κ = κ̇ = 0, which ends at rest
 //! with zero acceleration), and a restart from it resumes the path with κ rising again.
 
-use crate::math::N_JOINTS;
+use crate::math::MAX_JOINTS;
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
 
@@ -325,7 +325,7 @@ impl Ahead<'_> {
             let ahead = Ahead { plan: plan.commanded(self.t0, target, rate, t_r), ..*self };
             let within = ahead.reaction(params.reaction_time_s).iter().all(|s| {
                 let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
-                (0..N_JOINTS).all(|i| tau[i].abs() <= tau_max[i])
+                (0..MAX_JOINTS).all(|i| tau[i].abs() <= tau_max[i])
             });
             if within {
                 return ahead;

@@ -17,7 +17,7 @@
 //! saturate (checked on the traces). The test runs a dozen or more times per supervisor
 //! tick, which is what bounds the density (SPEC §11).
 
-use crate::math::{JointVec, N_JOINTS};
+use crate::math::{JointVec, MAX_JOINTS};
 use crate::robot::lanes::{rnea_lanes, LANES};
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::{JointState, Quintic};
@@ -212,7 +212,7 @@ pub fn stop_load(model: &RobotModel, rnea_data: &mut RneaData, stop: &StopTrajec
     for k in 0..samples {
         let s = stop.eval(stop.duration() * k as f64 / (samples - 1) as f64);
         let tau = rnea(model, rnea_data, &s.q, &s.dq, &s.ddq, Terms::ALL);
-        for i in 0..N_JOINTS {
+        for i in 0..MAX_JOINTS {
             load.torque_ratio = load.torque_ratio.max(tau[i].abs() / model.limits.tau_max[i]);
             let excess = (model.limits.q_min[i] - s.q[i]).max(s.q[i] - model.limits.q_max[i]);
             load.position_excess = load.position_excess.max(excess);
@@ -337,7 +337,7 @@ fn sample_state(stop: &StopTrajectory, k: usize, samples: usize) -> JointState {
 /// The load of the torques `tau` against the reduced limits `tau_max`.
 fn torque_load(tau: &JointVec, tau_max: &JointVec) -> SampleLoad {
     let mut load = SampleLoad { ratio: 0.0, violated: false };
-    for i in 0..N_JOINTS {
+    for i in 0..MAX_JOINTS {
         load.ratio = load.ratio.max(tau[i].abs() / tau_max[i]);
         // A torque that is not a number violates.
         load.violated |= tau[i].abs() > tau_max[i] || tau[i].is_nan();
@@ -359,7 +359,7 @@ pub fn sample_order(samples: usize, peak: f64) -> impl Iterator<Item = usize> {
 }
 
 fn within(q: &JointVec, lo: &JointVec, hi: &JointVec) -> bool {
-    (0..N_JOINTS).all(|i| q[i] >= lo[i] && q[i] <= hi[i])
+    (0..MAX_JOINTS).all(|i| q[i] >= lo[i] && q[i] <= hi[i])
 }
 
 /// Closed intervals of stop times, ascending and disjoint.
@@ -499,7 +499,7 @@ pub fn joint_limit_intervals(
         (p1_max, p2_max) = (p1_max.max(p1.abs()), p2_max.max(p2.abs()));
     }
     let clear = |i: usize, reach: f64| bounded && start.q[i] + reach <= hi[i] && start.q[i] - reach >= lo[i];
-    let mut near = [false; N_JOINTS];
+    let mut near = [false; MAX_JOINTS];
     for (i, near) in near.iter_mut().enumerate() {
         let reach = t_hi * (start.dq[i].abs() * p1_max + start.ddq[i].abs() * p2_max * t_hi) * (1.0 + 1e-9);
         *near = !clear(i, reach);
@@ -510,7 +510,7 @@ pub fn joint_limit_intervals(
             // tests the positions at its samples all the same).
             break;
         };
-        for i in (0..N_JOINTS).filter(|&i| near[i]) {
+        for i in (0..MAX_JOINTS).filter(|&i| near[i]) {
             let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
             if clear(i, t_hi * (a.abs() + b.abs() * t_hi) * (1.0 + 1e-9)) {
                 continue;
@@ -548,7 +548,7 @@ mod tests {
             let Some((p1, p2)) = family.position_polynomials(k as f64 / (samples - 1) as f64) else {
                 break;
             };
-            for i in 0..N_JOINTS {
+            for i in 0..MAX_JOINTS {
                 let (a, b) = (start.dq[i] * p1, start.ddq[i] * p2);
                 set.keep_within_limits(start.q[i], (lo[i], hi[i]), a, b, (t_lo, t_hi));
                 if set.len == 0 {

@@ -160,7 +160,7 @@ pub struct StopEvent {
     /// Its stop time t_s \[s\].
     pub stop_time_s: f64,
     /// Where the stop comes to rest, q_f \[rad\] (q_i for the paper's stop).
-    pub final_q: [f64; crate::math::N_JOINTS],
+    pub final_q: [f64; crate::math::MAX_JOINTS],
     /// Time the robot was released for a restart \[s\] (None if never).
     pub restarted_s: Option<f64>,
     /// Engaged within t_r + t_s,wc of the robot's last release from rest (the start or a

@@ -3,26 +3,28 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::math::{JointVec, N_JOINTS};
+use crate::math::JointVec;
 use crate::robot::{rnea, RneaData, RobotModel, Terms};
 use crate::trajectory::JointState;
 
-/// `[controller]` of an experiment: PD gains of the computed-torque outer loop.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// `[controller]` of an experiment: PD gains of the computed-torque outer loop, one per joint
+/// of the robot; absent, every joint's default (the plan fills it in, so the manifest records
+/// the gains used).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
     /// Proportional gain per joint [1/s²] (acceleration per rad of error).
-    #[serde(default = "default_kp")]
-    pub kp_per_s2: [f64; N_JOINTS],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kp_per_s2: Option<Vec<f64>>,
     /// Derivative gain per joint [1/s] (acceleration per rad/s of error).
-    #[serde(default = "default_kd")]
-    pub kd_per_s: [f64; N_JOINTS],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kd_per_s: Option<Vec<f64>>,
 }
 
 impl crate::error::Validate for ControllerSpec {
     fn validate(&self) -> Result<(), crate::error::Problem> {
         for (key, gains) in [("kp_per_s2", &self.kp_per_s2), ("kd_per_s", &self.kd_per_s)] {
-            for (i, &g) in gains.iter().enumerate() {
+            for (i, &g) in gains.iter().flatten().enumerate() {
                 crate::error::check::nonnegative(&format!("{key}[{i}]"), g)?;
             }
         }
@@ -32,16 +34,26 @@ impl crate::error::Validate for ControllerSpec {
 
 /// Default: every joint's error dynamics critically damped at ω = 50 rad/s (8 Hz), well
 /// below the 1 kHz loop (ω·dt = 0.05).
-fn default_kp() -> [f64; N_JOINTS] {
-    [2500.0; N_JOINTS]
-}
-fn default_kd() -> [f64; N_JOINTS] {
-    [100.0; N_JOINTS]
-}
+pub const DEFAULT_KP_PER_S2: f64 = 2500.0;
+/// See [`DEFAULT_KP_PER_S2`].
+pub const DEFAULT_KD_PER_S: f64 = 100.0;
 
-impl Default for ControllerSpec {
-    fn default() -> Self {
-        ControllerSpec { kp_per_s2: default_kp(), kd_per_s: default_kd() }
+impl ControllerSpec {
+    /// The gains for an `n`-joint robot: the given ones (which must number `n`: the key and
+    /// what is allowed otherwise) or the defaults.
+    pub fn resolved(&self, n: usize) -> Result<ControllerSpec, crate::error::Problem> {
+        let one = |key: &str, given: &Option<Vec<f64>>, default: f64| match given {
+            None => Ok(vec![default; n]),
+            Some(g) if g.len() == n => Ok(g.clone()),
+            Some(g) => Err(crate::error::Problem::new(
+                key,
+                format!("has {} gains; allowed: one per joint of the robot ({n})", g.len()),
+            )),
+        };
+        Ok(ControllerSpec {
+            kp_per_s2: Some(one("kp_per_s2", &self.kp_per_s2, DEFAULT_KP_PER_S2)?),
+            kd_per_s: Some(one("kd_per_s", &self.kd_per_s, DEFAULT_KD_PER_S)?),
+        })
     }
 }
 
@@ -58,11 +70,15 @@ pub struct TrackingController {
 }
 
 impl TrackingController {
-    /// A controller with the gains of `spec`.
+    /// A controller with the gains of `spec` (the defaults where it has none).
     pub fn new(spec: &ControllerSpec) -> Self {
+        let gains = |g: &Option<Vec<f64>>, default: f64| match g {
+            Some(g) => RobotModel::joint_vec(g),
+            None => JointVec::repeat(default),
+        };
         TrackingController {
-            kp: JointVec::from(spec.kp_per_s2),
-            kd: JointVec::from(spec.kd_per_s),
+            kp: gains(&spec.kp_per_s2, DEFAULT_KP_PER_S2),
+            kd: gains(&spec.kd_per_s, DEFAULT_KD_PER_S),
             rnea: RneaData::default(),
             saturated_steps: 0,
             peak_demand_ratio: 0.0,
@@ -75,7 +91,7 @@ impl TrackingController {
             reference.ddq + self.kp.component_mul(&(reference.q - q)) + self.kd.component_mul(&(reference.dq - dq));
         let mut tau = *rnea(model, &mut self.rnea, q, dq, &ddq, Terms::ALL);
         let mut clipped = false;
-        for i in 0..N_JOINTS {
+        for i in 0..model.dof() {
             let limit = model.limits.tau_max[i];
             self.peak_demand_ratio = self.peak_demand_ratio.max(tau[i].abs() / limit);
             if tau[i].abs() > limit {

@@ -61,6 +61,9 @@ impl std::fmt::Display for RunStatus {
     }
 }
 
+/// The default gains, for setups built without an experiment.
+static DEFAULT_CONTROLLER: ControllerSpec = ControllerSpec { kp_per_s2: None, kd_per_s: None };
+
 /// Everything fixed for a run except the task and the strategy.
 #[derive(Debug, Clone, Copy)]
 pub struct EpisodeSetup<'a> {
@@ -71,7 +74,7 @@ pub struct EpisodeSetup<'a> {
     /// Plant choice, step and substeps.
     pub plant: PlantSpec,
     /// Controller gains.
-    pub controller: ControllerSpec,
+    pub controller: &'a ControllerSpec,
     /// Supervisor parameters.
     pub supervisor: SupervisorParams,
     /// Simulated time after which a run that has not finished is a timeout \[s\].
@@ -96,7 +99,7 @@ impl<'a> EpisodeSetup<'a> {
             robot,
             human,
             plant: PlantSpec::default(),
-            controller: ControllerSpec::default(),
+            controller: &DEFAULT_CONTROLLER,
             supervisor,
             timeout_s,
             robot_safety: RobotSafetySpec::default(),
@@ -254,7 +257,7 @@ pub struct StageTimes {
 pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStrategy) -> Trace {
     let model = setup.robot;
     let mut plant = build_plant(&setup.plant, model, PlantEffects::ALL);
-    let mut controller = TrackingController::new(&setup.controller);
+    let mut controller = TrackingController::new(setup.controller);
     let mut supervisor = Supervisor::new(task.waypoints.clone(), task.segments(), setup.supervisor, setup.plant.dt_s);
     let dt = setup.plant.dt_s;
     let ticks_every = (setup.supervisor.reaction_time_s / dt).round().max(1.0) as usize;

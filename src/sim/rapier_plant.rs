@@ -1,4 +1,5 @@
-//! The Panda as a rapier3d-f64 reduced-coordinate multibody, driven by joint torques.
+//! A robot model as a rapier3d-f64 reduced-coordinate multibody (one revolute joint per joint
+//! of the model, none for its inert tail), driven by joint torques.
 //!
 //! rapier 0.36 facts this plant relies on (each checked by the plant tests): multibody joint
 //! damping defaults to 0.1 per DoF (set to 0 here); bodies sleep by default (disabled); mass
@@ -12,7 +13,7 @@ use rapier3d_f64::math::Pose;
 use rapier3d_f64::prelude::*;
 
 use super::plant::{Plant, PlantEffects};
-use crate::math::{rot_z, JointVec, Mat3, Vec3, N_JOINTS};
+use crate::math::{rot_z, JointVec, Mat3, Vec3, MAX_JOINTS};
 use crate::robot::{forward_kinematics, friction_torque, RobotModel};
 
 /// Rotation that maps rapier's revolute axis (local x) onto Craig's joint axis (local z).
@@ -33,9 +34,9 @@ fn dvec(v: &Vec3) -> DVec3 {
 /// A torque-controlled rapier multibody of a [`RobotModel`].
 pub struct RapierPlant {
     world: PhysicsWorld,
-    /// Base (fixed) and links 1..7.
-    bodies: [RigidBodyHandle; N_JOINTS + 1],
-    joints: [MultibodyJointHandle; N_JOINTS],
+    /// Base (fixed) and links 1..n.
+    bodies: Vec<RigidBodyHandle>,
+    joints: Vec<MultibodyJointHandle>,
     model: RobotModel,
     effects: PlantEffects,
     dt: f64,
@@ -57,8 +58,9 @@ impl RapierPlant {
 
         let poses = forward_kinematics(model, &JointVec::zeros());
         let base = world.bodies.insert(RigidBodyBuilder::fixed());
-        let mut bodies = [base; N_JOINTS + 1];
-        for i in 0..N_JOINTS {
+        let n = model.dof();
+        let mut bodies = vec![base; n + 1];
+        for i in 0..n {
             let l = &model.links[i];
             let ic = &l.inertia_com;
             let col = |j: usize| DVec3::new(ic[(0, j)], ic[(1, j)], ic[(2, j)]);
@@ -69,8 +71,8 @@ impl RapierPlant {
                 .bodies
                 .insert(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false).additional_mass_properties(mprops));
         }
-        let mut joints = Vec::with_capacity(N_JOINTS);
-        for i in 0..N_JOINTS {
+        let mut joints = Vec::with_capacity(n);
+        for i in 0..n {
             let j = &model.joints[i];
             let frame1 = Pose::from_parts(dvec(&j.origin), quat(&(j.rot_alpha * rot_z(j.theta_offset) * x_to_z())));
             let frame2 = Pose::from_parts(DVec3::ZERO, quat(&x_to_z()));
@@ -89,15 +91,7 @@ impl RapierPlant {
         }
         let (mb, _) = world.multibody_joints.get_mut(joints[0]).expect("joint just inserted");
         mb.damping_mut().fill(0.0);
-        let mut plant = RapierPlant {
-            world,
-            bodies,
-            joints: joints.try_into().expect("seven joints"),
-            model: model.clone(),
-            effects,
-            dt,
-            substeps,
-        };
+        let mut plant = RapierPlant { world, bodies, joints, model: model.clone(), effects, dt, substeps };
         plant.reset(&JointVec::zeros(), &JointVec::zeros());
         plant
     }
@@ -125,7 +119,7 @@ impl RapierPlant {
         for h in &self.bodies {
             self.world.bodies[*h].reset_torques(false);
         }
-        for i in 0..N_JOINTS {
+        for i in 0..self.joints.len() {
             let (parent, child) = (self.bodies[i], self.bodies[i + 1]);
             // The child's body frame is Craig frame i + 1, whose z axis is the joint axis.
             let axis = *self.world.bodies[child].rotation() * DVec3::Z;
@@ -135,11 +129,13 @@ impl RapierPlant {
         self.world.step();
     }
 
-    fn assembly_ids(&self) -> [usize; N_JOINTS] {
-        std::array::from_fn(|i| {
-            let (mb, link) = self.world.multibody_joints.get(self.joints[i]).expect("joint exists");
-            mb.link(link).expect("link exists").assembly_id()
-        })
+    fn assembly_ids(&self) -> [usize; MAX_JOINTS] {
+        let mut ids = [0; MAX_JOINTS];
+        for (id, joint) in ids.iter_mut().zip(&self.joints) {
+            let (mb, link) = self.world.multibody_joints.get(*joint).expect("joint exists");
+            *id = mb.link(link).expect("link exists").assembly_id();
+        }
+        ids
     }
 }
 
@@ -157,12 +153,12 @@ impl Plant for RapierPlant {
         let ids = self.assembly_ids();
         let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint exists");
         let mut disp = vec![0.0; mb.ndofs()];
-        for i in 0..N_JOINTS {
+        for i in 0..self.joints.len() {
             disp[ids[i]] = q[i] - q_now[i];
         }
         mb.apply_displacements(&disp);
         let mut vel = mb.generalized_velocity_mut();
-        for i in 0..N_JOINTS {
+        for i in 0..self.joints.len() {
             vel[ids[i]] = dq[i];
         }
         mb.forward_kinematics(&self.world.bodies, false);
@@ -178,7 +174,7 @@ impl Plant for RapierPlant {
     fn state(&self) -> (JointVec, JointVec) {
         let mut q = JointVec::zeros();
         let mut dq = JointVec::zeros();
-        for i in 0..N_JOINTS {
+        for i in 0..self.joints.len() {
             let (mb, link_id) = self.world.multibody_joints.get(self.joints[i]).expect("joint exists");
             let link = mb.link(link_id).expect("link exists");
             // A revolute joint's coordinate is its angle about the local x axis (index 3).

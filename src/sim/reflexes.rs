@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::math::{JointVec, N_JOINTS};
+use crate::math::JointVec;
 use crate::robot::RobotModel;
 
 /// `[robot_safety]` of an experiment. The limits are the robot file's (`[limits]` q_min, q_max,
@@ -104,15 +104,15 @@ impl RobotSafetySpec {
         let l = &model.limits;
         let fault = |reason, joint, value| Some(Fault { reason, joint, at_s: t, value });
         let m = self.position_margin_rad;
-        if let Some(i) = (0..N_JOINTS).find(|&i| !(q[i] >= l.q_min[i] - m && q[i] <= l.q_max[i] + m)) {
+        if let Some(i) = (0..model.dof()).find(|&i| !(q[i] >= l.q_min[i] - m && q[i] <= l.q_max[i] + m)) {
             return fault(FaultReason::JointPosition, i, q[i]);
         }
-        if let Some(i) = (0..N_JOINTS).find(|&i| !(dq[i].abs() <= l.dq_max[i] + self.velocity_margin_radps)) {
+        if let Some(i) = (0..model.dof()).find(|&i| !(dq[i].abs() <= l.dq_max[i] + self.velocity_margin_radps)) {
             return fault(FaultReason::JointVelocity, i, dq[i]);
         }
         // A reference that is not a number is a broken strategy, not the arm straying: the
         // episode reports it as diverged once the state follows.
-        let worst = (0..N_JOINTS)
+        let worst = (0..model.dof())
             .map(|i| (i, (q[i] - q_d[i]).abs()))
             .filter(|(_, e)| e.is_finite())
             .fold(None, |best: Option<(usize, f64)>, x| if best.is_none_or(|b| x.1 > b.1) { Some(x) } else { best });

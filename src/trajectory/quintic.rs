@@ -1,6 +1,6 @@
 //! Quintic (five-degree) polynomials in joint space with general boundary conditions.
 
-use crate::math::{JointVec, N_JOINTS};
+use crate::math::{JointVec, MAX_JOINTS};
 
 /// Peak velocity of a rest-to-rest quintic over displacement Δq in time T is
 /// `REST_TO_REST_PEAK_VELOCITY · Δq / T` (reached at T/2): 15/8.
@@ -90,11 +90,11 @@ impl Quintic {
 /// Shortest duration \[s\] of a rest-to-rest quintic over `dq_span` = q1 − q0 whose peak
 /// velocity stays within `dq_max` (one joint reaches it exactly).
 pub fn velocity_limited_duration(dq_span: &JointVec, dq_max: &JointVec) -> f64 {
-    (0..N_JOINTS).map(|i| REST_TO_REST_PEAK_VELOCITY * dq_span[i].abs() / dq_max[i]).fold(0.0, f64::max)
+    (0..MAX_JOINTS).map(|i| REST_TO_REST_PEAK_VELOCITY * dq_span[i].abs() / dq_max[i]).fold(0.0, f64::max)
 }
 
 /// Shortest duration \[s\] of a rest-to-rest quintic over `dq_span` whose peak acceleration
 /// stays within `ddq_max` (one joint reaches it exactly).
 pub fn acceleration_limited_duration(dq_span: &JointVec, ddq_max: &JointVec) -> f64 {
-    (0..N_JOINTS).map(|i| (REST_TO_REST_PEAK_ACCELERATION * dq_span[i].abs() / ddq_max[i]).sqrt()).fold(0.0, f64::max)
+    (0..MAX_JOINTS).map(|i| (REST_TO_REST_PEAK_ACCELERATION * dq_span[i].abs() / ddq_max[i]).sqrt()).fold(0.0, f64::max)
 }

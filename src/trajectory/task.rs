@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::piecewise::PiecewiseQuintic;
 use super::quintic::{Quintic, REST_TO_REST_PEAK_VELOCITY};
 use crate::geometry::{capsule_clearance, Capsule};
-use crate::math::{JointVec, N_JOINTS};
+use crate::math::JointVec;
 use crate::rng::Rng;
 use crate::robot::{capsule_segments, forward_kinematics, inverse_dynamics, RneaData, RobotModel};
 
@@ -52,7 +52,7 @@ pub struct TaskSpec {
     pub max_attempts: usize,
     /// Explicit configurations (q_d,0 first), instead of random ones \[rad\].
     #[serde(default)]
-    pub explicit_rad: Option<Vec<[f64; N_JOINTS]>>,
+    pub explicit_rad: Option<Vec<Vec<f64>>>,
     /// `[[task.pinned]]`: given tasks at given simulation indices, the others unchanged
     /// (e.g. the paper's Table 1 task beside Table 2's random ones).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -113,7 +113,7 @@ pub struct PinnedTask {
     /// The simulation index it takes.
     pub sim: usize,
     /// Its configurations, q_d,0 first \[rad\].
-    pub explicit_rad: Vec<[f64; N_JOINTS]>,
+    pub explicit_rad: Vec<Vec<f64>>,
 }
 
 fn default_waypoints() -> usize {
@@ -193,14 +193,14 @@ pub fn segment_problem(
     for k in 0..samples {
         let t = duration * k as f64 / (samples - 1) as f64;
         let s = seg.eval(t);
-        if let Some(j) = (0..N_JOINTS).find(|&j| s.dq[j].abs() > l.dq_max[j] * (1.0 + 1e-9)) {
+        if let Some(j) = (0..model.dof()).find(|&j| s.dq[j].abs() > l.dq_max[j] * (1.0 + 1e-9)) {
             return Some((
                 k,
                 format!("joint {} moves at {:.4} rad/s, beyond dq_max = {} rad/s", j + 1, s.dq[j], l.dq_max[j]),
             ));
         }
         let tau = inverse_dynamics(model, rnea, &s.q, &s.dq, &s.ddq);
-        if let Some(j) = (0..N_JOINTS).find(|&j| tau[j].abs() > l.tau_max[j]) {
+        if let Some(j) = (0..model.dof()).find(|&j| tau[j].abs() > l.tau_max[j]) {
             return Some((
                 k,
                 format!("joint {} needs {:.2} N·m, beyond tau_max = {} N·m", j + 1, tau[j], l.tau_max[j]),
@@ -236,22 +236,23 @@ pub fn random_task(model: &RobotModel, spec: &TaskSpec, seed: u64) -> Result<Tas
     let (lo, hi) = (l.q_min + margin, l.q_max - margin);
     let mut rnea = RneaData::default();
     let t = spec.segment_time_s;
+    let n = model.dof();
+    // One draw per joint, in joint order (the inert tail stays at zero and draws nothing).
     let start = (0..spec.max_attempts)
-        .map(|_| JointVec::from_fn(|i, _| rng.uniform(lo[i], hi[i])))
+        .map(|_| JointVec::from_fn(|i, _| if i < n { rng.uniform(lo[i], hi[i]) } else { 0.0 }))
         .find(|q| configuration_is_clear(model, q) && segment_is_valid(model, &mut rnea, q, q, t, 2))
         .ok_or_else(|| format!("no valid initial configuration in {} attempts", spec.max_attempts))?;
     let mut waypoints = vec![start];
     for w in 0..spec.waypoints {
         let q0 = *waypoints.last().expect("starts with q_d,0");
         let next = (0..spec.max_attempts).find_map(|_| {
-            let u = JointVec::from_fn(|_, _| rng.uniform(-1.0, 1.0));
-            let ratio =
-                (0..N_JOINTS).map(|i| REST_TO_REST_PEAK_VELOCITY * u[i].abs() / (t * l.dq_max[i])).fold(0.0, f64::max);
+            let u = JointVec::from_fn(|i, _| if i < n { rng.uniform(-1.0, 1.0) } else { 0.0 });
+            let ratio = (0..n).map(|i| REST_TO_REST_PEAK_VELOCITY * u[i].abs() / (t * l.dq_max[i])).fold(0.0, f64::max);
             if ratio < 1e-9 {
                 return None;
             }
             let q1 = q0 + u / ratio;
-            let inside = (0..N_JOINTS).all(|i| q1[i] >= lo[i] && q1[i] <= hi[i]);
+            let inside = (0..n).all(|i| q1[i] >= lo[i] && q1[i] <= hi[i]);
             (inside && segment_is_valid(model, &mut rnea, &q0, &q1, t, spec.check_samples)).then_some(q1)
         });
         waypoints.push(next.ok_or_else(|| format!("no valid waypoint {} in {} attempts", w + 1, spec.max_attempts))?);

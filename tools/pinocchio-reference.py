@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""Writes the Pinocchio reference of a URDF robot's dynamics, for tests/urdf_dynamics.rs.
+
+For seeded random states (q, dq, ddq) of the chain, Pinocchio's inverse dynamics (RNEA), its
+gravity torques, its mass matrix (CRBA) and the flange position, as JSON. safezones' own
+`dynamics` command must give the same numbers on the same URDF.
+
+    python3 -m venv /tmp/pin && /tmp/pin/bin/pip install pin==4.1.0 numpy
+    /tmp/pin/bin/python tools/pinocchio-reference.py \
+        robots/example-robot-data/ur_description/urdf/ur5_robot.urdf tool0 9.81 \
+        tests/reference/pinocchio-ur5.json
+    /tmp/pin/bin/python tools/pinocchio-reference.py \
+        robots/example-robot-data/xarm_description/urdf/xarm7.urdf link7 9.81 \
+        tests/reference/pinocchio-xarm7.json
+"""
+import json
+import sys
+
+import numpy as np
+import pinocchio as pin
+
+STATES = 50
+SEED = 2022
+
+
+def main(urdf, flange, gravity, out):
+    model = pin.buildModelFromUrdf(urdf)
+    model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
+    data = model.createData()
+    frame = model.getFrameId(flange)
+    rng = np.random.default_rng(SEED)
+    lo = np.maximum(model.lowerPositionLimit, -np.pi)
+    hi = np.minimum(model.upperPositionLimit, np.pi)
+    states = []
+    for k in range(STATES):
+        # Rest, then states from slow to well beyond the limits.
+        scale = [0.0, 0.3, 1.0, 3.0][k % 4]
+        q = rng.uniform(lo, hi)
+        dq = scale * rng.uniform(-1.0, 1.0, model.nv) * model.velocityLimit
+        ddq = scale * rng.uniform(-10.0, 10.0, model.nv)
+        tau = pin.rnea(model, data, q, dq, ddq)
+        g = pin.computeGeneralizedGravity(model, data, q)
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        pin.framesForwardKinematics(model, data, q)
+        states.append({
+            "q": q.tolist(), "dq": dq.tolist(), "ddq": ddq.tolist(),
+            "tau": tau.tolist(), "g": g.tolist(), "mass_matrix": m.tolist(),
+            "flange": data.oMf[frame].translation.tolist(),
+        })
+    record = {
+        "source": f"pinocchio {pin.__version__}, tools/pinocchio-reference.py, seed {SEED}",
+        "urdf": urdf, "flange_link": flange, "gravity_mps2": float(gravity),
+        "joints": [model.names[i] for i in range(1, model.njoints)],
+        "states": states,
+    }
+    with open(out, "w") as f:
+        json.dump(record, f, indent=1)
+        f.write("\n")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 5:
+        sys.exit(__doc__)
+    main(*sys.argv[1:])
