@@ -170,6 +170,12 @@ pub enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
     },
+    /// Robot files: fit the safety capsules of a URDF robot to its collision meshes.
+    Robot {
+        /// What to do with a robot file.
+        #[command(subcommand)]
+        action: RobotCommand,
+    },
     /// Describe a human file: lap timing and speed bound; optionally draw its top view.
     Human {
         /// Human description (TOML).
@@ -184,17 +190,37 @@ pub enum Command {
     },
 }
 
+/// `safezones robot …`
+#[derive(Debug, clap::Subcommand)]
+pub enum RobotCommand {
+    /// Fit each capsule that lists `encloses` to those links' collision meshes (end offsets
+    /// that make it small, the radius that holds every vertex at q = 0 and 512 seeded
+    /// configurations, to the millimetre) and write them into the robot file, its comments
+    /// kept; print each capsule's volume against its meshes'.
+    FitCapsules {
+        /// Robot description (TOML) with an [urdf] chain.
+        #[arg(long)]
+        robot: PathBuf,
+        /// Only compare: exit 1 when a radius in the file differs from the fit.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
 /// Runs a parsed command line; `Ok(false)` when a check failed (exit code 1).
 pub fn run(cli: Cli) -> Result<bool> {
     if let Command::Check { dir, baseline, write_baseline } = &cli.command {
         return crate::check::check_command(dir, baseline, *write_baseline);
+    }
+    if let Command::Robot { action: RobotCommand::FitCapsules { robot, check } } = &cli.command {
+        return fit_capsules_command(robot, *check);
     }
     run_other(cli).map(|_| true)
 }
 
 fn run_other(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { .. } => unreachable!("handled by run"),
+        Command::Check { .. } | Command::Robot { .. } => unreachable!("handled by run"),
         Command::Run { experiment, out, threads, simulations, shard, resume, force } => {
             run_command(&experiment, out, RunArgs { threads, simulations, shard, resume, force })
         }
@@ -409,4 +435,34 @@ fn print_written(files: &[PathBuf]) {
         let bytes = std::fs::metadata(f).map(|m| m.len()).unwrap_or(0);
         println!("wrote {} ({:.1} MB)", f.display(), bytes as f64 / 1e6);
     }
+}
+
+/// `safezones robot fit-capsules`: `Ok(false)` when `check` finds a radius that differs.
+fn fit_capsules_command(robot: &std::path::Path, check: bool) -> Result<bool> {
+    use crate::robot::capsule_fit;
+    let text = std::fs::read_to_string(robot).map_err(Error::io(robot, "cannot read"))?;
+    let model = RobotModel::from_toml_str(robot, &text)?;
+    capsule_fit::check_fittable(robot, &model.spec)?;
+    let fitted = capsule_fit::fit_capsules(robot, &model)?;
+    print!("{}", capsule_fit::fit_table(&fitted));
+    let differing: Vec<&str> = fitted
+        .iter()
+        .zip(&model.capsules)
+        .filter(|(f, c)| f.radius != c.radius || f.offsets != [c.a.offset, c.b.offset])
+        .map(|(f, _)| f.name.as_str())
+        .collect();
+    if check {
+        if differing.is_empty() {
+            println!("{}: every capsule is the fit", robot.display());
+            return Ok(true);
+        }
+        eprintln!("{}: capsule differs from the fit: {}", robot.display(), differing.join(", "));
+        return Ok(false);
+    }
+    let updated = capsule_fit::with_fit(robot, &text, &model.spec, &fitted)?;
+    // The written file must load as the fitted model (nothing else changed).
+    RobotModel::from_toml_str(robot, &updated)?;
+    crate::io::write_atomic(robot, updated.as_bytes())?;
+    println!("wrote {} ({} capsules changed)", robot.display(), differing.len());
+    Ok(true)
 }

@@ -23,6 +23,19 @@ impl Segment {
     pub fn at(&self, s: f64) -> Vec3 {
         self.a + (self.b - self.a) * s
     }
+
+    /// Length \[m\].
+    pub fn length(&self) -> f64 {
+        (self.b - self.a).norm()
+    }
+
+    /// Distance from `p` to the nearest point of the segment \[m\].
+    pub fn distance_to_point(&self, p: &Vec3) -> f64 {
+        let d = self.b - self.a;
+        let l2 = d.norm_squared();
+        let s = if l2 > 0.0 { ((p - self.a).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        (p - self.at(s)).norm()
+    }
 }
 
 /// A capsule: the Minkowski sum of a segment and a ball of `radius` \[m\].

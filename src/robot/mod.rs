@@ -2,6 +2,8 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx;
+#[cfg(feature = "harness")]
+pub mod capsule_fit;
 pub mod crba;
 pub mod friction;
 pub mod kinematics;
