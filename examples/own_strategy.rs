@@ -11,14 +11,19 @@
 //! the torque and joint limits (eq. 7) and lengthened in 10 ms steps until it is feasible
 //! (t_s,wc if none is); the zones are sized for that stop, directed at the human (eq. 9).
 //!
+//! The strategy reads the robot's joint count and limits from the model, so it runs unchanged
+//! on any robot: `--robot` puts another robot file in Table 2's place (its tasks are then
+//! generated for that robot; approach (3) keeps Table 2's 1.7 m/s robot speed).
+//!
 //! ```text
 //! cargo run --release --example own_strategy -- [--simulations N] [--threads K] [--out DIR]
+//!     [--robot robots/ur5.toml]
 //! ```
 
 use std::path::PathBuf;
 
-use safezones::experiment::spec::ApproachSpec;
-use safezones::experiment::{run_experiment, Experiment, RunOptions};
+use safezones::experiment::spec::{ApproachSpec, ExperimentFile};
+use safezones::experiment::{run_experiment, Experiment, Plan, RunOptions};
 use safezones::folder::ResultsFolder;
 use safezones::report::csv::read_runs;
 use safezones::report::paired::{pair_rows, paired_markdown};
@@ -78,6 +83,7 @@ fn main() -> anyhow::Result<()> {
     let mut simulations = None;
     let mut threads = None;
     let mut out = PathBuf::from("runs/own-strategy");
+    let mut robot: Option<PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
@@ -85,15 +91,29 @@ fn main() -> anyhow::Result<()> {
             "--simulations" => simulations = Some(value()?.parse()?),
             "--threads" => threads = Some(value()?.parse()?),
             "--out" => out = value()?.into(),
-            other => anyhow::bail!("unknown argument {other}; allowed: --simulations N, --threads K, --out DIR"),
+            "--robot" => robot = Some(value()?.into()),
+            other => {
+                anyhow::bail!(
+                    "unknown argument {other}; allowed: --simulations N, --threads K, --out DIR, --robot FILE"
+                )
+            }
         }
     }
 
     // The built-in strategies and ours; the experiment file names only built-in ones, and ours
     // is added as a fourth approach, so it runs on exactly Table 2's tasks.
     let registry = Registry::builtin().with(SPEED_TIME);
-    let mut experiment = Experiment::load_with("experiments/table2.toml".as_ref(), &registry)?;
-    let Experiment::Single(plan) = &mut experiment else { anyhow::bail!("table2.toml is one experiment") };
+    let file = std::path::Path::new("experiments/table2.toml");
+    let mut spec: ExperimentFile = safezones::error::read_toml(file)?;
+    if let Some(robot) = &robot {
+        // The experiment's paths are relative to its folder; an absolute one is taken as it is.
+        spec.experiment.robot = std::fs::canonicalize(robot)?.display().to_string();
+        // Table 2 lists its gains for the Panda's seven joints; they are the defaults, which
+        // the plan gives every joint of any robot.
+        spec.controller = Default::default();
+    }
+    let mut experiment = Experiment::Single(Box::new(Plan::from_spec(file, spec, None, None, &registry)?));
+    let Experiment::Single(plan) = &mut experiment else { unreachable!("built as one experiment") };
     let mine = ApproachSpec { name: "speed".into(), strategy: SPEED_TIME.name.into(), params: toml::Table::new() };
     plan.add_approach(mine, &registry)?;
     if let Some(n) = simulations {

@@ -174,7 +174,8 @@ fn a_urdf_chain_loads_with_its_limits_and_folded_fixed_joints() {
     assert_eq!(m.dof(), 2);
     assert_eq!(&m.limits.tau_max.as_slice()[..2], &[40.0, 20.0]);
     assert_eq!(&m.limits.q_min.as_slice()[..2], &[-2.0, -1.0]);
-    assert_eq!(m.spec.limits.dq_max_radps, Some(vec![2.0, 3.0]));
+    assert_eq!(m.spec.limits.dq_max_radps, None, "the spec as written");
+    assert_eq!(m.manifest_spec().limits.dq_max_radps, Some(vec![2.0, 3.0]));
     // The inert tail: no mass, pinned at zero.
     assert!(m.links[2..].iter().all(|l| l.mass == 0.0));
     assert_eq!(m.limits.q_max[6], 0.0);

@@ -48,6 +48,9 @@ pub struct Plan {
     pub human_file: PathBuf,
     /// The approaches, in file order.
     pub approaches: Vec<Approach>,
+    /// The controller's gains, one per joint of the robot (`spec.controller` as written, the
+    /// defaults filled in).
+    pub controller: crate::sim::ControllerSpec,
     /// The sweep point this plan is, if it is one.
     pub point: Option<PointRecord>,
     /// The human's fastest capsule point over a lap against the supervisor's v_h (computed once
@@ -238,7 +241,7 @@ impl Plan {
             None => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
         };
         // The gains, one per joint of this robot (the manifest records them).
-        spec.controller = spec.controller.resolved(robot.dof()).map_err(|p| p.in_section(file, "controller"))?;
+        let controller = spec.controller.resolved(robot.dof()).map_err(|p| p.in_section(file, "controller"))?;
         let mut rnea = crate::robot::RneaData::default();
         for (key, w) in &explicit {
             for (i, q) in w.iter().enumerate() {
@@ -294,6 +297,7 @@ impl Plan {
             robot_file,
             human_file,
             approaches,
+            controller,
             point: None,
             human_speed,
         })
@@ -381,7 +385,7 @@ impl Plan {
             robot: &self.robot,
             human: &self.human,
             plant: self.spec.plant,
-            controller: &self.spec.controller,
+            controller: &self.controller,
             supervisor: self.spec.supervisor,
             timeout_s: self.spec.experiment.timeout_s,
             robot_safety: self.spec.robot_safety,
@@ -394,11 +398,13 @@ impl Plan {
         let mut resolved = self.spec.clone();
         resolved.experiment.robot = self.robot_file.display().to_string();
         resolved.experiment.human = self.human_file.display().to_string();
+        resolved.controller = self.controller.clone();
+        let robot = self.robot.manifest_spec();
         let manifest = Manifest {
             provenance: Provenance::of(&self.file, self.spec.experiment.seed),
             point: self.point.as_ref(),
             experiment: &resolved,
-            robot: &self.robot.spec,
+            robot: &robot,
             human: &self.human.spec,
             human_speed: self.human_speed.clone(),
         };

@@ -37,6 +37,8 @@ enum Target {
     /// Which human file the experiment names (`experiment.human`): each value a path relative
     /// to the experiment file, as the key itself.
     HumanFile(Vec<Step>),
+    /// Which robot file the experiment names (`experiment.robot`), as `HumanFile`.
+    RobotFile(Vec<Step>),
 }
 
 /// One axis of a sweep.
@@ -414,8 +416,8 @@ pub fn describe(axes: &[Axis], values: &[toml::Value]) -> String {
 fn where_keys_may_point() -> String {
     format!(
         "allowed: a key of the experiment ({}), an approach's parameter (approach.<name>.<param>), \
-         a key of the human or robot file (human.…, robot.…), or the human file itself \
-         (experiment.human), e.g. supervisor.reaction_time_s",
+         a key of the human or robot file (human.…, robot.…), or the human or robot file itself \
+         (experiment.human, experiment.robot), e.g. supervisor.reaction_time_s",
         EXPERIMENT_SECTIONS.map(|s| format!("{s}.…")).join(", ")
     )
 }
@@ -439,6 +441,9 @@ fn resolve_key(plan: &Plan, key: &str) -> std::result::Result<Target, String> {
     }
     if key == "experiment.human" {
         return Ok(Target::HumanFile(vec![Step::Key("experiment".into()), Step::Key("human".into())]));
+    }
+    if key == "experiment.robot" {
+        return Ok(Target::RobotFile(vec![Step::Key("experiment".into()), Step::Key("robot".into())]));
     }
     let steps = parse_steps(rest).ok_or_else(|| unknown("is malformed".into()))?;
     match head {
@@ -667,7 +672,7 @@ impl Documents {
     fn document<'a>(&self, target: &'a Target) -> (toml::Value, &'a [Step]) {
         match target {
             Target::Experiment(s) => (self.experiment.clone(), s),
-            Target::HumanFile(s) => (self.experiment.clone(), s),
+            Target::HumanFile(s) | Target::RobotFile(s) => (self.experiment.clone(), s),
             Target::Human(s) => (self.human.clone(), s),
             Target::Robot(s) => (self.robot.clone(), s),
         }
@@ -703,6 +708,12 @@ impl Documents {
                 crate::human::HumanModel::from_file(&self.experiment_dir.join(rel))
                     .map_err(|e| format!("{} names a human file that cannot be used: {e}", value_text(&stored)))?;
             }
+            Target::RobotFile(_) => {
+                let rel =
+                    stored.as_str().ok_or_else(|| format!("{} is not a file name (a string)", value_text(&stored)))?;
+                crate::robot::RobotModel::from_file(&self.experiment_dir.join(rel))
+                    .map_err(|e| format!("{} names a robot file that cannot be used: {e}", value_text(&stored)))?;
+            }
             Target::Human(_) => doc.try_into::<HumanFile>().map(|_| ()).map_err(fits)?,
             Target::Robot(_) => doc.try_into::<RobotFile>().map(|_| ()).map_err(fits)?,
         }
@@ -714,13 +725,21 @@ impl Documents {
         let mut exp = self.experiment.clone();
         let (mut human, mut robot) = (None, None);
         let mut human_file = self.human_file.clone();
-        // A point's human file first: the point's `human.…` values edit that file.
+        let mut robot_file = self.robot_file.clone();
+        // A point's human and robot files first: the point's `human.…` and `robot.…` values
+        // edit those files.
         for (a, v) in axes.iter().zip(values) {
             if let Target::HumanFile(s) = &a.target {
                 put(&mut exp, s, v.clone()).expect("the experiment names its human");
                 human_file = self.experiment_dir.join(v.as_str().expect("checked to be a file name"));
                 let spec: HumanFile = crate::error::read_toml(&human_file)?;
                 human = Some(to_value(&spec));
+            }
+            if let Target::RobotFile(s) = &a.target {
+                put(&mut exp, s, v.clone()).expect("the experiment names its robot");
+                robot_file = self.experiment_dir.join(v.as_str().expect("checked to be a file name"));
+                let spec: RobotFile = crate::error::read_toml(&robot_file)?;
+                robot = Some(to_value(&spec));
             }
         }
         for (a, v) in axes.iter().zip(values) {
@@ -729,12 +748,12 @@ impl Documents {
             };
             match &a.target {
                 Target::Experiment(s) => put_in(&mut exp, s),
-                Target::HumanFile(_) => v.clone(),
+                Target::HumanFile(_) | Target::RobotFile(_) => v.clone(),
                 Target::Human(s) => put_in(human.get_or_insert_with(|| self.human.clone()), s),
                 Target::Robot(s) => put_in(robot.get_or_insert_with(|| self.robot.clone()), s),
             };
         }
-        let (robot_file, human_file) = (&self.robot_file, &human_file);
+        let (robot_file, human_file) = (&robot_file, &human_file);
         let parse = |path: &Path, e: toml::de::Error| Error::Parse { file: path.into(), message: one_line(&e) };
         let spec: ExperimentFile = exp.try_into().map_err(|e| parse(file, e))?;
         let human = match human {

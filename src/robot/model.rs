@@ -319,8 +319,8 @@ pub struct RobotModel {
     pub table_z: f64,
     /// Capsules (0-based) that must stay above the table.
     pub table_capsules: Vec<usize>,
-    /// The file spec the model was built from (written into result manifests), with a URDF
-    /// chain's limits filled in as used.
+    /// The file spec the model was built from, as written ([`Self::manifest_spec`] fills in a
+    /// URDF chain's limits as used).
     pub spec: spec::RobotFile,
 }
 
@@ -383,6 +383,20 @@ impl RobotModel {
             .expect("the shipped robots/panda.toml is valid")
     }
 
+    /// The spec as a result manifest records it: as written, with the position, velocity and
+    /// torque limits a URDF chain supplied filled in (a DH file gives them all already).
+    pub fn manifest_spec(&self) -> spec::RobotFile {
+        let mut s = self.spec.clone();
+        let (n, l) = (self.dof, &self.limits);
+        let used = |v: &JointVec| Some(v.as_slice()[..n].to_vec());
+        let sl = &mut s.limits;
+        sl.q_min_rad = sl.q_min_rad.take().or_else(|| used(&l.q_min));
+        sl.q_max_rad = sl.q_max_rad.take().or_else(|| used(&l.q_max));
+        sl.dq_max_radps = sl.dq_max_radps.take().or_else(|| used(&l.dq_max));
+        sl.tau_max_nm = sl.tau_max_nm.take().or_else(|| used(&l.tau_max));
+        s
+    }
+
     /// Number of joints n.
     pub fn dof(&self) -> usize {
         self.dof
@@ -396,7 +410,8 @@ impl RobotModel {
     }
 
     /// Validates a parsed file and precomputes the model.
-    pub fn from_spec(path: &Path, mut s: spec::RobotFile) -> Result<Self> {
+    pub fn from_spec(path: &Path, written: spec::RobotFile) -> Result<Self> {
+        let mut s = written.clone();
         let bad = |key: String, msg: String| Error::invalid(path, key, msg);
         let finite = |key: &str, v: &[f64]| -> Result<()> {
             match v.iter().position(|x| !x.is_finite()) {
@@ -624,7 +639,7 @@ impl RobotModel {
             self_collision_pairs: pairs,
             table_z: c.table_z_m,
             table_capsules,
-            spec: s,
+            spec: written,
         };
         // The workspace radius against the capsules: a cylinder inside the base capsule holds
         // nothing of the human the arm could meet (C-ACT-WS then reads 0), one beyond the
