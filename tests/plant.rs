@@ -15,9 +15,32 @@ fn table1() -> PiecewiseQuintic {
     PiecewiseQuintic::through_waypoints(&task.waypoints, task.segment_s)
 }
 
+/// The Panda and the two arms read from URDFs.
+fn robots() -> Vec<RobotModel> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    vec![
+        RobotModel::panda(),
+        RobotModel::from_file(&root.join("ur5.toml")).unwrap(),
+        RobotModel::from_file(&root.join("xarm7.toml")).unwrap(),
+    ]
+}
+
+/// `v` with the model's inert tail zeroed (a state or torque of the robot's own joints).
+fn own(model: &RobotModel, v: JointVec) -> JointVec {
+    JointVec::from_fn(|i, _| if i < model.dof() { v[i] } else { 0.0 })
+}
+
 fn random_state(rng: &mut Rng, model: &RobotModel) -> (JointVec, JointVec, JointVec) {
     let l = &model.limits;
-    (rng.joint_vec(&l.q_min, &l.q_max), rng.symmetric(&l.dq_max), rng.symmetric(&l.tau_max))
+    let q = rng.joint_vec(&l.q_min.map(|x| x.max(-3.2)), &l.q_max.map(|x| x.min(3.2)));
+    (own(model, q), own(model, rng.symmetric(&l.dq_max)), own(model, rng.symmetric(&l.tau_max)))
+}
+
+/// A 2 s segment of a random task of `model`'s, as the task generator draws it.
+fn random_segment(model: &RobotModel) -> PiecewiseQuintic {
+    let spec = safezones::trajectory::task::TaskSpec { waypoints: 1, ..Default::default() };
+    let task = safezones::trajectory::task::random_task(model, &spec, 7).unwrap();
+    PiecewiseQuintic::through_waypoints(&task.waypoints, task.segment_s)
 }
 
 /// Acceleration a plant realises in one step: (dq⁺ − dq)/dt.
@@ -29,12 +52,14 @@ fn one_step_acceleration(plant: &mut dyn Plant, q: &JointVec, dq: &JointVec, tau
 
 #[test]
 fn rapier_is_configured_as_the_model_says() {
-    let model = RobotModel::panda();
-    let plant = RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL);
-    assert!(plant.joint_damping().iter().all(|&d| d == 0.0), "joint damping {:?}", plant.joint_damping());
-    assert!(!plant.any_body_sleeping());
-    for i in 0..7 {
-        assert!((plant.link_mass(i) - model.links[i].mass).abs() < 1e-12, "link {i} mass");
+    for model in robots() {
+        let plant = RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL);
+        assert_eq!(plant.joint_damping().len(), model.dof(), "{}: one rapier joint per joint", model.name);
+        assert!(plant.joint_damping().iter().all(|&d| d == 0.0), "joint damping {:?}", plant.joint_damping());
+        assert!(!plant.any_body_sleeping());
+        for i in 0..model.dof() {
+            assert!((plant.link_mass(i) - model.links[i].mass).abs() < 1e-12, "{}: link {i} mass", model.name);
+        }
     }
 }
 
@@ -45,7 +70,13 @@ fn rapier_is_configured_as_the_model_says() {
 /// central differences of C(q,dq)·dq), and checks that it vanishes linearly with dt.
 #[test]
 fn one_rapier_step_matches_forward_dynamics() {
-    let model = RobotModel::panda();
+    for model in robots() {
+        one_rapier_step_matches_forward_dynamics_of(&model);
+    }
+}
+
+fn one_rapier_step_matches_forward_dynamics_of(model: &RobotModel) {
+    let model = model.clone();
     let (mut rd, mut cd) = (RneaData::default(), CrbaData::default());
     let mut mean_err = [0.0; 2];
     for (k, dt) in [1e-3, 1e-4].into_iter().enumerate() {
@@ -59,7 +90,8 @@ fn one_rapier_step_matches_forward_dynamics() {
             let h = 1e-6;
             let b = JointMat::from_fn(|i, j| {
                 let mut e = JointVec::zeros();
-                e[j] = h;
+                // The inert tail does not move: its column of B is zero.
+                e[j] = if j < model.dof() { h } else { 0.0 };
                 (coriolis_vector(&model, &mut rd, &q, &(dq + e))[i]
                     - coriolis_vector(&model, &mut rd, &q, &(dq - e))[i])
                     / (2.0 * h)
@@ -67,18 +99,32 @@ fn one_rapier_step_matches_forward_dynamics() {
             let minv_b = crba(&model, &mut cd, &q).cholesky().unwrap().inverse() * b;
             let bound = dt * minv_b.abs().column_sum().amax().max(minv_b.abs().row_sum().amax()) * a_exact.amax();
             let err = (a - a_exact).amax();
-            assert!(err <= bound, "dt {dt}: |a_rapier − a| = {err:e} > dt·‖M⁻¹B‖·‖a‖ = {bound:e} at q {q:?}");
+            assert!(
+                err <= bound,
+                "{} dt {dt}: |a_rapier − a| = {err:e} > dt·‖M⁻¹B‖·‖a‖ = {bound:e} at q {q:?}",
+                model.name
+            );
             mean_err[k] += err / 200.0;
         }
     }
     // O(dt): ten times smaller dt, (at least five times) smaller difference.
-    assert!(mean_err[1] < mean_err[0] / 5.0, "errors {mean_err:?} do not shrink with dt");
+    assert!(mean_err[1] < mean_err[0] / 5.0, "{}: errors {mean_err:?} do not shrink with dt", model.name);
 }
 
 #[test]
 fn gravity_compensation_holds_the_arm_still() {
-    let model = RobotModel::panda();
-    let q0 = JointVec::from(TABLE1[0]);
+    for model in robots() {
+        let q0 = if model.dof() == 7 && model.spec.urdf.is_none() {
+            JointVec::from(TABLE1[0])
+        } else {
+            random_segment(&model).eval(0.0).q
+        };
+        gravity_compensation_holds_still(&model, &q0);
+    }
+}
+
+fn gravity_compensation_holds_still(model: &RobotModel, q0: &JointVec) {
+    let (model, q0) = (model.clone(), *q0);
     let mut rd = RneaData::default();
     let mut plants: Vec<Box<dyn Plant>> = vec![
         Box::new(RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL)),
@@ -91,7 +137,7 @@ fn gravity_compensation_holds_the_arm_still() {
             plant.step(&gravity_vector(&model, &mut rd, &q));
         }
         let drift = (plant.state().0 - q0).amax();
-        assert!(drift < 1e-8, "{}: drift {drift:e} rad over 2 s", plant.name());
+        assert!(drift < 1e-8, "{} {}: drift {drift:e} rad over 2 s", model.name, plant.name());
     }
 }
 
@@ -173,8 +219,14 @@ fn free_motion_conserves_energy_and_friction_dissipates_it() {
 /// the models disagreed.
 #[test]
 fn rapier_and_native_plants_agree_on_a_tracked_trajectory() {
-    let model = RobotModel::panda();
-    let reference = table1();
+    for model in robots() {
+        let reference = if model.spec.urdf.is_none() { table1() } else { random_segment(&model) };
+        plants_agree_on(&model, &reference);
+    }
+}
+
+fn plants_agree_on(model: &RobotModel, reference: &PiecewiseQuintic) {
+    let model = model.clone();
     let run = |plant: &mut dyn Plant| {
         let mut controller = TrackingController::new(&ControllerSpec::default());
         track_reference(&model, plant, &mut controller, |t| reference.eval(t), 2.0)
@@ -184,7 +236,7 @@ fn rapier_and_native_plants_agree_on_a_tracked_trajectory() {
         |a: &safezones::sim::TrackingTrace| a.q.iter().zip(&native.q).map(|(x, y)| (x - y).amax()).fold(0.0, f64::max);
     let one = max_diff(&run(&mut RapierPlant::new(&model, 1e-3, 1, PlantEffects::ALL)));
     let ten = max_diff(&run(&mut RapierPlant::new(&model, 1e-3, 10, PlantEffects::ALL)));
-    println!("max |q_rapier − q_native|: {one:e} rad (1 substep), {ten:e} rad (10 substeps)");
-    assert!(one < 5e-4, "plants differ by {one:e} rad");
-    assert!(ten < one / 4.0, "10 substeps: {ten:e} rad, 1 substep: {one:e} rad");
+    println!("{}: max |q_rapier − q_native|: {one:e} rad (1 substep), {ten:e} rad (10 substeps)", model.name);
+    assert!(one < 5e-4, "{}: plants differ by {one:e} rad", model.name);
+    assert!(ten < one / 4.0, "{}: 10 substeps: {ten:e} rad, 1 substep: {one:e} rad", model.name);
 }
