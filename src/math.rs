@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// The most joints a robot may have. Joint-space vectors have this size at every joint count:
 /// an n-joint robot uses the first n entries and leaves the rest an inert tail (zero state,
-/// zero torque; see [`crate::robot::RobotModel`]), so the 1 kHz loop never allocates and the
+/// zero torque; see the robot model's `RobotModel`), so the 1 kHz loop never allocates and the
 /// Panda (n = 7) runs the same fixed-size code as before robots of other sizes existed.
 pub const MAX_JOINTS: usize = 7;
 
