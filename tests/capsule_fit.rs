@@ -18,8 +18,20 @@ fn check_arm(name: &str, max_ratio: f64) {
     // Fresh configurations (another seed than the fit's), the joint limits' corners among them.
     let mut configs = configurations(&model, 400, FIT_SEED + 1);
     let n = model.dof();
-    configs.push(safezones::JointVec::from_fn(|i, _| if i < n { model.limits.q_min[i].max(-3.14) } else { 0.0 }));
-    configs.push(safezones::JointVec::from_fn(|i, _| if i < n { model.limits.q_max[i].min(3.14) } else { 0.0 }));
+    configs.push(safezones::JointVec::from_fn(|i, _| {
+        if i < n {
+            model.limits.q_min[i].max(-std::f64::consts::PI)
+        } else {
+            0.0
+        }
+    }));
+    configs.push(safezones::JointVec::from_fn(|i, _| {
+        if i < n {
+            model.limits.q_max[i].min(std::f64::consts::PI)
+        } else {
+            0.0
+        }
+    }));
     for (k, (c, spec)) in model.capsules.iter().zip(&model.spec.capsule).enumerate() {
         let links: Vec<_> = points.iter().filter(|p| spec.encloses.contains(&p.link)).collect();
         assert!(!links.is_empty() && links.iter().all(|l| !l.vertices.is_empty()), "{name} capsule {k}");

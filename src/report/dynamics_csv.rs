@@ -31,10 +31,10 @@ pub fn read_states(path: &Path, n: usize) -> Result<Vec<StateRow>> {
         .map_err(|e| parse_err(format!("cannot read: {e}")))?;
     let headers = reader.headers().map_err(|e| parse_err(format!("line 1: {e}")))?.clone();
     let mut columns = [vec![0usize; n], vec![0usize; n], vec![0usize; n]];
-    for (g, prefix) in ["q", "dq", "ddq"].iter().enumerate() {
-        for j in 0..n {
+    for (group, prefix) in columns.iter_mut().zip(["q", "dq", "ddq"]) {
+        for (j, column) in group.iter_mut().enumerate() {
             let name = format!("{prefix}{}", j + 1);
-            columns[g][j] = headers.iter().position(|h| h == name).ok_or_else(|| {
+            *column = headers.iter().position(|h| h == name).ok_or_else(|| {
                 parse_err(format!(
                     "line 1: missing column `{name}`; the header must name q1..q{n}, dq1..dq{n}, ddq1..ddq{n} (the \
                      robot has {n} joints)"

@@ -243,15 +243,19 @@ pub(crate) fn chain(robot_file: &Path, u: &spec::Urdf) -> Result<Chain> {
     })
 }
 
+/// Per moving frame 0..=n (frame 0 the base), the URDF links rigidly attached to it, each with
+/// the rotation and origin of its frame in that frame.
+pub type FrameLinks = Vec<Vec<(String, Mat3, Vec3)>>;
+
 /// The URDF link names rigidly attached to each moving frame 0..=n (frame 0 the base): the
 /// chain's links and their fixed sub-trees, each with its transform from that frame.
-pub fn links_by_frame(robot_file: &Path, u: &spec::Urdf) -> Result<(urdf_rs::Robot, Vec<Vec<(String, Mat3, Vec3)>>)> {
+pub fn links_by_frame(robot_file: &Path, u: &spec::Urdf) -> Result<(urdf_rs::Robot, FrameLinks)> {
     let urdf = read(robot_file, u)?;
     let path: Vec<urdf_rs::Joint> = chain_joints(robot_file, &urdf, u)?.into_iter().cloned().collect();
     let on_chain: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
-    let mut frames: Vec<Vec<(String, Mat3, Vec3)>> = vec![Vec::new()];
+    let mut frames: FrameLinks = vec![Vec::new()];
     let mut to_link = Transform::IDENTITY;
-    let add = |frames: &mut Vec<Vec<(String, Mat3, Vec3)>>, link: &str, at: Transform| {
+    let add = |frames: &mut FrameLinks, link: &str, at: Transform| {
         let mut stack = vec![(link.to_string(), at)];
         while let Some((name, at)) = stack.pop() {
             frames.last_mut().expect("frame 0 exists").push((name.clone(), at.rot, at.pos));
