@@ -32,7 +32,7 @@ pub fn crba<'a>(model: &RobotModel, data: &'a mut CrbaData, q: &JointVec) -> &'a
     let mut inertia = Mat3::zeros();
     for i in (0..MAX_JOINTS).rev() {
         if i + 1 < MAX_JOINTS {
-            // Express the composite of links i+1..7 in frame i.
+            // Express the composite of links i+1.. (to the end of the chain) in frame i.
             let r = &data.rot[i + 1];
             let p = &model.joints[i + 1].origin;
             let hr = r * h;

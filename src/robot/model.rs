@@ -46,7 +46,7 @@ pub mod spec {
     }
 
     /// `[urdf]`: the serial chain from `base_link` to `flange_link` of a URDF file; fixed joints
-    /// are folded into their parents, every other joint must be revolute.
+    /// are folded into their parents, every other joint must be revolute or continuous.
     #[derive(Debug, Clone, Deserialize, Serialize)]
     #[serde(deny_unknown_fields)]
     pub struct Urdf {
@@ -82,7 +82,7 @@ pub mod spec {
         pub alpha_rad: Vec<f64>,
         /// theta_i = q_i + theta_offset_i \[rad\]
         pub theta_offset_rad: Vec<f64>,
-        /// Fixed transform frame 7 → flange.
+        /// Fixed transform frame n → flange.
         pub flange: Flange,
     }
 
@@ -166,7 +166,7 @@ pub mod spec {
         /// Second end point.
         pub b: Attachment,
         /// The URDF links whose collision meshes the capsule encloses (`safezones robot
-        /// fit-capsules` sizes radius_m from them).
+        /// fit-capsules` fits its end offsets and radius to them).
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         pub encloses: Vec<String>,
     }
@@ -194,10 +194,12 @@ pub mod spec {
     }
 }
 
-/// Fixed part of one Craig transform: `RotX(alpha) TransX(a) RotZ(theta) TransZ(d)`.
+/// Fixed part of one joint's transform, frame i−1 → frame i = `[rot_alpha, origin] · RotZ(q_i +
+/// theta_offset)`: for a DH chain Craig's `RotX(alpha) TransX(a) RotZ(theta) TransZ(d)`, for a
+/// URDF chain the joint's origin turned so that z is its axis ([`super::urdf`]).
 #[derive(Debug, Clone, Copy)]
 pub struct DhJoint {
-    /// RotX(alpha_{i-1}).
+    /// RotX(alpha_{i-1}) for a DH chain; the fixed rotation frame i−1 → frame i at q_i = 0 in general.
     pub rot_alpha: Mat3,
     /// Origin of frame i in frame i−1 \[m\] (independent of q_i).
     pub origin: Vec3,
