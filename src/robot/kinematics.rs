@@ -189,19 +189,27 @@ mod tests {
     /// capsules, and capsules on random frames with random offsets (the Panda's lie on axes).
     #[test]
     fn the_capsule_points_and_velocities_are_the_portable_routines_to_the_bit() {
-        let mut model = RobotModel::panda();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+        capsule_points_are_portable_on(RobotModel::panda());
+        // A 6-joint robot read from a URDF: its inert tail and its turned frames.
+        capsule_points_are_portable_on(RobotModel::from_file(&root.join("ur5.toml")).unwrap());
+    }
+
+    fn capsule_points_are_portable_on(mut model: RobotModel) {
+        let n = model.dof();
         let mut rng = Rng::new(21);
         let bits = |v: &Vec3| v.map(f64::to_bits);
         for case in 0..20_000 {
             if case >= 1_000 {
                 for c in &mut model.capsules {
                     for at in [&mut c.a, &mut c.b] {
-                        at.frame = (rng.next_u64() % (FLANGE as u64 + 1)) as usize;
+                        let frame = (rng.next_u64() % (n as u64 + 2)) as usize;
+                        at.frame = if frame > n { FLANGE } else { frame };
                         at.offset = Vec3::from_fn(|_, _| rng.uniform(-0.2, 0.2));
                     }
                 }
             }
-            let mut draw = |s: f64| JointVec::from_fn(|_, _| s * rng.uniform(-1.0, 1.0));
+            let mut draw = |s: f64| JointVec::from_fn(|i, _| if i < n { s * rng.uniform(-1.0, 1.0) } else { 0.0 });
             let (q, dq) = (draw(4.0), draw([0.0, 0.1, 3.0][case % 3]));
             let (segments, velocities) = capsule_points_and_velocities(&model, &q, &dq);
             let (s, v) = capsule_points_and_velocities_portable(&model, &q, &dq);

@@ -275,13 +275,23 @@ mod tests {
     /// AVX2 build and the portable one agree to the bit.
     #[test]
     fn every_lane_is_the_scalar_rnea_to_the_bit() {
-        let model = RobotModel::panda();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+        every_lane_is_the_scalar_rnea_on(&RobotModel::panda());
+        // Robots of 6 and 7 joints read from URDFs (any axis turned onto z, an inert tail).
+        every_lane_is_the_scalar_rnea_on(&RobotModel::from_file(&root.join("ur5.toml")).unwrap());
+        every_lane_is_the_scalar_rnea_on(&RobotModel::from_file(&root.join("xarm7.toml")).unwrap());
+    }
+
+    fn every_lane_is_the_scalar_rnea_on(model: &RobotModel) {
+        let model = model.clone();
         let mut rng = Rng::new(11);
         let mut data = RneaData::default();
         let mut differing = 0;
         for case in 0..5_000 {
             let scale = [0.0, 0.1, 1.0, 10.0][case % 4];
-            let draw = |rng: &mut Rng, s: f64| JointVec::from_fn(|_, _| s * rng.uniform(-1.0, 1.0));
+            let n = model.dof();
+            let draw =
+                |rng: &mut Rng, s: f64| JointVec::from_fn(|i, _| if i < n { s * rng.uniform(-1.0, 1.0) } else { 0.0 });
             let q: [JointVec; LANES] = std::array::from_fn(|_| draw(&mut rng, 4.0));
             let dq: [JointVec; LANES] = std::array::from_fn(|_| draw(&mut rng, 3.0 * scale));
             let ddq: [JointVec; LANES] = std::array::from_fn(|_| draw(&mut rng, 30.0 * scale));
