@@ -14,9 +14,10 @@
 use std::path::{Path, PathBuf};
 
 use super::model::{spec, RobotModel};
+use super::urdf::rpy;
 use super::{forward_kinematics, FramePoses};
 use crate::error::{Error, Result};
-use crate::math::{rot_x, rot_z, JointVec, Mat3, Vec3};
+use crate::math::{JointVec, Vec3};
 use crate::rng::Rng;
 
 /// Configurations besides q = 0 at which the radius is measured.
@@ -63,12 +64,6 @@ impl FittedCapsule {
     pub fn volume_ratio(&self) -> f64 {
         self.capsule_volume / self.mesh_volume
     }
-}
-
-/// URDF's roll-pitch-yaw.
-fn rpy([roll, pitch, yaw]: [f64; 3]) -> Mat3 {
-    let (s, c) = pitch.sin_cos();
-    rot_z(yaw) * Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c) * rot_x(roll)
 }
 
 /// The file a URDF mesh address names: `package://<package>/<path>` is looked up as the

@@ -39,7 +39,7 @@ impl Transform {
 }
 
 /// URDF's roll-pitch-yaw: `Rz(yaw) Ry(pitch) Rx(roll)`.
-fn rpy([roll, pitch, yaw]: [f64; 3]) -> Mat3 {
+pub(crate) fn rpy([roll, pitch, yaw]: [f64; 3]) -> Mat3 {
     let (s, c) = pitch.sin_cos();
     let rot_y = Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
     rot_z(yaw) * rot_y * rot_x(roll)
