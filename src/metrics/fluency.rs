@@ -138,6 +138,10 @@ pub struct RunMetrics {
     /// Mean path speed κ over the samples in which the robot tracks or restarts (1: never
     /// slowed); None if it never did.
     pub mean_path_speed: Option<f64>,
+    /// Share of the nominal task done when the run ended [%]: 100 for a finished run, else how
+    /// far along its segments the reference got ([`Trace::progress`]), a throughput for runs
+    /// that do not finish.
+    pub progress_pct: f64,
     /// The robot safety layer's fault, if it faulted the run.
     pub fault: Option<crate::sim::Fault>,
     /// What broke a `diverged` run, where and when (`… (t = 1.235 s)`).
@@ -292,6 +296,7 @@ pub fn run_metrics(trace: &Trace, robot: &RobotModel, human: &HumanModel, spec: 
         max_tracking_error_rad: trace.max_tracking_error(),
         reduced_speed_pct: if n > 0 { 100.0 * slowed as f64 / n as f64 } else { 0.0 },
         mean_path_speed: (progressing > 0).then(|| speed_sum / progressing as f64),
+        progress_pct: if trace.status == RunStatus::Ok { 100.0 } else { 100.0 * trace.progress },
         fault: trace.fault,
         diverged_cause: trace
             .diverged_cause

@@ -203,6 +203,9 @@ pub struct Supervisor {
     clear_since: ClearSince,
     /// How fast the task's path advanced at the last reference (κ).
     speed: f64,
+    /// The furthest point of the nominal task reached so far, in nominal seconds along it
+    /// ([`Self::progress`]).
+    furthest_s: f64,
 }
 
 /// The least whole number of steps of `dt` that lasts `seconds` (1e-9 s allowed for rounding).
@@ -245,7 +248,29 @@ impl Supervisor {
             released_at: None,
             clear_since: ClearSince::Always,
             speed: 0.0,
+            furthest_s: 0.0,
         }
+    }
+
+    /// The share of the nominal task done \[0, 1\]: the furthest point of it the reference has
+    /// reached (at a tick, or the last waypoint), in nominal time along its segments. A segment
+    /// counts in part while its own path is followed (nominally, scaled, or resumed after a
+    /// path stop), in full once its waypoint is reached; a stop's or a restart's motion off the
+    /// path adds nothing.
+    pub fn progress(&self) -> f64 {
+        let total: f64 = self.segments.iter().map(Quintic::duration).sum();
+        if matches!(self.phase, Phase::Done { .. }) {
+            return 1.0;
+        }
+        (self.furthest_s / total).clamp(0.0, 1.0)
+    }
+
+    /// Raises [`Self::progress`] to where `plan` is at `t`.
+    fn note_progress(&mut self, plan: &Plan, t: f64) {
+        let before: f64 = self.segments[..plan.target - 1].iter().map(Quintic::duration).sum();
+        let segment = self.segments[plan.target - 1];
+        let within = if plan.active == segment { plan.timing_at(t).0.clamp(0.0, segment.duration()) } else { 0.0 };
+        self.furthest_s = self.furthest_s.max(before + within);
     }
 
     /// Current mode.
@@ -353,6 +378,10 @@ impl Supervisor {
     ) -> Result<TickRecord, Broken> {
         let mode = self.mode();
         let t0 = self.time(k);
+        if let Phase::Moving { plan, .. } = self.phase {
+            let plan = plan.at(&self.segments, t0);
+            self.note_progress(&plan, t0);
+        }
         // The motion the robot would follow if it is not stopped: the current plan, or, when at
         // rest, the restart it would begin now.
         let plan = match self.phase {

@@ -163,6 +163,9 @@ pub struct Trace {
     /// a contact while moving is the strategy's failure when the human's contact point moved
     /// within it, outside the zones' contract when faster.
     pub human_speed_mps: f64,
+    /// The share of the nominal task done when the run ended \[0, 1\]
+    /// ([`Supervisor::progress`]; 1 once the last waypoint is reached).
+    pub progress: f64,
     /// Wall time spent in each stage of the loop; for timing reports only, never for results.
     pub stage_ns: StageTimes,
 }
@@ -192,6 +195,7 @@ impl Trace {
             diverged_at: None,
             diverged_cause: None,
             human_speed_mps: SupervisorParams::default().human_speed_mps,
+            progress: 0.0,
             stage_ns: StageTimes::default(),
         }
     }
@@ -341,6 +345,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
         }
     }
     trace.reference_done_s = supervisor.finish_time();
+    trace.progress = supervisor.progress();
     trace.waypoint_times = supervisor.arrivals;
     trace.stops = supervisor.stops;
     trace.saturated_steps = controller.saturated_steps;
