@@ -37,6 +37,7 @@ fn bench(c: &mut Criterion) {
                         params: &params,
                         reaction,
                         human,
+                        human_age_s: 0.0,
                         previous: previous.as_ref(),
                         rnea: &mut rnea,
                         ahead: None,

@@ -410,3 +410,27 @@ fn the_metrics_skip_only_steps_that_cannot_change_the_clearances() {
     }
     assert!(contact_runs >= 2, "only {contact_runs} runs with contact at rest: the test sees no overlap");
 }
+
+/// `progress_pct` is the share of the nominal task done: 100 for a finished run; for a run cut
+/// short by its timeout the share of the segments' nominal time its reference got through,
+/// which grows with the timeout; with nobody near, exactly the elapsed share of the nominal
+/// task (the reference follows it from t = 0).
+#[test]
+fn progress_is_the_share_of_the_nominal_task_done() {
+    let far = stationary_human(6.0, 0.0);
+    let task = table1();
+    let nominal: f64 = task.segments().iter().map(|s| s.duration()).sum();
+    let (_, finished) = run(&far, &task, "optimal", 60.0);
+    assert_eq!((finished.status, finished.progress_pct), (RunStatus::Ok, 100.0));
+    let (_, cut) = run(&far, &task, "optimal", 3.0);
+    assert_eq!(cut.status, RunStatus::Timeout);
+    // The last tick at or before 3 s sees the reference 3 s into the task (ticks every 5 ms).
+    let expected = 100.0 * 3.0 / nominal;
+    assert!((cut.progress_pct - expected).abs() < 100.0 * 0.0051 / nominal, "{} vs {expected}", cut.progress_pct);
+    // A human in the way: stopped runs progress less, and more with a longer timeout.
+    let near = stationary_human(human_at_clearance(0.06), 0.0);
+    let (_, short) = run(&near, &task, "optimal", 2.0);
+    let (_, long) = run(&near, &task, "optimal", 4.0);
+    assert!(short.status == RunStatus::Timeout && long.status == RunStatus::Timeout);
+    assert!(short.progress_pct <= long.progress_pct && long.progress_pct < 100.0 * 4.0 / nominal, "{short:?} {long:?}");
+}

@@ -311,7 +311,7 @@ fn iso_speed_scaling_commands_the_iso_allowed_speed_at_every_tick_of_a_traced_ru
                         v_nom = v_nom.max(v.dot(&(c - point).normalize()));
                     }
                 }
-                let allowed = iso_allowed(d, p.human_speed_mps, a, p.reaction_time_s, p.xi_m);
+                let allowed = iso_allowed(d, p.human_speed_mps, a, p.reaction_time_s, p.xi());
                 let expected = if v_nom > 0.0 { (allowed / v_nom).min(1.0) } else { 1.0 };
                 worst = worst.max((decision.speed - expected).abs());
                 checked += 1;

@@ -27,6 +27,7 @@ fn worst_dense_ratio(samples: usize) -> f64 {
                 params: &params,
                 reaction: &reaction,
                 human: &human,
+                human_age_s: 0.0,
                 previous: None,
                 rnea: &mut rnea,
                 ahead: None,

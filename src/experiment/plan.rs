@@ -83,6 +83,25 @@ pub struct Manifest<'a> {
     pub human: &'a crate::human::model::spec::HumanFile,
     /// The human's fastest point against the supervisor's v_h.
     pub human_speed: HumanSpeedRecord,
+    /// The sensing's bound on ξ, with `[perception]` or `xi_m = "from-perception"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perception: Option<PerceptionRecord>,
+}
+
+/// `[perception]` of a manifest: ξ as the perception spec bounds it (eq. 1's sensing term),
+/// and the ξ the zones used.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct PerceptionRecord {
+    /// The end points' noise bound b = noise_sigma_m · noise_bound_sigmas \[m\].
+    pub noise_bound_m: f64,
+    /// The oldest a frame in use may be: latency + 1/rate + hold \[s\].
+    pub max_age_s: f64,
+    /// The human speed the age is covered at: v_h, or the fastest part's under `per-part` [m/s].
+    pub speed_mps: f64,
+    /// ξ = noise_bound_m + speed_mps · max_age_s \[m\].
+    pub xi_derived_m: f64,
+    /// The ξ the zones used \[m\] (`supervisor.xi_m`: this derived value or the number given).
+    pub xi_used_m: f64,
 }
 
 /// `[human_speed]` of a manifest: the human model's fastest capsule point over one lap and
@@ -187,6 +206,9 @@ impl Plan {
         for &(name, section) in sections {
             section.validate().map_err(|p| p.in_section(file, name))?;
         }
+        if let Some(perception) = &spec.perception {
+            perception.validate().map_err(|p| p.in_section(file, "perception"))?;
+        }
         let p = &spec.plant;
         let ratio = spec.supervisor.reaction_time_s / p.dt_s;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
@@ -288,7 +310,7 @@ impl Plan {
                 }
             }
         }
-        let human_speed = human_speed_record(&human, spec.supervisor.human_speed_mps);
+        let human_speed = human_speed_record_for(&human, &spec.supervisor);
         Ok(Plan {
             file: file.to_path_buf(),
             spec,
@@ -386,11 +408,47 @@ impl Plan {
             human: &self.human,
             plant: self.spec.plant,
             controller: &self.controller,
-            supervisor: self.spec.supervisor,
+            supervisor: self.supervisor(),
             timeout_s: self.spec.experiment.timeout_s,
             robot_safety: self.spec.robot_safety,
             arrival_tolerance_rad: self.spec.metrics.arrival_tolerance_rad,
+            perception: self.spec.perception.as_ref(),
+            perception_seed: 0,
         }
+    }
+
+    /// The supervisor's parameters as run: `xi_m = "from-perception"` replaced by the value
+    /// [`Self::perception_record`] derives.
+    pub fn supervisor(&self) -> crate::safety::SupervisorParams {
+        let mut p = self.spec.supervisor;
+        if p.xi_m == crate::safety::Xi::FromPerception {
+            p.xi_m = crate::safety::Xi::Margin(self.derived_xi_m());
+        }
+        p
+    }
+
+    /// ξ as `[perception]` bounds it (0 without one: a human seen exactly).
+    fn derived_xi_m(&self) -> f64 {
+        let speed = self.spec.supervisor.fastest_human_speed();
+        self.spec.perception.as_ref().map_or(0.0, |p| p.xi_m(speed))
+    }
+
+    /// The manifest's `[perception]`: with a `[perception]` section or ξ derived from it.
+    pub fn perception_record(&self) -> Option<PerceptionRecord> {
+        let derived = self.spec.supervisor.xi_m == crate::safety::Xi::FromPerception;
+        if self.spec.perception.is_none() && !derived {
+            return None;
+        }
+        let speed = self.spec.supervisor.fastest_human_speed();
+        let (noise_bound_m, max_age_s) =
+            self.spec.perception.as_ref().map_or((0.0, 0.0), |p| (p.noise_bound_m(), p.max_age_s()));
+        Some(PerceptionRecord {
+            noise_bound_m,
+            max_age_s,
+            speed_mps: speed,
+            xi_derived_m: self.derived_xi_m(),
+            xi_used_m: self.supervisor().xi(),
+        })
     }
 
     /// The manifest text (TOML) of this plan.
@@ -407,6 +465,7 @@ impl Plan {
             robot: &robot,
             human: &self.human.spec,
             human_speed: self.human_speed.clone(),
+            perception: self.perception_record(),
         };
         toml::to_string(&manifest).expect("the manifest serialises")
     }
@@ -416,6 +475,21 @@ impl Plan {
 pub fn human_speed_record(human: &HumanModel, v_h: f64) -> HumanSpeedRecord {
     let (fastest, at) = human.fastest_point_over_lap();
     let capsule = crate::human::HUMAN_CAPSULE_NAMES[human.fastest_capsule_at(at)].to_string();
+    speed_record(human, fastest, at, capsule, v_h)
+}
+
+/// [`human_speed_record`] under the supervisor's speed model: per-part, the capsule that comes
+/// closest to its own bound (or beyond it) against that bound.
+pub fn human_speed_record_for(human: &HumanModel, p: &crate::safety::SupervisorParams) -> HumanSpeedRecord {
+    if p.human_speed_model == crate::safety::HumanSpeedModel::Uniform {
+        return human_speed_record(human, p.human_speed_mps);
+    }
+    let bounds = std::array::from_fn(|k| p.part_speed(k));
+    let (fastest, at, k) = human.fastest_against_bounds(&bounds);
+    speed_record(human, fastest, at, crate::human::HUMAN_CAPSULE_NAMES[k].to_string(), bounds[k])
+}
+
+fn speed_record(human: &HumanModel, fastest: f64, at: f64, capsule: String, v_h: f64) -> HumanSpeedRecord {
     HumanSpeedRecord {
         fastest_point_mps: fastest,
         at_s: at,

@@ -100,8 +100,10 @@ pub fn run_one(plan: &Plan, sim: usize, approach: usize) -> Result<OneRun> {
     // The episode guards the strategy's and the plant's code; anything else that panics (a
     // user's strategy in its construction of a stop, a model routine) ends this run alone:
     // `diverged`, with the panic's message, and the batch goes on.
+    let seed = run_seed(plan.spec.experiment.seed, sim as u64);
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let trace = run_episode(&plan.setup(), &task, a.strategy.as_ref());
+        let setup = crate::sim::EpisodeSetup { perception_seed: seed, ..plan.setup() };
+        let trace = run_episode(&setup, &task, a.strategy.as_ref());
         let clock = Instant::now();
         let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
         (trace, metrics, clock.elapsed().as_nanos() as u64)
@@ -112,7 +114,6 @@ pub fn run_one(plan: &Plan, sim: usize, approach: usize) -> Result<OneRun> {
         let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
         (trace, metrics, 0)
     });
-    let seed = run_seed(plan.spec.experiment.seed, sim as u64);
     let row = RunRow::new(sim, &a.name, &a.strategy_name, seed, &metrics);
     Ok(OneRun { trace, row, metrics_ns })
 }

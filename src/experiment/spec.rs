@@ -32,6 +32,9 @@ pub struct ExperimentFile {
     /// `[robot_safety]`: the robot's own reflexes (joint limits, tracking bound).
     #[serde(default)]
     pub robot_safety: RobotSafetySpec,
+    /// `[perception]`: how the supervisor sees the human (absent: exactly, at every tick).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<crate::sim::PerceptionSpec>,
     /// `[[approach]]`, compared on the same tasks.
     #[serde(default)]
     pub approach: Vec<ApproachSpec>,

@@ -326,6 +326,10 @@ pub mod spec {
             /// assumes (`run` and `validate` refuse such a human without it).
             #[serde(default, skip_serializing_if = "Option::is_none")]
             exceeds_v_h: Option<String>,
+            /// How long he stands at the corners \[s\]: one value for every corner, or one per
+            /// corner (corner i starts side i), 0 for none; the lap lasts `lap_time_s` plus them.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            dwell_s: Option<Dwell>,
         },
         /// Stand still.
         Stationary {
@@ -337,6 +341,16 @@ pub mod spec {
             #[serde(default, skip_serializing_if = "Option::is_none")]
             exceeds_v_h: Option<String>,
         },
+    }
+
+    /// `motion.dwell_s`: one pause for every corner, or one per corner.
+    #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+    #[serde(untagged)]
+    pub enum Dwell {
+        /// The same at every corner \[s\].
+        All(f64),
+        /// One per corner, in the order of `corners_m` (its repeated last corner excluded) \[s\].
+        PerCorner(Vec<f64>),
     }
 }
 
@@ -564,6 +578,7 @@ impl HumanModel {
                 turn,
                 point_speed_max_mps,
                 exceeds_v_h,
+                dwell_s,
             } => {
                 let dx = finite("motion.offset_m[0]", offset_m[0])?;
                 let dy = finite("motion.offset_m[1]", offset_m[1])?;
@@ -581,6 +596,28 @@ impl HumanModel {
                     Some(v) => *v,
                     None => *speed_mps,
                 };
+                let corners_n = p.sides.len();
+                p.dwell = match dwell_s {
+                    None => vec![0.0; corners_n],
+                    Some(spec::Dwell::All(d)) => vec![*d; corners_n],
+                    Some(spec::Dwell::PerCorner(v)) if v.len() != corners_n => {
+                        return Err(bad(
+                            "motion.dwell_s",
+                            format!(
+                                "has {} values; allowed: one number for every corner, or one per corner ({corners_n}: \
+                                 corners_m without its repeated last corner)",
+                                v.len()
+                            ),
+                        ))
+                    }
+                    Some(spec::Dwell::PerCorner(v)) => v.clone(),
+                };
+                if let Some(i) = p.dwell.iter().position(|d| !(d.is_finite() && (0.0..=3600.0).contains(d))) {
+                    return Err(bad(
+                        &format!("motion.dwell_s[{i}]"),
+                        format!("is {}; allowed: a finite time in [0, 3600] s", p.dwell[i]),
+                    ));
+                }
                 (Motion::Path(p), *turn, exceeds_v_h)
             }
         };

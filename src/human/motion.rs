@@ -110,6 +110,9 @@ pub struct PathMotion {
     pub turn_shape: TurnShape,
     /// The speed a `within-speed` turn keeps every body point within [m/s].
     pub point_speed_max: f64,
+    /// How long the body stands at each corner \[s\] (corner i starts side i), mid-turn, at
+    /// the time it reaches it; the lap lasts `lap_time` plus their sum ([`Self::period`]).
+    pub dwell: Vec<f64>,
 }
 
 /// How the heading rate varies over a turn centred on a corner.
@@ -261,6 +264,7 @@ impl PathMotion {
             turn_time_given: turn_time,
             turn_shape: TurnShape::Linear,
             point_speed_max: speed,
+            dwell: vec![0.0; n],
         })
     }
 
@@ -284,6 +288,31 @@ impl PathMotion {
         }
     }
 
+    /// The time the motion repeats after \[s\]: the walking lap and the dwells at its corners.
+    pub fn period(&self) -> f64 {
+        self.lap_time + self.dwell.iter().sum::<f64>()
+    }
+
+    /// The walking clock at time `t` into the motion (start time included) and whether the body
+    /// stands in a dwell then: the clock stops, at the corner's time, while it does.
+    fn walk_clock(&self, t: f64) -> (f64, bool) {
+        let period = self.period();
+        let laps = (t / period).floor();
+        let r = t - laps * period;
+        let mut shift = 0.0;
+        for (side, dwell) in self.sides.iter().zip(&self.dwell) {
+            let at = side.t_start + shift;
+            if r < at {
+                break;
+            }
+            if r < at + dwell {
+                return (laps * self.lap_time + side.t_start, true);
+            }
+            shift += dwell;
+        }
+        (laps * self.lap_time + r - shift, false)
+    }
+
     /// Ramp time of every side's speed profile, v/a \[s\]: a turn lasts at most twice this.
     pub fn ramp_time(&self) -> f64 {
         self.speed / self.acceleration
@@ -298,11 +327,14 @@ impl PathMotion {
     /// (the middle of each turn).
     pub fn corner_times(&self, window: f64, margin: f64) -> Vec<f64> {
         let mut times = Vec::new();
-        let laps = ((window + margin + self.start_time) / self.lap_time).ceil() as i64 + 1;
-        let first = ((-margin + self.start_time) / self.lap_time).floor() as i64 - 1;
+        let period = self.period();
+        let laps = ((window + margin + self.start_time) / period).ceil() as i64 + 1;
+        let first = ((-margin + self.start_time) / period).floor() as i64 - 1;
         for lap in first..=laps {
-            for side in &self.sides {
-                let t = lap as f64 * self.lap_time + side.t_start - self.start_time;
+            let mut shift = 0.0;
+            for (side, dwell) in self.sides.iter().zip(&self.dwell) {
+                let t = lap as f64 * period + side.t_start + shift - self.start_time;
+                shift += dwell;
                 if t >= -margin && t <= window + margin {
                     times.push(t);
                 }
@@ -335,6 +367,8 @@ impl PathMotion {
     /// Body state at time `t` \[s\].
     pub fn body_at(&self, t: f64) -> BodyState {
         let t = t + self.start_time;
+        // Without dwells the clock is the time itself, to the bit.
+        let (t, standing) = if self.dwell.iter().all(|d| *d == 0.0) { (t, false) } else { self.walk_clock(t) };
         let lap = (t / self.lap_time).floor();
         let tl = t - lap * self.lap_time;
         let k = self.sides.partition_point(|s| s.t_start <= tl).saturating_sub(1);
@@ -370,6 +404,8 @@ impl PathMotion {
         };
         // The torso axis walks `lateral_offset` to the left of the path point (normal to the
         // direction of travel, which turns with the heading at the corners).
+        // Standing in a dwell: the heading held mid-turn, nothing moving.
+        let heading_rate = if standing { 0.0 } else { heading_rate };
         let (sin, cos) = heading.sin_cos();
         let d = self.lateral_offset;
         BodyState {

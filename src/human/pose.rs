@@ -142,6 +142,25 @@ impl HumanModel {
             .fold(0.0, f64::max)
     }
 
+    /// Over the lap ([`Self::fastest_point_over_lap`]'s 1 ms grid), the capsule whose fastest
+    /// point comes closest to (or goes furthest beyond) its own speed bound `bounds[k]`:
+    /// (its speed [m/s], when \[s\], the capsule).
+    pub fn fastest_against_bounds(&self, bounds: &[f64; N_HUMAN_CAPSULES]) -> (f64, f64, usize) {
+        let mut worst = (f64::NEG_INFINITY, 0.0, 0.0, 0);
+        for i in 0..=(self.speed_window() * 1000.0) as usize {
+            let t = i as f64 * 1e-3;
+            let (before, after) = self.around(t);
+            for k in 0..N_HUMAN_CAPSULES {
+                let (va, vb, omega) = capsule_motion(&before, &after, k);
+                let v = va.norm().max(vb.norm()) + omega * before.capsules[k].radius;
+                if v / bounds[k] > worst.0 {
+                    worst = (v / bounds[k], v, t, k);
+                }
+            }
+        }
+        (worst.1, worst.2, worst.3)
+    }
+
     /// The capsule whose points move fastest at `t` (the first of equals).
     pub fn fastest_capsule_at(&self, t: f64) -> usize {
         let (before, after) = self.around(t);
@@ -166,7 +185,7 @@ impl HumanModel {
     /// stationary human).
     pub fn lap_time(&self) -> f64 {
         match &self.motion {
-            crate::human::Motion::Path(p) => p.lap_time,
+            crate::human::Motion::Path(p) => p.period(),
             crate::human::Motion::Stationary { .. } => 1.0,
         }
     }

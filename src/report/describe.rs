@@ -32,6 +32,15 @@ pub fn human_description(model: &HumanModel, file: &Path) -> String {
                     s.length, s.duration, s.t_start
                 ));
             }
+            if p.dwell.iter().any(|d| *d > 0.0) {
+                text.push_str(&format!(
+                    "dwells at corners 0..{}: {:?} s; the motion repeats every {:.3} s (walking times above \
+                     exclude them)\n",
+                    p.dwell.len() - 1,
+                    p.dwell,
+                    p.period()
+                ));
+            }
         }
         Motion::Stationary { .. } => text.push_str("stationary\n"),
     }

@@ -7,6 +7,6 @@ pub mod strategies;
 pub mod supervisor;
 pub mod zones;
 
-pub use params::{DeltaMode, Fallback, RestartRule, StopEngagement, SupervisorParams};
+pub use params::{DeltaMode, Fallback, HumanSpeedModel, RestartRule, StopEngagement, SupervisorParams, Xi};
 pub use strategies::{Decision, DecisionContext, Registry, StopStrategy, StrategyEntry};
 pub use supervisor::{Mode, Supervisor, TickRecord};

@@ -2,6 +2,91 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::human::N_HUMAN_CAPSULES;
+
+/// ξ of eq. (1): a number, or derived from the experiment's `[perception]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Xi {
+    /// ξ \[m\].
+    Margin(f64),
+    /// `"from-perception"`: the sensing's own bound (`sim::perception::PerceptionSpec::xi_m`),
+    /// filled in by the experiment's plan before a run.
+    FromPerception,
+}
+
+/// The name of [`Xi::FromPerception`] in experiment files.
+pub const XI_FROM_PERCEPTION: &str = "from-perception";
+
+impl Serialize for Xi {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Xi::Margin(m) => s.serialize_f64(*m),
+            Xi::FromPerception => s.serialize_str(XI_FROM_PERCEPTION),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Xi {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Xi;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "a margin in metres (a number >= 0) or \"{XI_FROM_PERCEPTION}\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Xi, E> {
+                Ok(Xi::Margin(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Xi, E> {
+                Ok(Xi::Margin(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Xi, E> {
+                Ok(Xi::Margin(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Xi, E> {
+                if v == XI_FROM_PERCEPTION {
+                    Ok(Xi::FromPerception)
+                } else {
+                    Err(E::custom(format!(
+                        "{v:?} is not a margin; allowed: a number of metres >= 0 or \"{XI_FROM_PERCEPTION}\""
+                    )))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// How the supervisor bounds the human's speed (S_h of eq. 4).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HumanSpeedModel {
+    /// One speed, `human_speed_mps`, for every part of the body.
+    #[default]
+    Uniform,
+    /// A speed per human capsule, `human_part_speeds_mps` (ISO 13855: walking 1.6 m/s, hands
+    /// and arms 2.0 m/s): each capsule's S_h from its own.
+    PerPart,
+}
+
+/// One value per human capsule. Spelled with the literal 6 (checked against
+/// [`N_HUMAN_CAPSULES`] below): an array length given by a constant of this crate, in a struct
+/// another crate updates with `..base` inside a closure, crashes the borrow checker of rustc 1.95 (an internal compiler error).
+pub type HumanValues = [f64; 6];
+const _: () = assert!(N_HUMAN_CAPSULES == 6);
+
+/// ISO 13855's approach speeds per human capsule (in the order of `HUMAN_CAPSULE_NAMES`):
+/// the body walking at 1.6 m/s (torso, head), arms and hands at 2.0 m/s.
+pub const ISO_13855_PART_SPEEDS_MPS: HumanValues = [1.6, 1.6, 2.0, 2.0, 2.0, 2.0];
+
+fn is_uniform(m: &HumanSpeedModel) -> bool {
+    *m == HumanSpeedModel::Uniform
+}
+
+fn is_iso_parts(v: &HumanValues) -> bool {
+    *v == ISO_13855_PART_SPEEDS_MPS
+}
+
 /// How the stop distance S_s accounts for the direction towards the human.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -84,8 +169,9 @@ pub struct SupervisorParams {
     pub stop_time_min_s: f64,
     /// Worst-case stop time t_s,wc \[s\] (fallback when no stop is feasible).
     pub stop_time_worst_case_s: f64,
-    /// Extra margin ξ of eq. (1) \[m\].
-    pub xi_m: f64,
+    /// Extra margin ξ of eq. (1) \[m\] (or `"from-perception"`, resolved by the plan; read it
+    /// with [`Self::xi`]).
+    pub xi_m: Xi,
     /// Direction handling of directed strategies.
     pub delta: DeltaMode,
     /// Samples (including both ends) at which a candidate stop is checked against the torque
@@ -115,6 +201,48 @@ pub struct SupervisorParams {
     /// Largest |dκ/dt| of a commanded path speed κ \[1/s\] (speed-scaling strategies and the
     /// restart from a path stop): 10 takes κ from 1 to 0 in 0.1 s.
     pub speed_rate_max_per_s: f64,
+    /// One human speed for the whole body or one per capsule (left out of a manifest when
+    /// uniform, as before the option existed).
+    #[serde(skip_serializing_if = "is_uniform")]
+    pub human_speed_model: HumanSpeedModel,
+    /// `per-part`: the speed bound of each human capsule [m/s], in the order torso, head, upper
+    /// arms (left, right), forearms with hands (left, right).
+    #[serde(skip_serializing_if = "is_iso_parts")]
+    pub human_part_speeds_mps: HumanValues,
+}
+
+impl SupervisorParams {
+    /// ξ \[m\]: the number given or derived. Unresolved (`"from-perception"` outside a plan)
+    /// it is infinite: zones that cover everything, so the robot never moves (fail closed).
+    pub fn xi(&self) -> f64 {
+        match self.xi_m {
+            Xi::Margin(m) => m,
+            Xi::FromPerception => f64::INFINITY,
+        }
+    }
+
+    /// The speed bound of human capsule `j` [m/s] under [`Self::human_speed_model`].
+    pub fn part_speed(&self, j: usize) -> f64 {
+        match self.human_speed_model {
+            HumanSpeedModel::Uniform => self.human_speed_mps,
+            HumanSpeedModel::PerPart => self.human_part_speeds_mps[j],
+        }
+    }
+
+    /// The fastest speed any part of the human may move at [m/s].
+    pub fn fastest_human_speed(&self) -> f64 {
+        (0..N_HUMAN_CAPSULES).map(|j| self.part_speed(j)).fold(self.human_speed_mps, f64::max)
+    }
+
+    /// Per human capsule, what its own speed adds to the S_h that a zone sized at `v_assumed`
+    /// over `horizon_s` holds: (v_j − v_assumed)·horizon \[m\] (zero for a uniform human
+    /// moving at v_assumed).
+    pub fn part_margins(&self, v_assumed: f64, horizon_s: f64) -> HumanValues {
+        match self.human_speed_model {
+            HumanSpeedModel::Uniform if v_assumed == self.human_speed_mps => [0.0; N_HUMAN_CAPSULES],
+            _ => std::array::from_fn(|j| (self.part_speed(j) - v_assumed) * horizon_s),
+        }
+    }
 }
 
 impl Default for SupervisorParams {
@@ -124,7 +252,7 @@ impl Default for SupervisorParams {
             human_speed_mps: 1.6,
             stop_time_min_s: 0.01,
             stop_time_worst_case_s: 0.4,
-            xi_m: 0.0,
+            xi_m: Xi::Margin(0.0),
             delta: DeltaMode::PerCapsule,
             feasibility_samples: 20,
             zone_samples: 10,
@@ -138,6 +266,8 @@ impl Default for SupervisorParams {
             restart_dwell_s: 0.0,
             fallback: Fallback::WorstCase,
             speed_rate_max_per_s: 10.0,
+            human_speed_model: HumanSpeedModel::Uniform,
+            human_part_speeds_mps: ISO_13855_PART_SPEEDS_MPS,
         }
     }
 }
@@ -159,7 +289,12 @@ impl crate::error::Validate for SupervisorParams {
                 ),
             ));
         }
-        check::nonnegative_at_most("xi_m", self.xi_m, 100.0, "m")?;
+        if let Xi::Margin(xi) = self.xi_m {
+            check::nonnegative_at_most("xi_m", xi, 100.0, "m")?;
+        }
+        for (j, v) in self.human_part_speeds_mps.iter().enumerate() {
+            check::positive_at_most(&format!("human_part_speeds_mps[{j}]"), *v, 100.0, "m/s")?;
+        }
         check::fraction_below("torque_margin", self.torque_margin, 0.5)?;
         check::positive_at_most("restart_horizon_s", self.restart_horizon_s, 60.0, "s")?;
         check::positive_at_most("speed_rate_max_per_s", self.speed_rate_max_per_s, 1e6, "1/s")?;

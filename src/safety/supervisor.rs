@@ -8,7 +8,7 @@
 
 use serde::Serialize;
 
-use crate::human::HumanState;
+use crate::human::{HumanState, N_HUMAN_CAPSULES};
 use crate::math::JointVec;
 use crate::robot::{capsule_segments, forward_kinematics, RneaData, RobotModel};
 use crate::trajectory::quintic::{acceleration_limited_duration, velocity_limited_duration};
@@ -18,7 +18,7 @@ use super::params::{RestartRule, StopEngagement, SupervisorParams};
 use super::scaling::{Ahead, Clock, PathPlan, Timing};
 use super::stop::{stop_is_feasible, StopTrajectory};
 use super::strategies::{Decision, DecisionContext, StopStrategy};
-use super::zones::{zones_intersect, zones_intersect_with_margin};
+use super::zones::zones_intersect_with_margins;
 
 /// What the supervisor is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -376,8 +376,35 @@ impl Supervisor {
         q: &JointVec,
         human: &HumanState,
     ) -> Result<TickRecord, Broken> {
+        self.tick_seen(model, strategy, k, q, Some(human), 0.0, false)
+    }
+
+    /// [`Self::tick`] with the human as perceived: the last frame received (None before the
+    /// first), captured `age_s` before the tick, `stale` when too old to stand in for him. A
+    /// human unseen (no frame, or a stale one) is danger: a moving robot stops (the strategy
+    /// still decides on the last frame, for the stop it engages), a resting one stays at rest.
+    #[allow(clippy::too_many_arguments)] // the tick's inputs, as the episode has them
+    pub fn tick_seen(
+        &mut self,
+        model: &RobotModel,
+        strategy: &dyn StopStrategy,
+        k: Step,
+        q: &JointVec,
+        human: Option<&HumanState>,
+        age_s: f64,
+        stale: bool,
+    ) -> Result<TickRecord, Broken> {
         let mode = self.mode();
         let t0 = self.time(k);
+        let Some(human) = human else {
+            // No frame yet: only a robot at rest at its start can be here (it is released only
+            // by a tick that sees him); it stays there.
+            if !matches!(self.phase, Phase::Resting { .. }) {
+                return Err(Broken { what: "no frame of the human while the robot moves".into(), at_s: t0 });
+            }
+            self.clear_since = ClearSince::Not;
+            return Ok(TickRecord { t: t0, mode, decision: None, danger: true, decision_ns: 0 });
+        };
         if let Phase::Moving { plan, .. } = self.phase {
             let plan = plan.at(&self.segments, t0);
             self.note_progress(&plan, t0);
@@ -390,14 +417,14 @@ impl Supervisor {
             _ => return Ok(TickRecord { t: t0, mode, decision: None, danger: false, decision_ns: 0 }),
         };
         let clock = std::time::Instant::now();
-        let (decision, plan) = self.decide_along(model, strategy, &plan, t0, human)?;
+        let (decision, plan) = self.decide_along(model, strategy, &plan, t0, human, age_s)?;
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
-        let mut danger = zones_intersect(&robot, &decision.radii_m, human);
+        let mut danger = stale || zones_intersect_with_margins(&robot, &decision.radii_m, human, &decision.human_margin_m);
         let resting = matches!(self.phase, Phase::Resting { .. });
         if resting && !danger && self.params.restart == RestartRule::Lookahead {
-            danger = !self.restart_stays_clear(model, strategy, &plan, t0, human)?;
+            danger = !self.restart_stays_clear(model, strategy, &plan, t0, human, age_s)?;
         }
         let engage = k + self.reaction_steps;
         let planned = Planned {
@@ -475,6 +502,7 @@ impl Supervisor {
         plan: &Plan,
         t: f64,
         human: &HumanState,
+        human_age_s: f64,
     ) -> Result<(Decision, Plan), Broken> {
         let tr = self.params.reaction_time_s;
         let ahead =
@@ -485,6 +513,7 @@ impl Supervisor {
             params: &self.params,
             reaction: &reaction,
             human,
+            human_age_s,
             previous: self.previous.as_ref(),
             rnea: &mut self.rnea,
             ahead: Some(ahead),
@@ -519,15 +548,18 @@ impl Supervisor {
         plan: &Plan,
         t0: f64,
         human: &HumanState,
+        human_age_s: f64,
     ) -> Result<bool, Broken> {
         let p = self.params;
         let n = p.restart_samples;
         for i in 1..n {
             let tau = p.restart_horizon_s * i as f64 / (n - 1) as f64;
-            let (decision, _) = self.decide_along(model, strategy, plan, t0 + tau, human)?;
+            let (decision, _) = self.decide_along(model, strategy, plan, t0 + tau, human, human_age_s + tau)?;
             let now = self.ahead(plan, t0 + tau).state(t0 + tau).0;
             let robot = capsule_segments(model, &forward_kinematics(model, &now.q));
-            if zones_intersect_with_margin(&robot, &decision.radii_m, human, p.human_speed_mps * tau) {
+            let margins: [f64; N_HUMAN_CAPSULES] =
+                std::array::from_fn(|j| decision.human_margin_m[j] + p.part_speed(j) * tau);
+            if zones_intersect_with_margins(&robot, &decision.radii_m, human, &margins) {
                 return Ok(false);
             }
         }

@@ -395,28 +395,30 @@ pub fn radii(
     s_s: &CapsuleValues,
 ) -> CapsuleValues {
     let s_h = params.human_speed_mps * (params.reaction_time_s + t_s);
-    std::array::from_fn(|k| model.capsules[k].radius + s_h + s_r[k] + s_s[k] + params.xi_m)
+    std::array::from_fn(|k| model.capsules[k].radius + s_h + s_r[k] + s_s[k] + params.xi())
 }
 
 /// The intersection test: any of the 24 (robot zone, human capsule) pairs closer than
 /// r_SZ,k + r_human,j.
 pub fn zones_intersect(robot: &[Segment; N_ROBOT_CAPSULES], radii: &CapsuleValues, human: &HumanState) -> bool {
-    zones_intersect_with_margin(robot, radii, human, 0.0)
+    zones_intersect_with_margins(robot, radii, human, &[0.0; N_HUMAN_CAPSULES])
 }
 
-/// [`zones_intersect`] with every human capsule's radius grown by `margin` \[m\].
-pub fn zones_intersect_with_margin(
+/// [`zones_intersect`] with human capsule j's radius grown by `margins[j]` \[m\] (a decision's
+/// [`Decision::human_margin_m`], and whatever the caller adds).
+///
+/// [`Decision::human_margin_m`]: crate::safety::Decision::human_margin_m
+pub fn zones_intersect_with_margins(
     robot: &[Segment; N_ROBOT_CAPSULES],
     radii: &CapsuleValues,
     human: &HumanState,
-    margin: f64,
+    margins: &[f64; N_HUMAN_CAPSULES],
 ) -> bool {
-    robot
-        .iter()
-        .zip(radii)
+    robot.iter().zip(radii).any(|(r, rz)| {
         // Fail closed: a pair is clear only when its distance is provably at least the sum; a
         // radius or a distance that is not a number is danger.
-        .any(|(r, rz)| human.capsules.iter().any(|h| !(segment_distance(r, &h.segment) >= rz + h.radius + margin)))
+        human.capsules.iter().zip(margins).any(|(h, m)| !(segment_distance(r, &h.segment) >= rz + h.radius + m))
+    })
 }
 
 /// Smallest actual clearance \[m\] between robot capsules (r_v) and human capsules: the least

@@ -14,6 +14,7 @@ use crate::safety::{Mode, StopStrategy, Supervisor, SupervisorParams, TickRecord
 use crate::trajectory::{JointState, Task};
 
 use super::controller::{ControllerSpec, TrackingController};
+use super::perception::{Perceiver, PerceptionSpec, Sighting};
 use super::plant::{build_plant, Plant, PlantEffects, PlantSpec};
 use super::reflexes::{Fault, RobotSafetySpec, BRAKE_MAX_S};
 
@@ -84,6 +85,10 @@ pub struct EpisodeSetup<'a> {
     /// The arm has arrived when every |q_i − q_last,i| is within this \[rad\] and it is at rest
     /// (‖dq‖ below [`IDLE_SPEED_RADPS`]).
     pub arrival_tolerance_rad: f64,
+    /// How the supervisor sees the human (None: exactly, at every tick).
+    pub perception: Option<&'a PerceptionSpec>,
+    /// The run's seed, which draws its perception noise and lost frames.
+    pub perception_seed: u64,
 }
 
 impl<'a> EpisodeSetup<'a> {
@@ -104,6 +109,8 @@ impl<'a> EpisodeSetup<'a> {
             timeout_s,
             robot_safety: RobotSafetySpec::default(),
             arrival_tolerance_rad: ARRIVAL_TOLERANCE_RAD,
+            perception: None,
+            perception_seed: 0,
         }
     }
 }
@@ -269,13 +276,14 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
     plant.reset(&task.waypoints[0], &JointVec::zeros());
     // Room for a typical run (the nominal task is 10 s) without reserving the whole timeout.
     let mut trace = Trace::with_capacity(dt, steps_max.min(40_000));
-    trace.human_speed_mps = setup.supervisor.human_speed_mps;
+    trace.human_speed_mps = setup.supervisor.fastest_human_speed();
     let lap = |clock: &mut std::time::Instant| {
         let now = std::time::Instant::now();
         let ns = now.duration_since(*clock).as_nanos() as u64;
         *clock = now;
         ns
     };
+    let mut perceiver = setup.perception.map(|p| Perceiver::new(p, setup.perception_seed));
     let mut clock = std::time::Instant::now();
     for k in 0..=steps_max {
         let t = k as f64 * dt;
@@ -288,14 +296,18 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             // The human is kinematic: only the supervisor looks at him during the run (metrics
             // re-evaluate him from the trace), so he is posed at its ticks only.
             lap(&mut clock);
-            let human = setup.human.state_at(t);
-            if let Some(j) = human.capsules.iter().position(|c| !capsule_is_finite(c)) {
+            let seen = match perceiver.as_mut() {
+                None => Sighting::exact(setup.human.state_at(t)),
+                Some(p) => p.sight(setup.human, t),
+            };
+            let not_finite = seen.human.and_then(|h| h.capsules.iter().position(|c| !capsule_is_finite(c)));
+            if let Some(j) = not_finite {
                 trace.diverge(t, format!("the human pose is not finite (capsule {})", HUMAN_CAPSULE_NAMES[j]));
                 break;
             }
             // A strategy is the user's code: a panic in it ends this run, never the batch.
             let tick = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                supervisor.tick(model, strategy, k as Step, &q, &human)
+                supervisor.tick_seen(model, strategy, k as Step, &q, seen.human.as_ref(), seen.age_s, seen.stale)
             }));
             match tick {
                 Ok(Ok(record)) => trace.ticks.push(record),

@@ -4,6 +4,7 @@
 pub mod controller;
 pub mod episode;
 pub mod native_plant;
+pub mod perception;
 pub mod plant;
 pub mod rapier_plant;
 pub mod reflexes;
@@ -13,6 +14,7 @@ pub use controller::{ControllerSpec, TrackingController};
 pub use episode::{
     panic_message, run_episode, EpisodeSetup, RunStatus, StageTimes, Trace, ARRIVAL_TOLERANCE_RAD, IDLE_SPEED_RADPS,
 };
+pub use perception::{PerceptionSpec, Sighting};
 pub use plant::{build_plant, Plant, PlantEffects, PlantKind, PlantSpec};
 pub use reflexes::{Fault, FaultReason, RobotSafetySpec};
 pub use tracking::{track_reference, TrackingTrace};

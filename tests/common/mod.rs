@@ -173,6 +173,7 @@ pub fn with_ctx<R>(
         params,
         reaction,
         human: &human,
+        human_age_s: 0.0,
         previous: None,
         rnea: &mut rnea,
         ahead: None,

@@ -43,7 +43,7 @@ impl StopStrategy for IsoDynamic {
         let p = ctx.params;
         let (t_r, t_wc) = (p.reaction_time_s, p.stop_time_worst_case_s);
         let v_r = Self::robot_speed(ctx);
-        let s_p = p.human_speed_mps * (t_r + t_wc) + v_r * t_r + v_r * t_wc / 2.0 + p.xi_m;
+        let s_p = p.human_speed_mps * (t_r + t_wc) + v_r * t_r + v_r * t_wc / 2.0 + p.xi();
         let radii: [f64; N_ROBOT_CAPSULES] = std::array::from_fn(|k| ctx.model.capsules[k].radius + s_p);
         ctx.paper_decision(t_wc, radii, None)
     }

@@ -131,7 +131,7 @@ impl IsoSpeedScaling {
         let caps = end_caps(model, &nominal.q, &nominal.dq);
         let d = min_clearance(model, &caps.segments, human);
         let a = self.deceleration_mps2;
-        let allowed = allowed_speed(d, params.human_speed_mps, a, params.reaction_time_s, params.xi_m);
+        let allowed = allowed_speed(d, params.fastest_human_speed(), a, params.reaction_time_s, params.xi());
         let v_nom = caps_speed_towards(model, &caps, human);
         if v_nom > 0.0 {
             (allowed / v_nom).min(1.0)

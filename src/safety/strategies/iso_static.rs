@@ -67,7 +67,7 @@ impl IsoStatic {
     pub fn radius(&self, model: &RobotModel, params: &SupervisorParams) -> f64 {
         let r_v = model.capsules.iter().map(|c| c.radius).fold(0.0, f64::max);
         let horizon = params.reaction_time_s + params.stop_time_worst_case_s;
-        r_v + (self.human_speed_mps + self.robot_speed_mps) * horizon + params.xi_m
+        r_v + (self.human_speed_mps + self.robot_speed_mps) * horizon + params.xi()
     }
 }
 
@@ -76,6 +76,12 @@ impl StopStrategy for IsoStatic {
         let r = self.radius(ctx.model, ctx.params);
         // Nothing is searched: the stop is always t_s,wc (whether an engaged one meets the torque
         // limits is checked by the supervisor, StopEvent::feasible).
-        ctx.paper_decision(ctx.params.stop_time_worst_case_s, [r; N_ROBOT_CAPSULES], None)
+        let p = ctx.params;
+        let mut d = ctx.paper_decision(p.stop_time_worst_case_s, [r; N_ROBOT_CAPSULES], None);
+        // Its own speed bound sizes the radius; a part the supervisor bounds faster gets the
+        // difference, one bounded slower keeps it.
+        let horizon = p.reaction_time_s + p.stop_time_worst_case_s;
+        d.human_margin_m = p.part_margins(self.human_speed_mps, horizon).map(|m| m.max(0.0));
+        d
     }
 }

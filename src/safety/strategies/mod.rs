@@ -45,6 +45,11 @@ pub struct Decision {
     /// decision was made in [`DecisionContext::at_speed`]); the reaction states, and so the
     /// stop's start, are those of this command.
     pub speed: f64,
+    /// Per human capsule, the margin \[m\] its own speed bound adds to the zones `radii_m`
+    /// hold for it (`human_speed_model = "per-part"`: (v_j − v_h)·(t_r + t_s), see
+    /// [`SupervisorParams::part_margins`]); zeros for a uniform human. The zone test keeps
+    /// robot capsule k and human capsule j apart by r_SZ,k + r_j + this.
+    pub human_margin_m: super::params::HumanValues,
 }
 
 impl Decision {
@@ -62,8 +67,12 @@ pub struct DecisionContext<'a> {
     pub params: &'a SupervisorParams,
     /// The tracked reference at t0, t0 + t_r/2 and t0 + t_r; a stop starts from the last.
     pub reaction: &'a [JointState; 3],
-    /// The human at t0 (capsules in the base frame).
+    /// The human as perceived at t0 (capsules in the base frame): the last frame received,
+    /// `human_age_s` old.
     pub human: &'a HumanState,
+    /// How long before t0 the perceived human was captured \[s\] (0 with perfect perception;
+    /// `supervisor.xi_m = "from-perception"` covers the motion since).
+    pub human_age_s: f64,
     /// The previous tick's decision (None at the first tick).
     pub previous: Option<&'a Decision>,
     /// Work buffer for dynamics.
@@ -113,6 +122,7 @@ impl DecisionContext<'_> {
             params: self.params,
             reaction: &reaction,
             human: self.human,
+            human_age_s: self.human_age_s,
             previous: self.previous,
             rnea: &mut *self.rnea,
             ahead: Some(ahead),
@@ -122,8 +132,12 @@ impl DecisionContext<'_> {
     }
 
     /// The decision to engage `stop` with zones `radii_m` under this context's speed.
+    /// Each human capsule's margin is what its own speed bound adds over t_r + t_s to the S_h
+    /// of [`Self::zone_radii`] (zero for a uniform human; see [`Decision::human_margin_m`]).
     pub fn decision(&self, stop: StopTrajectory, radii_m: CapsuleValues, feasible: Option<bool>) -> Decision {
-        Decision { stop, radii_m, feasible, speed: self.speed }
+        let p = self.params;
+        let human_margin_m = p.part_margins(p.human_speed_mps, p.reaction_time_s + stop.duration());
+        Decision { stop, radii_m, feasible, speed: self.speed, human_margin_m }
     }
 
     /// Zone radii for `stop`: S_r along the reaction interval, S_s along the stop, directed at

@@ -13,7 +13,7 @@ use serde::Deserialize;
 use super::optimal::Optimal;
 use super::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
 use crate::robot::{capsule_segments, forward_kinematics};
-use crate::safety::zones::zones_intersect;
+use crate::safety::zones::zones_intersect_with_margins;
 
 /// Registry entry.
 pub const ENTRY: StrategyEntry = StrategyEntry {
@@ -71,7 +71,7 @@ impl OptimalScaling {
         ctx.at_speed(speed, |ctx| {
             let decision = self.optimal.decide(ctx);
             let robot = capsule_segments(ctx.model, &forward_kinematics(ctx.model, &ctx.reaction[0].q));
-            let clear = !zones_intersect(&robot, &decision.radii_m, ctx.human);
+            let clear = !zones_intersect_with_margins(&robot, &decision.radii_m, ctx.human, &decision.human_margin_m);
             (decision, clear)
         })
     }
