@@ -573,3 +573,43 @@ fn literal_text_with(edits: &[(&str, &str)]) -> String {
     }
     text
 }
+
+/// `motion.dwell_s`: the body stands still at its corner for the dwell (arms still working),
+/// walks on from where it stopped, and the motion repeats after the lap plus the dwells; a
+/// dwell of 0 changes nothing, to the bit.
+#[test]
+fn a_dwell_holds_the_body_at_its_corner_and_lengthens_the_lap() {
+    let bench = HumanModel::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/suite/bench.toml"))).unwrap();
+    let safezones::human::Motion::Path(p) = &bench.motion else { panic!("a path") };
+    assert_eq!(p.dwell, vec![0.0, 0.0, 10.0, 0.0]);
+    assert_eq!(bench.lap_time(), p.lap_time + 10.0);
+    let arrive = p.sides[2].t_start;
+    let at_corner = bench.motion.body_at(arrive);
+    for k in 1..100 {
+        let t = arrive + 0.1 * k as f64;
+        let b = bench.motion.body_at(t);
+        assert_eq!((b.x, b.y, b.heading), (at_corner.x, at_corner.y, at_corner.heading), "t = {t}");
+        assert_eq!((b.vx, b.vy, b.heading_rate), (0.0, 0.0, 0.0));
+    }
+    // The arms work on: the hands move while the body stands.
+    let (h1, h2) = (bench.state_at(arrive + 2.0), bench.state_at(arrive + 2.5));
+    assert_ne!(h1.capsules[4].segment.b, h2.capsules[4].segment.b);
+    // After the dwell the walk goes on where it stopped, 10 s later; a lap later all repeats.
+    let after = bench.motion.body_at(arrive + 10.0 + 0.7);
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/suite/bench.toml")).unwrap();
+    let walking = HumanModel::from_toml_str(Path::new("humans/walking.toml"), &text.replace("dwell_s = [0.0, 0.0, 10.0, 0.0]", "dwell_s = 0.0")).unwrap();
+    let plain = HumanModel::from_toml_str(Path::new("humans/plain.toml"), &text.replace("dwell_s = [0.0, 0.0, 10.0, 0.0]", "")).unwrap();
+    let w = walking.motion.body_at(arrive + 0.7);
+    assert!((after.x - w.x).abs() < 1e-9 && (after.y - w.y).abs() < 1e-9);
+    let period = bench.lap_time();
+    for t in [0.3, 5.0, 9.0, 17.0] {
+        let (a, b) = (bench.motion.body_at(t), bench.motion.body_at(t + period));
+        assert!((a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9, "t = {t}");
+        assert_eq!(walking.motion.body_at(t), plain.motion.body_at(t), "a dwell of 0 is none, to the bit");
+    }
+    // One value per corner or one for all; anything else is refused naming the key.
+    let e = HumanModel::from_toml_str(Path::new("humans/bad.toml"), &text.replace("[0.0, 0.0, 10.0, 0.0]", "[1.0, 2.0]"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("motion.dwell_s") && e.contains("one per corner (4"), "{e}");
+}
