@@ -23,7 +23,7 @@ use crate::safety::strategies::Registry;
 pub const MAX_POINTS: usize = 10_000;
 
 /// Sections of the experiment file a sweep key may point into.
-const EXPERIMENT_SECTIONS: [&str; 5] = ["supervisor", "task", "plant", "controller", "metrics"];
+const EXPERIMENT_SECTIONS: [&str; 6] = ["supervisor", "task", "plant", "controller", "metrics", "perception"];
 
 /// Which document an axis edits, and where in it.
 #[derive(Debug, Clone)]
