@@ -579,7 +579,8 @@ fn literal_text_with(edits: &[(&str, &str)]) -> String {
 /// dwell of 0 changes nothing, to the bit.
 #[test]
 fn a_dwell_holds_the_body_at_its_corner_and_lengthens_the_lap() {
-    let bench = HumanModel::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/suite/bench.toml"))).unwrap();
+    let bench =
+        HumanModel::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/suite/bench.toml"))).unwrap();
     let safezones::human::Motion::Path(p) = &bench.motion else { panic!("a path") };
     assert_eq!(p.dwell, vec![0.0, 0.0, 10.0, 0.0]);
     assert_eq!(bench.lap_time(), p.lap_time + 10.0);
@@ -597,8 +598,14 @@ fn a_dwell_holds_the_body_at_its_corner_and_lengthens_the_lap() {
     // After the dwell the walk goes on where it stopped, 10 s later; a lap later all repeats.
     let after = bench.motion.body_at(arrive + 10.0 + 0.7);
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/humans/suite/bench.toml")).unwrap();
-    let walking = HumanModel::from_toml_str(Path::new("humans/walking.toml"), &text.replace("dwell_s = [0.0, 0.0, 10.0, 0.0]", "dwell_s = 0.0")).unwrap();
-    let plain = HumanModel::from_toml_str(Path::new("humans/plain.toml"), &text.replace("dwell_s = [0.0, 0.0, 10.0, 0.0]", "")).unwrap();
+    let walking = HumanModel::from_toml_str(
+        Path::new("humans/walking.toml"),
+        &text.replace("dwell_s = [0.0, 0.0, 10.0, 0.0]", "dwell_s = 0.0"),
+    )
+    .unwrap();
+    let plain =
+        HumanModel::from_toml_str(Path::new("humans/plain.toml"), &text.replace("dwell_s = [0.0, 0.0, 10.0, 0.0]", ""))
+            .unwrap();
     let w = walking.motion.body_at(arrive + 0.7);
     assert!((after.x - w.x).abs() < 1e-9 && (after.y - w.y).abs() < 1e-9);
     let period = bench.lap_time();
@@ -608,8 +615,9 @@ fn a_dwell_holds_the_body_at_its_corner_and_lengthens_the_lap() {
         assert_eq!(walking.motion.body_at(t), plain.motion.body_at(t), "a dwell of 0 is none, to the bit");
     }
     // One value per corner or one for all; anything else is refused naming the key.
-    let e = HumanModel::from_toml_str(Path::new("humans/bad.toml"), &text.replace("[0.0, 0.0, 10.0, 0.0]", "[1.0, 2.0]"))
-        .unwrap_err()
-        .to_string();
+    let e =
+        HumanModel::from_toml_str(Path::new("humans/bad.toml"), &text.replace("[0.0, 0.0, 10.0, 0.0]", "[1.0, 2.0]"))
+            .unwrap_err()
+            .to_string();
     assert!(e.contains("motion.dwell_s") && e.contains("one per corner (4"), "{e}");
 }

@@ -153,10 +153,10 @@ fn a_lost_frame_or_an_occlusion_holds_the_last_frame_and_an_unseen_human_is_dang
 
 #[test]
 fn the_derived_xi_in_the_manifest_is_its_formula() {
-    let text = common::smoke_text().replace("name = \"smoke\"", "name = \"derived\"").replace(
-        "xi_m = 0.0                       # ξ of eq. (1)",
-        "xi_m = \"from-perception\"",
-    ) + "\n[perception]\nrate_hz = 30.0\nlatency_s = 0.05\nnoise_sigma_m = 0.02\nhold_s = 0.1\n";
+    let text = common::smoke_text()
+        .replace("name = \"smoke\"", "name = \"derived\"")
+        .replace("xi_m = 0.0                       # ξ of eq. (1)", "xi_m = \"from-perception\"")
+        + "\n[perception]\nrate_hz = 30.0\nlatency_s = 0.05\nnoise_sigma_m = 0.02\nhold_s = 0.1\n";
     let dir = temp_dir("perception-xi");
     let file = dir.join("derived.toml");
     std::fs::write(&file, &text).unwrap();

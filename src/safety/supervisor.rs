@@ -421,7 +421,8 @@ impl Supervisor {
         let decision_ns = clock.elapsed().as_nanos().min(u32::MAX as u128) as u32;
         self.previous = Some(decision);
         let robot = capsule_segments(model, &forward_kinematics(model, q));
-        let mut danger = stale || zones_intersect_with_margins(&robot, &decision.radii_m, human, &decision.human_margin_m);
+        let mut danger =
+            stale || zones_intersect_with_margins(&robot, &decision.radii_m, human, &decision.human_margin_m);
         let resting = matches!(self.phase, Phase::Resting { .. });
         if resting && !danger && self.params.restart == RestartRule::Lookahead {
             danger = !self.restart_stays_clear(model, strategy, &plan, t0, human, age_s)?;
