@@ -25,6 +25,20 @@ fn spec(rate_hz: f64, latency_s: f64) -> PerceptionSpec {
     }
 }
 
+/// The experiment `text` written to `name`.toml in a folder of its own, loaded (or the
+/// loader's message).
+fn experiment(name: &str, text: &str) -> Result<Plan, String> {
+    let file = temp_dir(&format!("perception-{name}")).join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    Plan::load(&file).map_err(|e| e.to_string())
+}
+
+/// [`experiment`] of the smoke file renamed `name`, with `extra` appended, loaded.
+fn smoke_with(name: &str, extra: &str) -> Plan {
+    let text = common::smoke_text().replace("name = \"smoke\"", &format!("name = \"{name}\"")) + extra;
+    experiment(name, &text).unwrap()
+}
+
 fn same(a: &safezones::human::HumanState, b: &safezones::human::HumanState) -> bool {
     a.capsules == b.capsules
 }
@@ -97,12 +111,7 @@ fn noise_is_seeded_and_within_its_bound() {
     assert!(largest > 0.99 * bound && largest <= bound + 1e-12, "largest displacement {largest}");
 
     // A whole run: the same experiment twice gives the same rows, and the noise changes them.
-    let text = common::smoke_text().replace("name = \"smoke\"", "name = \"noisy\"")
-        + "\n[perception]\nrate_hz = 100.0\nlatency_s = 0.02\nnoise_sigma_m = 0.02\n";
-    let dir = temp_dir("perception-noise");
-    let file = dir.join("noisy.toml");
-    std::fs::write(&file, &text).unwrap();
-    let plan = Plan::load(&file).unwrap();
+    let plan = smoke_with("noisy", "\n[perception]\nrate_hz = 100.0\nlatency_s = 0.02\nnoise_sigma_m = 0.02\n");
     let (r1, r2) = (run_one(&plan, 1, 0).unwrap(), run_one(&plan, 1, 0).unwrap());
     assert_eq!(r1.row.to_line(), r2.row.to_line());
     let exact = Plan::load(&Path::new(common::ROOT).join("experiments/smoke.toml")).unwrap();
@@ -140,12 +149,7 @@ fn a_lost_frame_or_an_occlusion_holds_the_last_frame_and_an_unseen_human_is_dang
 
     // In a run: while the human is unseen the robot does not move. An occlusion from 0 to 3 s
     // with no hold keeps it at rest at its start until frames arrive.
-    let text = common::smoke_text().replace("name = \"smoke\"", "name = \"occluded\"")
-        + "\n[perception]\nrate_hz = 100.0\nocclusions_s = [[0.0, 3.0]]\nhold_s = 0.0\n";
-    let dir = temp_dir("perception-occluded");
-    let file = dir.join("occluded.toml");
-    std::fs::write(&file, &text).unwrap();
-    let plan = Plan::load(&file).unwrap();
+    let plan = smoke_with("occluded", "\n[perception]\nrate_hz = 100.0\nocclusions_s = [[0.0, 3.0]]\nhold_s = 0.0\n");
     let run = run_one(&plan, 0, 0).unwrap();
     let moved = run.trace.dq.iter().position(|dq| dq.norm() > 1e-3).expect("it moves once he is seen");
     assert!(run.trace.t[moved] >= 3.0, "moved at {} s, before the first frame", run.trace.t[moved]);
@@ -157,10 +161,7 @@ fn the_derived_xi_in_the_manifest_is_its_formula() {
         .replace("name = \"smoke\"", "name = \"derived\"")
         .replace("xi_m = 0.0                       # ξ of eq. (1)", "xi_m = \"from-perception\"")
         + "\n[perception]\nrate_hz = 30.0\nlatency_s = 0.05\nnoise_sigma_m = 0.02\nhold_s = 0.1\n";
-    let dir = temp_dir("perception-xi");
-    let file = dir.join("derived.toml");
-    std::fs::write(&file, &text).unwrap();
-    let plan = Plan::load(&file).unwrap();
+    let plan = experiment("derived", &text).unwrap();
     // ξ = 3σ + v_h (latency + 1/rate + hold).
     let formula = 3.0 * 0.02 + 1.6 * (0.05 + 1.0 / 30.0 + 0.1);
     assert_eq!(plan.supervisor().xi_m, Xi::Margin(formula));
@@ -173,8 +174,7 @@ fn the_derived_xi_in_the_manifest_is_its_formula() {
     assert_eq!(manifest["experiment"]["supervisor"]["xi_m"].as_str(), Some("from-perception"));
     // A number given stays the ξ used; the derived value is still recorded beside it.
     let given = text.replace("xi_m = \"from-perception\"", "xi_m = 0.01");
-    std::fs::write(&file, &given).unwrap();
-    let plan = Plan::load(&file).unwrap();
+    let plan = experiment("derived", &given).unwrap();
     let manifest: toml::Table = toml::from_str(&plan.manifest()).unwrap();
     assert_eq!(manifest["perception"]["xi_used_m"].as_float(), Some(0.01));
     assert_eq!(manifest["perception"]["xi_derived_m"].as_float(), Some(formula));
@@ -183,8 +183,7 @@ fn the_derived_xi_in_the_manifest_is_its_formula() {
     assert!(!plain.manifest().contains("[perception]"));
     // A misspelt name is refused, naming the key and what is allowed.
     let bad = text.replace("\"from-perception\"", "\"from-perceptoin\"");
-    std::fs::write(&file, &bad).unwrap();
-    let e = Plan::load(&file).err().unwrap().to_string();
+    let e = experiment("derived", &bad).err().unwrap();
     assert!(e.contains("xi_m") && e.contains("from-perception") && e.contains("derived.toml"), "{e}");
 }
 

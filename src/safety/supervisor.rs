@@ -143,6 +143,25 @@ enum ClearSince {
     Not,
 }
 
+/// What the supervisor sees at a tick.
+#[derive(Debug, Clone, Copy)]
+pub struct Sighting {
+    /// The last frame received (None before the first arrives).
+    pub human: Option<HumanState>,
+    /// How long before now it was captured \[s\].
+    pub age_s: f64,
+    /// Too old to stand in for him (`sim::perception::PerceptionSpec::max_age_s`): the human is
+    /// unseen, which is danger.
+    pub stale: bool,
+}
+
+impl Sighting {
+    /// Perfect perception: the human as he is now.
+    pub fn exact(human: HumanState) -> Self {
+        Sighting { human: Some(human), age_s: 0.0, stale: false }
+    }
+}
+
 /// A broken contract found by the supervisor: the run ends `diverged` with this cause.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Broken {
@@ -206,6 +225,9 @@ pub struct Supervisor {
     /// The furthest point of the nominal task reached so far, in nominal seconds along it
     /// ([`Self::progress`]).
     furthest_s: f64,
+    /// Nominal time from the task's start to the start of each segment, and (last) its whole
+    /// nominal duration \[s\].
+    nominal_starts: Vec<f64>,
 }
 
 /// The least whole number of steps of `dt` that lasts `seconds` (1e-9 s allowed for rounding).
@@ -230,6 +252,12 @@ impl Supervisor {
             params.reaction_time_s
         );
         let reaction_steps = ratio.round() as Step;
+        let nominal_starts = std::iter::once(0.0)
+            .chain(segments.iter().scan(0.0, |t, s| {
+                *t += s.duration();
+                Some(*t)
+            }))
+            .collect();
         Supervisor {
             phase: Phase::Resting { q: waypoints[0], since: 0, after: None },
             waypoints,
@@ -249,6 +277,7 @@ impl Supervisor {
             clear_since: ClearSince::Always,
             speed: 0.0,
             furthest_s: 0.0,
+            nominal_starts,
         }
     }
 
@@ -258,16 +287,16 @@ impl Supervisor {
     /// path stop), in full once its waypoint is reached; a stop's or a restart's motion off the
     /// path adds nothing.
     pub fn progress(&self) -> f64 {
-        let total: f64 = self.segments.iter().map(Quintic::duration).sum();
         if matches!(self.phase, Phase::Done { .. }) {
             return 1.0;
         }
+        let total = self.nominal_starts[self.segments.len()];
         (self.furthest_s / total).clamp(0.0, 1.0)
     }
 
     /// Raises [`Self::progress`] to where `plan` is at `t`.
     fn note_progress(&mut self, plan: &Plan, t: f64) {
-        let before: f64 = self.segments[..plan.target - 1].iter().map(Quintic::duration).sum();
+        let before = self.nominal_starts[plan.target - 1];
         let segment = self.segments[plan.target - 1];
         let within = if plan.active == segment { plan.timing_at(t).0.clamp(0.0, segment.duration()) } else { 0.0 };
         self.furthest_s = self.furthest_s.max(before + within);
@@ -376,27 +405,24 @@ impl Supervisor {
         q: &JointVec,
         human: &HumanState,
     ) -> Result<TickRecord, Broken> {
-        self.tick_seen(model, strategy, k, q, Some(human), 0.0, false)
+        self.tick_seen(model, strategy, k, q, &Sighting::exact(*human))
     }
 
-    /// [`Self::tick`] with the human as perceived: the last frame received (None before the
-    /// first), captured `age_s` before the tick, `stale` when too old to stand in for him. A
-    /// human unseen (no frame, or a stale one) is danger: a moving robot stops (the strategy
-    /// still decides on the last frame, for the stop it engages), a resting one stays at rest.
-    #[allow(clippy::too_many_arguments)] // the tick's inputs, as the episode has them
+    /// [`Self::tick`] with the human as perceived ([`Sighting`]). A human unseen (no frame, or
+    /// a stale one) is danger: a moving robot stops (the strategy still decides on the last
+    /// frame, for the stop it engages), a resting one stays at rest.
     pub fn tick_seen(
         &mut self,
         model: &RobotModel,
         strategy: &dyn StopStrategy,
         k: Step,
         q: &JointVec,
-        human: Option<&HumanState>,
-        age_s: f64,
-        stale: bool,
+        seen: &Sighting,
     ) -> Result<TickRecord, Broken> {
         let mode = self.mode();
         let t0 = self.time(k);
-        let Some(human) = human else {
+        let Sighting { age_s, stale, .. } = *seen;
+        let Some(human) = seen.human.as_ref() else {
             // No frame yet: only a robot at rest at its start can be here (it is released only
             // by a tick that sees him); it stays there.
             if !matches!(self.phase, Phase::Resting { .. }) {

@@ -307,7 +307,7 @@ pub fn run_episode(setup: &EpisodeSetup<'_>, task: &Task, strategy: &dyn StopStr
             }
             // A strategy is the user's code: a panic in it ends this run, never the batch.
             let tick = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                supervisor.tick_seen(model, strategy, k as Step, &q, seen.human.as_ref(), seen.age_s, seen.stale)
+                supervisor.tick_seen(model, strategy, k as Step, &q, &seen)
             }));
             match tick {
                 Ok(Ok(record)) => trace.ticks.push(record),

@@ -14,6 +14,7 @@ use crate::geometry::Capsule;
 use crate::human::{HumanModel, HumanState, N_HUMAN_CAPSULES};
 use crate::math::Vec3;
 use crate::rng::{mix64, Rng};
+pub use crate::safety::supervisor::Sighting;
 
 /// `[perception]` of an experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,24 +96,6 @@ impl PerceptionSpec {
     }
 }
 
-/// What the supervisor sees at a tick.
-#[derive(Debug, Clone, Copy)]
-pub struct Sighting {
-    /// The last frame received (None before the first arrives).
-    pub human: Option<HumanState>,
-    /// How long before now it was captured \[s\].
-    pub age_s: f64,
-    /// Older than [`PerceptionSpec::max_age_s`]: the human is unseen (danger).
-    pub stale: bool,
-}
-
-impl Sighting {
-    /// Perfect perception: the human as he is now.
-    pub fn exact(human: HumanState) -> Self {
-        Sighting { human: Some(human), age_s: 0.0, stale: false }
-    }
-}
-
 /// The frames of one run.
 pub struct Perceiver<'a> {
     spec: &'a PerceptionSpec,
@@ -163,8 +146,7 @@ impl<'a> Perceiver<'a> {
                     g
                 }
             };
-            state.capsules = state.capsules.map(|c: Capsule| {
-                let mut c = c;
+            state.capsules = state.capsules.map(|mut c: Capsule| {
                 c.segment.a += noise();
                 c.segment.b += noise();
                 c
