@@ -395,6 +395,45 @@ fn the_leaderboard_ranks_finished_blocks_and_gates_on_safety() {
     assert!(md.contains("| c | 2 / 3 | 1 | "), "the scenario's row counts the fault: {md}");
 }
 
+/// A block in which some approach did not finish is ranked, not dropped: the finished runs by
+/// T-TIME, then the unfinished ones by the share of the task done (`progress_pct`, higher
+/// first); a run without the value (a file of an earlier version) still leaves its block out.
+#[test]
+fn the_leaderboard_ranks_unfinished_runs_by_progress_after_finished_ones() {
+    use safezones::report::leaderboard::{leaderboard_markdown, ranking, Scenario};
+    let with_progress = |mut r: RunRow, p: Option<f64>| {
+        r.set(Metric::ProgressPct, p);
+        r
+    };
+    let rows: Vec<RunRow> = vec![
+        // Block 0: a finishes slowest, b and c do not; b got further than c.
+        with_progress(row(0, "a", "ok", Some(50.0), 0.0), Some(100.0)),
+        with_progress(row(0, "b", "timeout", None, 0.0), Some(80.0)),
+        with_progress(row(0, "c", "timeout", None, 0.0), Some(20.0)),
+        // Block 1: nobody finishes; c got furthest, then a, then b.
+        with_progress(row(1, "a", "timeout", None, 0.0), Some(40.0)),
+        with_progress(row(1, "b", "timeout", None, 0.0), Some(10.0)),
+        with_progress(row(1, "c", "timeout", None, 0.0), Some(90.0)),
+        // Block 2: all finish, c fastest.
+        with_progress(row(2, "a", "ok", Some(12.0), 0.0), Some(100.0)),
+        with_progress(row(2, "b", "ok", Some(13.0), 0.0), Some(100.0)),
+        with_progress(row(2, "c", "ok", Some(11.0), 0.0), Some(100.0)),
+        // Block 3: b's run has no progress_pct: left out.
+        with_progress(row(3, "a", "ok", Some(12.0), 0.0), Some(100.0)),
+        with_progress(row(3, "b", "timeout", None, 0.0), None),
+        with_progress(row(3, "c", "ok", Some(11.0), 0.0), Some(100.0)),
+    ];
+    let scenarios = [Scenario { label: "S".into(), rows: &rows }];
+    let order: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+    let r = ranking(&scenarios, &order);
+    assert_eq!((r.blocks, r.blocks_unfinished, r.blocks_left_out), (3, 2, 1));
+    // Ranks: block 0 a 1, b 2, c 3; block 1 c 1, a 2, b 3; block 2 c 1, a 2, b 3.
+    let f = r.friedman.as_ref().unwrap();
+    assert_eq!(f.mean_ranks, vec![5.0 / 3.0, 8.0 / 3.0, 5.0 / 3.0]);
+    let md = leaderboard_markdown("test", &r, &scenarios, &order);
+    assert!(md.contains("3 blocks, 2 of them with an unfinished run (1 left out"), "{md}");
+}
+
 /// The critical-difference diagram's groups: maximal runs of sorted mean ranks within CD of
 /// their first, none inside another (Demšar's example at α = 0.10, CD 1.12: C4.5+m+cf, C4.5+m
 /// and C4.5+cf form one group, C4.5+cf and C4.5 another).

@@ -51,10 +51,12 @@ pub enum Metric {
     ReducedSpeed,
     /// Mean path speed κ while tracking or restarting.
     MeanPathSpeed,
+    /// Share of the nominal task done when the run ended [%].
+    ProgressPct,
 }
 
 /// How many metric columns `runs.csv` has.
-pub const N_METRICS: usize = 19 + N_ROBOT_CAPSULES + MAX_JOINTS;
+pub const N_METRICS: usize = 20 + N_ROBOT_CAPSULES + MAX_JOINTS;
 
 const RSZ: [&str; N_ROBOT_CAPSULES] = ["rsz_rms_m_1", "rsz_rms_m_2", "rsz_rms_m_3", "rsz_rms_m_4"];
 const TAU: [&str; MAX_JOINTS] = [
@@ -102,6 +104,7 @@ impl Metric {
             MaxTrackingError,
             ReducedSpeed,
             MeanPathSpeed,
+            ProgressPct,
         ]
     };
 
@@ -130,6 +133,7 @@ impl Metric {
             MaxTrackingError => "max_tracking_error_rad",
             ReducedSpeed => "reduced_speed_pct",
             MeanPathSpeed => "mean_path_speed",
+            ProgressPct => "progress_pct",
         }
     }
 
@@ -173,6 +177,7 @@ impl Metric {
             MaxTrackingError => Some(m.max_tracking_error_rad),
             ReducedSpeed => Some(m.reduced_speed_pct),
             MeanPathSpeed => m.mean_path_speed,
+            ProgressPct => Some(m.progress_pct),
         }
     }
 }

@@ -140,8 +140,7 @@ pub struct RunMetrics {
     pub mean_path_speed: Option<f64>,
     /// Share of the nominal task done when the run ended [%]: 100 for a finished run, else how
     /// far along its segments the reference got ([`Trace::progress`]), a throughput for runs
-    /// that do not finish. Not yet a `runs.csv` column: adding one changes every committed
-    /// `runs.csv`, which waits for one regeneration of them all (issue 37's note).
+    /// that do not finish.
     pub progress_pct: f64,
     /// The robot safety layer's fault, if it faulted the run.
     pub fault: Option<crate::sim::Fault>,

@@ -1,7 +1,8 @@
 //! `leaderboard.md`: the approaches of a sweep over scenarios (its points) ranked as benchmarks
 //! rank methods over data sets (Demšar 2006): per scenario each approach's T-TIME with its
 //! interval, R-IDLE, R-STOPS, least clearance while moving and unfinished runs; overall the
-//! mean rank by T-TIME over the (scenario, task) blocks every approach finished, the Friedman
+//! mean rank over the (scenario, task) blocks (finished runs first, by T-TIME; then unfinished
+//! ones, by the share of the task done, `progress_pct`), the Friedman
 //! test and the Nemenyi critical difference. Safety gates the ranking: an approach whose zones'
 //! guarantee failed anywhere (a contact while moving with the human's contact point within v_h),
 //! or with a diverged or faulted run, is marked and listed after the others; a contact where the
@@ -22,8 +23,25 @@ pub struct Scenario<'a> {
     pub rows: &'a [RunRow],
 }
 
-/// The metric the blocks are ranked by (lower is better).
+/// The metric the blocks' finished runs are ranked by (lower is better).
 pub const RANK_METRIC: Metric = Metric::TTime;
+
+/// The metric the blocks' unfinished runs are ranked by, after every finished one (higher is
+/// better).
+pub const UNFINISHED_RANK_METRIC: Metric = Metric::ProgressPct;
+
+/// A run's key within its block (lower ranks better): T-TIME if it finished; otherwise
+/// beyond every T-TIME, by the share of the task left undone; None without the value (a
+/// `runs.csv` of an earlier version has no `progress_pct`).
+pub fn block_key(r: &RunRow) -> Option<f64> {
+    /// Larger than any T-TIME (a timeout beyond 10⁹ s is refused long before).
+    const UNFINISHED: f64 = 1e9;
+    if r.status == RunStatus::Ok {
+        r.get(RANK_METRIC)
+    } else {
+        r.get(UNFINISHED_RANK_METRIC).map(|p| UNFINISHED + (100.0 - p))
+    }
+}
 
 /// One approach's standing over all scenarios.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,30 +78,36 @@ pub struct Ranking {
     pub friedman: Option<Friedman>,
     /// Nemenyi critical difference at α = 0.05 (None beyond 10 approaches).
     pub critical_difference: Option<f64>,
-    /// Blocks ranked: (scenario, task) pairs every approach finished.
+    /// Blocks ranked: (scenario, task) pairs with a key for every approach ([`block_key`]).
     pub blocks: usize,
-    /// Blocks left out because some approach did not finish.
+    /// Blocks left out: some approach's run is missing or has no key.
     pub blocks_left_out: usize,
+    /// Blocks ranked in which some approach did not finish (ranked by progress there).
+    pub blocks_unfinished: usize,
 }
 
 /// Ranks `order`'s approaches over the (scenario, simulation) blocks of `scenarios`.
 pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
     let mut blocks: Vec<Vec<f64>> = Vec::new();
     let mut left_out = 0;
+    let mut unfinished = 0;
     for s in scenarios {
         let sims: std::collections::BTreeSet<usize> = s.rows.iter().map(|r| r.sim).collect();
         for sim in sims {
             let block: Option<Vec<f64>> = order
                 .iter()
                 .map(|a| {
-                    s.rows
-                        .iter()
-                        .find(|r| r.sim == sim && &r.approach == a && r.status == RunStatus::Ok)
-                        .and_then(|r| r.get(RANK_METRIC))
+                    s.rows.iter().find(|r| r.sim == sim && &r.approach == a).and_then(block_key)
                 })
                 .collect();
             match block {
-                Some(b) => blocks.push(b),
+                Some(b) => {
+                    let done = s.rows.iter().filter(|r| r.sim == sim && order.contains(&r.approach));
+                    if done.into_iter().any(|r| r.status != RunStatus::Ok) {
+                        unfinished += 1;
+                    }
+                    blocks.push(b)
+                }
                 None => left_out += 1,
             }
         }
@@ -117,7 +141,7 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
         .collect();
     standings.sort_by(|a, b| b.safe.cmp(&a.safe).then(a.mean_rank.total_cmp(&b.mean_rank)));
     let critical_difference = test.as_ref().and_then(|t| nemenyi_critical_difference(t.k, t.n, 0.05));
-    Ranking { standings, friedman: test, critical_difference, blocks: blocks.len(), blocks_left_out: left_out }
+    Ranking { standings, friedman: test, critical_difference, blocks: blocks.len(), blocks_left_out: left_out, blocks_unfinished: unfinished }
 }
 
 /// The least clearance while moving over `runs` \[m\] (None: the robot never moved).
@@ -134,13 +158,15 @@ fn cell(v: Option<f64>, decimals: usize) -> String {
 pub fn leaderboard_markdown(title: &str, r: &Ranking, scenarios: &[Scenario], order: &[String]) -> String {
     let mut md = format!("# {title}\n\n");
     md.push_str(&format!(
-        "Ranked by T-TIME (lower is better) within each (scenario, task) block that every approach \
-         finished: {} blocks ({} left out). Safety gates the ranking: an approach whose zones' \
+        "Ranked within each (scenario, task) block: the approaches that finished the task first, by \
+         T-TIME (lower is better), then those that did not, by the share of the task done when the run \
+         ended (progress_pct, higher is better): {} blocks, {} of them with an unfinished run ({} left \
+         out: a run missing or without progress_pct). Safety gates the ranking: an approach whose zones' \
          guarantee failed anywhere (a run with a contact while moving at which the human's contact point \
          moved within the supervisor's v_h), or with a diverged run or a fault, is marked ✗ and listed \
          after the others. Runs with a contact at which the human moved faster than v_h are outside the \
          contract the zones are sized for: listed, not held against the approach.\n\n",
-        r.blocks, r.blocks_left_out
+        r.blocks, r.blocks_unfinished, r.blocks_left_out
     ));
     md.push_str(
         "| place | approach | mean rank | least clearance while moving [m] | contacts within v_h | contacts beyond v_h | timeouts | diverged | faults | safe |\n",
