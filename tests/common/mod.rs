@@ -192,8 +192,15 @@ pub fn assert_reproduces(
     pairs: &[(usize, usize)],
 ) -> Vec<safezones::experiment::OneRun> {
     use rayon::prelude::*;
-    let rows = safezones::report::csv::read_runs(&std::path::Path::new(ROOT).join(committed), false)
-        .unwrap_or_else(|e| panic!("{committed}: {e}"));
+    let file = std::path::Path::new(ROOT).join(committed);
+    let rows = safezones::report::csv::read_runs(&file, false).unwrap_or_else(|e| panic!("{committed}: {e}"));
+    // A file written before a column was added (results/identify-contract/ predates progress_pct)
+    // is compared on the columns it has: every later column is appended after them.
+    let text = std::fs::read_to_string(&file).unwrap();
+    let columns = text.lines().next().unwrap_or("").split(',').count();
+    let today = safezones::report::csv::runs_header().split(',').count();
+    assert!(columns <= today, "{committed}: {columns} columns, this version writes {today}");
+    let cut = |line: String| line.split(',').take(columns).collect::<Vec<_>>().join(",");
     assert!(!pairs.is_empty(), "{committed}: no run to check");
     pairs
         .par_iter()
@@ -204,7 +211,7 @@ pub fn assert_reproduces(
                 .iter()
                 .find(|r| r.sim == sim && &r.approach == name)
                 .unwrap_or_else(|| panic!("{committed}: no committed row of sim {sim} approach {name}"));
-            assert_eq!(one.row.to_line(), old.to_line(), "{committed}: sim {sim} approach {name}");
+            assert_eq!(cut(one.row.to_line()), cut(old.to_line()), "{committed}: sim {sim} approach {name}");
             one
         })
         .collect()
