@@ -50,6 +50,8 @@ impl ResultsFolder {
     pub const SWEEP_CSV: &'static str = "sweep.csv";
     /// Every point's paired differences against point 0.
     pub const SWEEP_PAIRED_CSV: &'static str = "sweep-paired.csv";
+    /// A product of several axes against one of them (`[sweep] lines_over`).
+    pub const SWEEP_SLICES: &'static str = "sweep-slices.png";
     /// A sweep's objective at every point.
     pub const OBJECTIVE_CSV: &'static str = "objective.csv";
     /// The objective's landscape.

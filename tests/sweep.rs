@@ -78,6 +78,28 @@ fn every_point_of_a_2x2_sweep_equals_its_experiment_written_by_hand() {
     }
 }
 
+#[test]
+fn lines_over_draws_one_row_per_slice_instead_of_heatmaps() {
+    let dir = temp_dir("sweep-slices");
+    let sweep = write(
+        &dir,
+        "sweep.toml",
+        &(short_base() + "\n[sweep]\nlines_over = \"human.motion.start_time_s\"\n" + AXES_2X2),
+    );
+    let out = dir.join("out");
+    run_ok(&[sweep.to_str().unwrap()], &out);
+    let png = std::fs::metadata(out.join("sweep-slices.png")).unwrap().len();
+    assert!(png > 10_000, "sweep-slices.png: {png} bytes");
+    assert!(!out.join("sweep-heatmap-1.png").exists(), "the slices replace the heat maps");
+    assert!(read(&out.join("manifest.toml")).contains("lines_over = \"human.motion.start_time_s\""));
+    assert!(read(&out.join("README.md")).contains("`sweep-slices.png`: T-TIME, R-STOPS"));
+    // `report` draws it again from the manifest alone.
+    std::fs::remove_file(out.join("sweep-slices.png")).unwrap();
+    let o = bin().arg("report").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::metadata(out.join("sweep-slices.png")).unwrap().len(), png);
+}
+
 /// Starts `run ARGS --out OUT` in the background and returns it once `ready` holds (within 2 min).
 fn spawn_run_until(args: &[&str], out: &Path, what: &str, ready: impl Fn() -> bool) -> std::process::Child {
     let child =
@@ -248,6 +270,20 @@ fn bad_sweeps_exit_2_with_one_message_naming_file_and_key() {
             "bad-range",
             "\n[[sweep.axis]]\nkey = \"supervisor.xi_m\"\nrange = [0.0, 1.0, -0.1]\n".into(),
             vec!["sweep.axis[0].range", "towards stop"],
+        ),
+        (
+            "lines-over-not-an-axis",
+            format!(
+                "\n[sweep]\nlines_over = \"supervisor.xi_m\"\n{}{}",
+                axis("supervisor.reaction_time_s", "[0.005, 0.01]"),
+                axis("human.motion.start_time_s", "[2.0, 2.5]")
+            ),
+            vec!["key `sweep.lines_over`", "supervisor.xi_m", "supervisor.reaction_time_s, human.motion.start_time_s"],
+        ),
+        (
+            "lines-over-one-axis",
+            format!("\n[sweep]\nlines_over = \"supervisor.xi_m\"\n{}", axis("supervisor.xi_m", "[0.0, 0.1]")),
+            vec!["key `sweep.lines_over`", "two or more crossed axes"],
         ),
         (
             "duplicate-axis",

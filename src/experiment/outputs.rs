@@ -6,7 +6,7 @@ use crate::metrics::Metric;
 use std::path::{Path, PathBuf};
 
 use super::spec::ObjectiveSpec;
-use super::sweep::{Grid, GridAxis};
+use super::sweep::{Grid, GridAxis, GridPoint};
 use super::timing::BatchTiming;
 use crate::error::{parse_toml, Error, Result};
 use crate::folder::ResultsFolder as F;
@@ -17,10 +17,10 @@ use crate::report::csv::{approach_order, read_runs, RunRow};
 use crate::report::leaderboard::{leaderboard_markdown, ranking, Scenario};
 use crate::report::objective;
 use crate::report::paired::{pair_rows, paired_markdown, pairs_csv, PairRow, PAIRED_SUMMARY};
-use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows};
+use crate::report::sweep::{bare_text, paired_csv, paired_rows, sweep_cells, sweep_csv, PointRows, SweepCell};
 use crate::report::sweep_plot::{
-    draw_objective, draw_paired, draw_sweep_heatmaps, draw_sweep_lines, Heatmap, ObjectiveLine, ObjectivePanel,
-    PairedPanel, XAxis,
+    draw_objective, draw_paired, draw_sweep_heatmaps, draw_sweep_lines, draw_sweep_slices, Heatmap, ObjectiveLine,
+    ObjectivePanel, PairedPanel, Slice, XAxis,
 };
 use crate::report::table::{contacts_markdown, summarize_runs, summary_text, table2_markdown};
 
@@ -98,6 +98,7 @@ pub fn write_folder_readme(dir: &Path) -> Result<()> {
         (F::POINTS, "one folder per sweep point (its runs.csv, summary.csv, table2.md and manifest)".into()),
         (F::SWEEP_CSV, crate::report::sweep::sweep_csv_note()),
         (F::SWEEP_PAIRED_CSV, crate::report::sweep::paired_csv_note()),
+        (F::SWEEP_SLICES, "T-TIME, R-STOPS and the least clearance while moving against the axis `[sweep] lines_over` names, one row per combination of the other axes; mean per point with its 95 % bootstrap band".into()),
         (F::OBJECTIVE_CSV, objective.as_ref().map_or(String::new(), crate::report::objective::objective_note)),
         (F::LEADERBOARD, "a sweep over the human file: its approaches ranked over the scenarios (mean rank by T-TIME over the (scenario, task) blocks, Friedman test, Nemenyi critical difference, a safety gate) and each scenario's figures".into()),
         (F::LEADERBOARD_PNG, "the leaderboard's critical-difference diagram: mean ranks, the Nemenyi CD, a bar under each group not told apart, unsafe approaches in red".into()),
@@ -262,7 +263,58 @@ fn write_objective(
     Ok(vec![csv, png])
 }
 
-/// A file-name-safe form of a key.
+/// Swept values on an x axis: at their value when all are numbers, else by label.
+fn x_axis(values: &[&toml::Value]) -> XAxis {
+    let numbers: Option<Vec<f64>> =
+        values.iter().map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect();
+    match numbers {
+        Some(n) => XAxis::Numbers(n),
+        None => XAxis::Labels(values.iter().map(|v| axis_label(v)).collect()),
+    }
+}
+
+/// `sweep-slices.png`: the axis `x_key` on the x axis, one row per combination of the other
+/// axes' values (in grid order); a combination left out of the grid is a gap.
+fn draw_slices(path: &Path, name: &str, x_key: &str, grid: &Grid, order: &[String], cells: &[SweepCell]) -> Result<()> {
+    let xi = grid.axis.iter().position(|a| a.key == x_key).ok_or_else(|| {
+        Error::invalid(
+            path.with_file_name(F::MANIFEST),
+            "grid.lines_over",
+            format!("`{x_key}` is not an axis of the grid"),
+        )
+    })?;
+    let others = |p: &GridPoint| -> Vec<toml::Value> {
+        p.values.iter().enumerate().filter(|(i, _)| *i != xi).map(|(_, v)| v.clone()).collect()
+    };
+    let mut combos: Vec<Vec<toml::Value>> = Vec::new();
+    for p in &grid.point {
+        let c = others(p);
+        if !combos.contains(&c) {
+            combos.push(c);
+        }
+    }
+    let xs = &grid.axis[xi].values;
+    let other_keys: Vec<&str> =
+        grid.axis.iter().enumerate().filter(|(i, _)| *i != xi).map(|(_, a)| a.key.as_str()).collect();
+    let slices: Vec<Slice> = combos
+        .iter()
+        .map(|c| {
+            let label =
+                other_keys.iter().zip(c).map(|(k, v)| format!("{k} = {}", bare_text(v))).collect::<Vec<_>>().join(", ");
+            let cells = xs
+                .iter()
+                .flat_map(|xv| {
+                    let at = grid.point.iter().position(|p| &p.values[xi] == xv && &others(p) == c);
+                    (0..order.len()).map(move |a| at.map(|k| &cells[k * order.len() + a]))
+                })
+                .collect();
+            Slice { label, cells }
+        })
+        .collect();
+    let x = x_axis(&xs.iter().collect::<Vec<_>>());
+    draw_sweep_slices(path, &format!("{name}: against {x_key}"), x_key, &x, order, &slices)
+}
+
 /// A value as an x-axis label: its bare text, a file path by its file name without `.toml`
 /// (a sweep over the human file reads `crossing`, not `../humans/suite/crossing.toml`).
 fn axis_label(v: &toml::Value) -> String {
@@ -278,7 +330,8 @@ fn axis_label(v: &toml::Value) -> String {
 /// Writes the reports of a sweep's results folder from its points' `runs.csv`: each point's
 /// `summary.csv` and `table2.md`, `sweep.csv`, `sweep-paired.csv` (every point against point 0,
 /// run by run), and the figures (for one axis, or zipped axes,
-/// `sweep-<key>.png`; for two crossed axes, `sweep-heatmap-<approach>.png`; none for more).
+/// `sweep-<key>.png`; for two crossed axes, `sweep-heatmap-<approach>.png`; with `[sweep]
+/// lines_over`, `sweep-slices.png`; none for more).
 /// Returns the files written at the top.
 pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
     let grid = read_grid(dir)?.ok_or_else(|| {
@@ -331,14 +384,13 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
     if grid.listed {
         // Points listed from an earlier sweep form no product to draw: sweep.csv (and the
         // objective's figure) hold them.
+    } else if let Some(x_key) = &grid.lines_over {
+        let path = dir.join(F::SWEEP_SLICES);
+        draw_slices(&path, &name, x_key, &grid, &order, &cells)?;
+        written.push(path);
     } else if grid.zip || grid.axis.len() == 1 {
         let first: Vec<&toml::Value> = grid.point.iter().map(|p| &p.values[0]).collect();
-        let numbers: Option<Vec<f64>> =
-            first.iter().map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))).collect();
-        let x = match numbers {
-            Some(n) => XAxis::Numbers(n),
-            None => XAxis::Labels(first.iter().map(|v| axis_label(v)).collect()),
-        };
+        let x = x_axis(&first);
         let path = F::new(dir).sweep_lines(&keys);
         draw_sweep_lines(&path, &keys.join(" / "), &x, &order, &cells)?;
         written.push(path);

@@ -113,6 +113,10 @@ pub struct SweepSpec {
     /// without saying why, or a `within-speed` turn that cannot keep within it).
     #[serde(default, skip_serializing_if = "HumanContract::is_refuse")]
     pub faster_than_v_h: HumanContract,
+    /// For a product of several axes: the key drawn on the x axis of `sweep-slices.png`, one
+    /// row of panels per combination of the other axes' values.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lines_over: Option<String>,
 }
 
 /// `[sweep] faster_than_v_h`: what a sweep does with a point whose human breaks the v_h contract.

@@ -82,6 +82,8 @@ pub struct Sweep {
     pub points: Vec<Point>,
     /// The combinations left out under `[sweep] faster_than_v_h = "skip"`.
     pub skipped: Vec<SkippedPoint>,
+    /// `[sweep] lines_over`: the axis key `sweep-slices.png` draws on its x axis.
+    pub lines_over: Option<String>,
 }
 
 /// The grid as recorded in a sweep's manifest (what `report` and `merge` read back).
@@ -101,6 +103,9 @@ pub struct Grid {
     /// (`[sweep] faster_than_v_h = "skip"`), in grid order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub skipped: Vec<SkippedPoint>,
+    /// `[sweep] lines_over`: the key on the x axis of `sweep-slices.png`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lines_over: Option<String>,
 }
 
 /// A combination of a sweep's axes left out of its points: its values and why.
@@ -274,6 +279,19 @@ impl Sweep {
         if let Some(o) = &sweep.objective {
             check_objective(o, &base, &axes).map_err(|(k, m)| bad(format!("sweep.objective.{k}"), m))?;
         }
+        if let Some(x) = &sweep.lines_over {
+            let own: Vec<&str> = axes[n_listed..].iter().map(|a| a.key.as_str()).collect();
+            if sweep.zip || n_listed > 0 || own.len() < 2 || !own.contains(&x.as_str()) {
+                return Err(bad(
+                    "sweep.lines_over".into(),
+                    format!(
+                        "is `{x}`; allowed: the key of one of two or more crossed axes (not zipped, not \
+                         [sweep.from]): {}",
+                        if own.is_empty() { "this sweep has none".into() } else { own.join(", ") }
+                    ),
+                ));
+            }
+        }
         let combos = grid_indices(&axes).map_err(|(k, m)| bad(k, m))?;
         let mut points = Vec::with_capacity(combos.len());
         let mut skipped = Vec::new();
@@ -314,7 +332,17 @@ impl Sweep {
                 format!("is \"skip\", and every one of the {} points breaks the v_h contract", skipped.len()),
             ));
         }
-        Ok(Sweep { file: file.to_path_buf(), base, axes, zip: sweep.zip, listed: n_listed, points, skipped })
+        let lines_over = sweep.lines_over.clone();
+        Ok(Sweep {
+            file: file.to_path_buf(),
+            base,
+            axes,
+            zip: sweep.zip,
+            listed: n_listed,
+            points,
+            skipped,
+            lines_over,
+        })
     }
 
     /// The grid as recorded in the manifest.
@@ -325,6 +353,7 @@ impl Sweep {
             listed: self.listed > 0,
             point: self.points.iter().map(|p| GridPoint { index: p.index, values: p.values.clone() }).collect(),
             skipped: self.skipped.clone(),
+            lines_over: self.lines_over.clone(),
         }
     }
 

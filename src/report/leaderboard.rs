@@ -96,9 +96,7 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
         for sim in sims {
             let block: Option<Vec<f64>> = order
                 .iter()
-                .map(|a| {
-                    s.rows.iter().find(|r| r.sim == sim && &r.approach == a).and_then(block_key)
-                })
+                .map(|a| s.rows.iter().find(|r| r.sim == sim && &r.approach == a).and_then(block_key))
                 .collect();
             match block {
                 Some(b) => {
@@ -141,7 +139,14 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
         .collect();
     standings.sort_by(|a, b| b.safe.cmp(&a.safe).then(a.mean_rank.total_cmp(&b.mean_rank)));
     let critical_difference = test.as_ref().and_then(|t| nemenyi_critical_difference(t.k, t.n, 0.05));
-    Ranking { standings, friedman: test, critical_difference, blocks: blocks.len(), blocks_left_out: left_out, blocks_unfinished: unfinished }
+    Ranking {
+        standings,
+        friedman: test,
+        critical_difference,
+        blocks: blocks.len(),
+        blocks_left_out: left_out,
+        blocks_unfinished: unfinished,
+    }
 }
 
 /// The least clearance while moving over `runs` \[m\] (None: the robot never moved).

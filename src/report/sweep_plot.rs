@@ -479,3 +479,61 @@ pub fn draw_paired(path: &Path, title: &str, panels: &[PairedPanel]) -> Result<(
         Ok(())
     })
 }
+
+/// Panels of each row of the slices figure: (metric column, title, y label).
+pub const SLICE_PANELS: [(Metric, &str, &str); 3] = [
+    (Metric::TTime, "T-TIME", "T-TIME [s]"),
+    (Metric::RStops, "R-STOPS", "R-STOPS [no.]"),
+    (Metric::MinSepMoving, "minimum clearance while moving", "clearance [m]"),
+];
+
+/// One row of the slices figure: the other axes' values, and its cells, x value by x value
+/// and approaches in order within one (None: no such point, e.g. skipped).
+pub struct Slice<'a> {
+    /// The other axes' values, as `key = value, …`.
+    pub label: String,
+    /// `cells[j * approaches + a]`: x value `j`, approach `a`.
+    pub cells: Vec<Option<&'a SweepCell>>,
+}
+
+/// A product of several axes against one of them (`[sweep] lines_over`): one row of
+/// [`SLICE_PANELS`] per combination of the other axes, one line per approach with its band.
+pub fn draw_sweep_slices(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    x: &XAxis,
+    approaches: &[String],
+    slices: &[Slice],
+) -> Result<()> {
+    const ROW: u32 = 300;
+    let height = 40 + ROW * slices.len().max(1) as u32;
+    write_png(path, (1500, height), |root| {
+        let (top, body) = root.split_vertically(40);
+        top.draw(&Text::new(
+            format!("{title}: mean per point with its 95 % bootstrap band; {}", legend(approaches)),
+            (12, 10),
+            (FONT, 19),
+        ))
+        .map_err(err)?;
+        for (row, slice) in body.split_evenly((slices.len().max(1), 1)).iter().zip(slices) {
+            let (label, panels) = row.split_vertically(26);
+            label.draw(&Text::new(slice.label.clone(), (12, 4), (FONT, 17))).map_err(err)?;
+            for (area, (metric, panel_title, y_label)) in panels.split_evenly((1, 3)).iter().zip(SLICE_PANELS) {
+                let n_x = slice.cells.len() / approaches.len().max(1);
+                let series: Vec<Vec<Option<(f64, f64, f64, f64)>>> = (0..approaches.len())
+                    .map(|a| {
+                        (0..n_x)
+                            .map(|j| {
+                                let s = slice.cells[j * approaches.len() + a]?.metric(metric)?;
+                                Some((x.x(j), s.summary.mean, s.mean_ci.0, s.mean_ci.1))
+                            })
+                            .collect()
+                    })
+                    .collect();
+                draw_line_panel(area, panel_title, y_label, x_label, x, &series)?;
+            }
+        }
+        Ok(())
+    })
+}
