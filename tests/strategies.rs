@@ -578,3 +578,37 @@ fn each_fallback_engages_its_stop_and_glide_and_brake_are_feasible_where_the_wor
     assert!(states >= 50, "{states} states where the worst case is not feasible");
     assert_eq!(scan_feasible, [states, states], "glide and brake are feasible on every one of them");
 }
+
+/// A strategy registered as a closure (as the Python package registers its strategies) is
+/// named in an experiment file like a built-in one, runs through the same pipeline and, built
+/// from the same code, gives the same row; names are checked as for `Registry::with`.
+#[test]
+fn a_strategy_registered_as_a_closure_runs_like_a_built_in_one() {
+    use safezones::experiment::{run_one, Experiment};
+    use safezones::safety::strategies::{optimal, Registry};
+    let build: safezones::safety::strategies::Builder = std::sync::Arc::new(|t| (optimal::ENTRY.build)(t));
+    let registry = Registry::builtin().with_builder("optimal-again", build);
+    assert!(registry.knows("optimal-again") && registry.names().ends_with(", optimal-again"));
+    let dir = common::temp_dir("closure-strategy");
+    let text = std::fs::read_to_string(std::path::Path::new(common::ROOT).join("experiments/table1.toml")).unwrap();
+    let text = text
+        .replace("\"../robots/", &format!("\"{}/robots/", common::ROOT))
+        .replace("\"../humans/", &format!("\"{}/humans/", common::ROOT))
+        .replace(
+            "name = \"2\"\nstrategy = \"tentative\"\n[approach.params]\ncandidates = 10",
+            "name = \"again\"\nstrategy = \"optimal-again\"\n[approach.params]\nw0 = 1.0\nw1 = 0.5\ntolerance_s = 1e-4\nbracket_points = 8",
+        );
+    assert!(text.contains("optimal-again"), "experiments/table1.toml changed shape");
+    let file = dir.join("table1-again.toml");
+    std::fs::write(&file, text).unwrap();
+    assert!(Experiment::load(&file).is_err(), "the built-in registry does not know the closure's name");
+    let Experiment::Single(plan) = Experiment::load_with(&file, &registry).unwrap() else { panic!("one plan") };
+    let (a, b) = (run_one(&plan, 0, 0).unwrap().row, run_one(&plan, 0, 1).unwrap().row);
+    assert_eq!((b.approach.as_str(), b.strategy.as_str()), ("again", "optimal-again"));
+    assert_eq!(a.values, b.values);
+    assert_eq!(a.status, b.status);
+    let twice = std::panic::catch_unwind(|| {
+        Registry::builtin().with_builder("optimal", std::sync::Arc::new(|t| (optimal::ENTRY.build)(t)))
+    });
+    assert!(twice.is_err(), "a second strategy named optimal is refused");
+}

@@ -524,15 +524,16 @@ fn check_approach_name(file: &Path, i: usize, name: &str, earlier: &[ApproachSpe
 }
 
 fn build_approach(file: &Path, i: usize, a: &ApproachSpec, registry: &Registry) -> Result<Approach> {
-    let entry = registry.find(&a.strategy).ok_or_else(|| {
-        Error::invalid(
+    if !registry.knows(&a.strategy) {
+        return Err(Error::invalid(
             file,
             format!("approach[{i}].strategy"),
             format!("unknown strategy {:?}; known: {}", a.strategy, registry.names()),
-        )
-    })?;
-    let strategy = (entry.build)(&a.params).map_err(|m| Error::invalid(file, format!("approach[{i}].params"), m))?;
-    Ok(Approach { name: a.name.clone(), strategy_name: entry.name.to_string(), strategy })
+        ));
+    }
+    let strategy =
+        registry.build(&a.strategy, &a.params).map_err(|m| Error::invalid(file, format!("approach[{i}].params"), m))?;
+    Ok(Approach { name: a.name.clone(), strategy_name: a.strategy.clone(), strategy })
 }
 
 /// `git rev-parse HEAD` of the current folder, or "unknown".

@@ -30,38 +30,66 @@ pub(crate) fn held_decisions(trace: &Trace) -> Vec<Option<([f64; 4], f64)>> {
     out
 }
 
-/// `trace.csv`: one row per plant step.
-pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
-    let j = |p: &str| (1..=7).map(|i| format!("{p}{i}")).collect::<Vec<_>>().join(",");
-    let mut text = format!(
-        "t_s,{},{},{},{},rsz_m_1,rsz_m_2,rsz_m_3,rsz_m_4,ts_s,mode,human_x_m,human_y_m,human_z_m,human_heading_rad,path_speed\n",
-        j("q_rad_"),
-        j("qd_rad_"),
-        j("dq_radps_"),
-        j("tau_nm_")
-    );
+/// A column of one run's time series: numbers (None where a value does not exist, an empty
+/// cell in `trace.csv`) or text.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TraceColumn {
+    /// One number per plant step.
+    Numbers(Vec<Option<f64>>),
+    /// One text per plant step.
+    Text(Vec<&'static str>),
+}
+
+/// The columns of `trace.csv`, in order, one value per plant step: t, the measured and
+/// reference joint positions, velocities and commanded torques per joint, the latest
+/// decision's four zone radii and t_s (held between ticks; none before the first), the
+/// supervisor's mode, the human's position and heading, and the path speed κ.
+pub fn trace_columns(trace: &Trace, human: &HumanModel) -> Vec<(String, TraceColumn)> {
+    let n = trace.t.len();
+    let numbers = |f: &dyn Fn(usize) -> Option<f64>| TraceColumn::Numbers((0..n).map(f).collect());
+    let mut cols = vec![("t_s".to_string(), numbers(&|i| Some(trace.t[i])))];
+    let joints: [(&str, &Vec<crate::JointVec>); 4] =
+        [("q_rad_", &trace.q), ("qd_rad_", &trace.q_d), ("dq_radps_", &trace.dq), ("tau_nm_", &trace.tau_cmd)];
+    for (prefix, series) in joints {
+        for j in 0..7 {
+            cols.push((format!("{prefix}{}", j + 1), numbers(&|i| Some(series[i][j]))));
+        }
+    }
     let held = held_decisions(trace);
+    for k in 0..4 {
+        cols.push((format!("rsz_m_{}", k + 1), numbers(&|i| held[i].map(|(r, _)| r[k]))));
+    }
+    cols.push(("ts_s".into(), numbers(&|i| held[i].map(|(_, ts)| ts))));
+    cols.push(("mode".into(), TraceColumn::Text(trace.mode.iter().map(|m| m.as_str()).collect())));
+    let bodies: Vec<_> = trace.t.iter().map(|&t| human.state_at(t).body).collect();
+    cols.push(("human_x_m".into(), numbers(&|i| Some(bodies[i].x))));
+    cols.push(("human_y_m".into(), numbers(&|i| Some(bodies[i].y))));
+    cols.push(("human_z_m".into(), numbers(&|_| Some(human.floor_z))));
+    cols.push(("human_heading_rad".into(), numbers(&|i| Some(bodies[i].heading))));
+    cols.push(("path_speed".into(), numbers(&|i| Some(trace.speed[i]))));
+    cols
+}
+
+/// `trace.csv`: one row per plant step, the columns of [`trace_columns`].
+pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
+    let cols = trace_columns(trace, human);
+    let mut text = cols.iter().map(|(name, _)| name.as_str()).collect::<Vec<_>>().join(",");
+    text.push('\n');
     for i in 0..trace.t.len() {
-        let h = human.state_at(trace.t[i]).body;
-        let v = |x: &crate::JointVec| x.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(",");
-        let (radii, ts) = match held[i] {
-            Some((r, ts)) => (r.map(|x| format!("{x}")).join(","), format!("{ts}")),
-            None => (",,,".to_string(), String::new()),
-        };
-        text.push_str(&format!(
-            "{},{},{},{},{},{radii},{ts},{},{},{},{},{},{}\n",
-            trace.t[i],
-            v(&trace.q[i]),
-            v(&trace.q_d[i]),
-            v(&trace.dq[i]),
-            v(&trace.tau_cmd[i]),
-            trace.mode[i].as_str(),
-            h.x,
-            h.y,
-            human.floor_z,
-            h.heading,
-            trace.speed[i]
-        ));
+        for (k, (_, col)) in cols.iter().enumerate() {
+            if k > 0 {
+                text.push(',');
+            }
+            match col {
+                TraceColumn::Numbers(v) => {
+                    if let Some(x) = v[i] {
+                        text.push_str(&format!("{x}"));
+                    }
+                }
+                TraceColumn::Text(v) => text.push_str(v[i]),
+            }
+        }
+        text.push('\n');
     }
     text
 }

@@ -236,10 +236,17 @@ pub struct StrategyEntry {
     pub build: fn(&toml::Table) -> Result<Box<dyn StopStrategy>, String>,
 }
 
-/// The strategies an experiment may name: the built-in ones and any added with [`Registry::with`].
+/// Builds a strategy from its `[approach.params]` table: a registered closure
+/// ([`Registry::with_builder`]), for strategies defined at run time (e.g. in Python).
+pub type Builder = std::sync::Arc<dyn Fn(&toml::Table) -> Result<Box<dyn StopStrategy>, String> + Send + Sync>;
+
+/// The strategies an experiment may name: the built-in ones and any added with
+/// [`Registry::with`] or [`Registry::with_builder`].
 #[derive(Clone)]
 pub struct Registry {
     entries: Vec<StrategyEntry>,
+    /// Strategies registered at run time: (name, builder).
+    builders: Vec<(String, Builder)>,
 }
 
 impl Registry {
@@ -256,7 +263,7 @@ impl Registry {
             iso_speed_scaling::ENTRY,
             optimal_scaling::ENTRY,
         ];
-        Registry { entries }
+        Registry { entries, builders: Vec::new() }
     }
 
     /// This registry with `entry` added after the others.
@@ -265,13 +272,34 @@ impl Registry {
     /// If a strategy of the same name is registered already (a programming error: two
     /// strategies would answer to one name in experiment files).
     pub fn with(mut self, entry: StrategyEntry) -> Self {
-        assert!(self.find(entry.name).is_none(), "a strategy named {:?} is registered already", entry.name);
-        assert!(!entry.name.is_empty() && !entry.name.contains(char::is_whitespace), "a strategy name is one word");
+        Self::check_name(&self, entry.name);
         self.entries.push(entry);
         self
     }
 
-    /// The entries, in registration order.
+    /// This registry with a strategy named `name` built by `build` (a closure: a strategy
+    /// defined at run time, such as one written in Python).
+    ///
+    /// # Panics
+    /// As [`Self::with`].
+    pub fn with_builder(mut self, name: &str, build: Builder) -> Self {
+        Self::check_name(&self, name);
+        self.builders.push((name.to_string(), build));
+        self
+    }
+
+    fn check_name(&self, name: &str) {
+        assert!(!self.knows(name), "a strategy named {name:?} is registered already");
+        assert!(!name.is_empty() && !name.contains(char::is_whitespace), "a strategy name is one word");
+    }
+
+    /// Whether a strategy named `name` is registered (either way).
+    pub fn knows(&self, name: &str) -> bool {
+        self.find(name).is_some() || self.builders.iter().any(|(n, _)| n == name)
+    }
+
+    /// The entries, in registration order (those added with [`Self::with_builder`] are not
+    /// among them).
     pub fn entries(&self) -> &[StrategyEntry] {
         &self.entries
     }
@@ -283,14 +311,24 @@ impl Registry {
 
     /// Names of all registered strategies, comma-separated (for error messages).
     pub fn names(&self) -> String {
-        self.entries.iter().map(|e| e.name).collect::<Vec<_>>().join(", ")
+        self.entries
+            .iter()
+            .map(|e| e.name)
+            .chain(self.builders.iter().map(|(n, _)| n.as_str()))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// Builds the strategy `name` from its parameter table; an unknown name or a rejected table
     /// is the error message.
     pub fn build(&self, name: &str, params: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
-        let entry = self.find(name).ok_or_else(|| format!("unknown strategy {name:?}; known: {}", self.names()))?;
-        (entry.build)(params)
+        if let Some(entry) = self.find(name) {
+            return (entry.build)(params);
+        }
+        match self.builders.iter().find(|(n, _)| n == name) {
+            Some((_, build)) => build(params),
+            None => Err(format!("unknown strategy {name:?}; known: {}", self.names())),
+        }
     }
 }
 
