@@ -1,0 +1,874 @@
+//! `safezones._native`: the harness for Python. The package's Python layer (`safezones/`)
+//! turns what this module returns (columns as lists, matrices as nested lists) into pandas
+//! DataFrames and numpy arrays, and its errors into `safezones.SafezonesError`.
+//!
+//! A stopping strategy written in Python is registered by name ([`register`]); every
+//! experiment loaded afterwards may name it in `[[approach]] strategy`, and
+//! `Experiment.add_approach` adds it beside the file's approaches. Its `decide(ctx)` is called
+//! with the GIL held; the batch itself runs with the GIL released, so the built-in approaches
+//! run on every worker thread at once while Python decisions take turns.
+
+use std::sync::{Arc, Mutex};
+
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
+
+use safezones::experiment::{run_experiment, run_one, Experiment, Plan, RunOptions};
+use safezones::metrics::Metric;
+use safezones::report::csv::{approach_order, RunRow, DIVERGED_COLUMN, FAULT_COLUMNS};
+use safezones::report::timeseries::{trace_columns, TraceColumn};
+use safezones::robot::{capsule_segments, forward_kinematics, rnea, RneaData, Terms};
+use safezones::safety::stop::{StopFamily, StopTrajectory};
+use safezones::safety::{Decision, DecisionContext, Registry, StopStrategy};
+use safezones::sim::RunStatus;
+use safezones::JointVec;
+
+pyo3::create_exception!(
+    _native,
+    Error,
+    PyValueError,
+    "An input the harness refuses: args = (text, file, key, message)."
+);
+
+/// A library error as [`Error`] with (text, file, key, message): the Python layer raises it
+/// as `SafezonesError` with those attributes.
+fn py_err(e: safezones::Error) -> PyErr {
+    let text = e.to_string();
+    let (file, key, message) = match e {
+        safezones::Error::Invalid { file, key, message } => (file, Some(key), message),
+        safezones::Error::Parse { file, message } => (file, None, message),
+        safezones::Error::Io { file, action, source } => (file, None, format!("{action}: {source}")),
+    };
+    Error::new_err((text, file.display().to_string(), key, message))
+}
+
+/// The Python strategies registered so far: (name, factory).
+static PY_STRATEGIES: Mutex<Vec<(String, Py<PyAny>)>> = Mutex::new(Vec::new());
+
+/// The built-in strategies and every registered Python one.
+fn registry(py: Python<'_>) -> Registry {
+    let mut registry = Registry::builtin();
+    for (name, factory) in PY_STRATEGIES.lock().unwrap_or_else(|p| p.into_inner()).iter() {
+        let (factory, strategy) = (Arc::new(factory.clone_ref(py)), name.clone());
+        registry = registry
+            .with_builder(name, Arc::new(move |params: &toml::Table| build_python(&factory, &strategy, params)));
+    }
+    registry
+}
+
+/// A Python strategy built from its `[approach.params]`: `factory(**params)`.
+fn build_python(factory: &Py<PyAny>, name: &str, params: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
+    Python::attach(|py| {
+        let kwargs = PyDict::new(py);
+        for (k, v) in params {
+            kwargs.set_item(k, toml_to_py(py, v).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+        }
+        let obj = factory.call(py, (), Some(&kwargs)).map_err(|e| format!("the Python strategy {name}: {e}"))?;
+        if !obj.bind(py).hasattr("decide").unwrap_or(false) {
+            return Err(format!("the Python strategy {name}: its object has no method decide(ctx)"));
+        }
+        Ok(Box::new(PyStrategy { name: name.to_string(), obj, cache: Arc::default() }) as Box<dyn StopStrategy>)
+    })
+}
+
+/// A stopping strategy written in Python: an object with `decide(ctx) -> Decision`.
+struct PyStrategy {
+    name: String,
+    obj: Py<PyAny>,
+    /// `ctx.params` and `ctx.limits` as read-only Python mappings, made once: they are the
+    /// same at every tick of a plan (checked).
+    cache: Arc<Mutex<Cache>>,
+}
+
+#[derive(Default)]
+struct Cache {
+    params: Option<(safezones::safety::SupervisorParams, Py<PyAny>)>,
+    limits: Option<(usize, Py<PyAny>)>,
+}
+
+/// `dict` as a read-only mapping (types.MappingProxyType).
+fn read_only<'py>(dict: Bound<'py, PyDict>) -> PyResult<Py<PyAny>> {
+    let py = dict.py();
+    Ok(py.import("types")?.getattr("MappingProxyType")?.call1((dict,))?.unbind())
+}
+
+impl StopStrategy for PyStrategy {
+    fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        Python::attach(|py| {
+            // The context lives for this call only: the handle Python gets is cut off from it
+            // when decide returns, so a kept one raises instead of reading freed memory.
+            let ptr = ctx as *mut DecisionContext<'_> as *mut DecisionContext<'static>;
+            let owner = std::thread::current().id();
+            let handle = Py::new(py, Context { ptr, owner, cache: self.cache.clone() }).expect("a Context object");
+            let result = self.obj.call_method1(py, "decide", (handle.clone_ref(py),));
+            handle.borrow_mut(py).ptr = std::ptr::null_mut();
+            // A strategy that raises, or returns no Decision, fails closed: the run ends
+            // `diverged` with the message (the runner catches the panic).
+            let result = result.unwrap_or_else(|e| panic!("the Python strategy {} raised {e}", self.name));
+            match result.extract::<PyRef<'_, PyDecision>>(py) {
+                Ok(d) => d.0,
+                Err(_) => panic!("the Python strategy {} returned no Decision (use ctx.decision(…))", self.name),
+            }
+        })
+    }
+}
+
+/// `register(name, factory)`: a Python strategy for every experiment loaded afterwards.
+#[pyfunction]
+fn register(py: Python<'_>, name: &str, factory: Py<PyAny>) -> PyResult<()> {
+    if name.is_empty() || name.contains(char::is_whitespace) {
+        return Err(PyValueError::new_err(format!("strategy name {name:?}: allowed: one word")));
+    }
+    if Registry::builtin().knows(name) {
+        return Err(PyValueError::new_err(format!("strategy name {name:?} is a built-in strategy's")));
+    }
+    let mut list = PY_STRATEGIES.lock().unwrap_or_else(|p| p.into_inner());
+    match list.iter_mut().find(|(n, _)| n == name) {
+        Some(entry) => entry.1 = factory.clone_ref(py),
+        None => list.push((name.to_string(), factory)),
+    }
+    Ok(())
+}
+
+/// `strategies()`: the names an experiment may use, built-in first.
+#[pyfunction]
+fn strategies(py: Python<'_>) -> String {
+    registry(py).names()
+}
+
+fn toml_to_py(py: Python<'_>, v: &toml::Value) -> PyResult<Py<PyAny>> {
+    Ok(match v {
+        toml::Value::String(s) => s.into_pyobject(py)?.into_any().unbind(),
+        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any().unbind(),
+        toml::Value::Float(f) => f.into_pyobject(py)?.into_any().unbind(),
+        toml::Value::Boolean(b) => b.into_pyobject(py)?.to_owned().into_any().unbind(),
+        toml::Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any().unbind(),
+        toml::Value::Array(a) => {
+            let list = PyList::empty(py);
+            for x in a {
+                list.append(toml_to_py(py, x)?)?;
+            }
+            list.into_any().unbind()
+        }
+        toml::Value::Table(t) => {
+            let dict = PyDict::new(py);
+            for (k, x) in t {
+                dict.set_item(k, toml_to_py(py, x)?)?;
+            }
+            dict.into_any().unbind()
+        }
+    })
+}
+
+fn py_to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(b) = v.extract::<bool>() {
+        if v.is_instance_of::<pyo3::types::PyBool>() {
+            return Ok(toml::Value::Boolean(b));
+        }
+    }
+    if v.is_instance_of::<pyo3::types::PyInt>() {
+        return Ok(toml::Value::Integer(v.extract()?));
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, x) in d.iter() {
+            t.insert(k.extract()?, py_to_toml(&x)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if let Ok(items) = v.try_iter() {
+        return Ok(toml::Value::Array(items.map(|x| py_to_toml(&x?)).collect::<PyResult<_>>()?));
+    }
+    Err(PyValueError::new_err(format!("{v}: allowed: a number, string, bool, list or dict")))
+}
+
+/// An experiment file, loaded and validated (`safezones.load`).
+#[pyclass(name = "Experiment", module = "safezones._native")]
+struct PyExperiment {
+    inner: Experiment,
+}
+
+impl PyExperiment {
+    /// The plans to run: (point index, its values by key) and the plan.
+    fn plans(&self) -> Vec<(Option<(usize, Vec<(String, toml::Value)>)>, &Plan)> {
+        match &self.inner {
+            Experiment::Single(p) => vec![(None, p.as_ref())],
+            Experiment::Sweep(s) => s
+                .points
+                .iter()
+                .map(|pt| {
+                    let values = s.axes.iter().zip(&pt.values).map(|(a, v)| (a.key.clone(), v.clone())).collect();
+                    (Some((pt.index, values)), &pt.plan)
+                })
+                .collect(),
+        }
+    }
+
+    fn plan(&self, point: Option<usize>) -> PyResult<&Plan> {
+        match (&self.inner, point) {
+            (Experiment::Single(p), None) => Ok(p),
+            (Experiment::Single(_), Some(_)) => Err(PyValueError::new_err("point: this experiment is not a sweep")),
+            (Experiment::Sweep(s), Some(k)) => s.points.get(k).map(|p| &p.plan).ok_or_else(|| {
+                PyValueError::new_err(format!("point {k}: allowed: 0..{} (the sweep's points)", s.points.len()))
+            }),
+            (Experiment::Sweep(s), None) => Err(PyValueError::new_err(format!(
+                "point: this experiment is a sweep of {} points; allowed: point=0..{}",
+                s.points.len(),
+                s.points.len()
+            ))),
+        }
+    }
+}
+
+fn joint_vec(values: &[f64], dof: usize, what: &str) -> PyResult<JointVec> {
+    if values.len() != dof {
+        return Err(PyValueError::new_err(format!("{what}: {} values, allowed: one per joint ({dof})", values.len())));
+    }
+    let mut v = JointVec::zeros();
+    for (i, x) in values.iter().enumerate() {
+        v[i] = *x;
+    }
+    Ok(v)
+}
+
+#[pymethods]
+impl PyExperiment {
+    /// The experiment's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name().to_string()
+    }
+
+    /// The experiment file.
+    #[getter]
+    fn file(&self) -> String {
+        self.inner.file().display().to_string()
+    }
+
+    /// Whether the file has a `[sweep]`.
+    #[getter]
+    fn is_sweep(&self) -> bool {
+        matches!(self.inner, Experiment::Sweep(_))
+    }
+
+    /// Simulations per approach (per point of a sweep).
+    #[getter]
+    fn simulations(&self) -> usize {
+        self.plans()[0].1.spec.experiment.simulations
+    }
+
+    #[setter]
+    fn set_simulations(&mut self, n: usize) -> PyResult<()> {
+        self.inner.set_simulations(n).map_err(py_err)
+    }
+
+    /// The approaches' names, in the experiment's order.
+    #[getter]
+    fn approaches(&self) -> Vec<String> {
+        self.plans()[0].1.approaches.iter().map(|a| a.name.clone()).collect()
+    }
+
+    /// The sweep's points: one dict of the swept values each (empty for one experiment).
+    #[getter]
+    fn points(&self, py: Python<'_>) -> PyResult<Vec<Py<PyAny>>> {
+        let mut out = Vec::new();
+        for (point, _) in self.plans() {
+            if let Some((_, values)) = point {
+                let d = PyDict::new(py);
+                for (k, v) in values {
+                    d.set_item(k, toml_to_py(py, &v)?)?;
+                }
+                out.push(d.into_any().unbind());
+            }
+        }
+        Ok(out)
+    }
+
+    /// Adds an approach after the file's: `strategy` a built-in or registered name, `params`
+    /// its `[approach.params]`.
+    #[pyo3(signature = (name, strategy, params=None))]
+    fn add_approach(
+        &mut self,
+        py: Python<'_>,
+        name: &str,
+        strategy: &str,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let params = match params {
+            Some(d) => match py_to_toml(d.as_any())? {
+                toml::Value::Table(t) => t,
+                _ => unreachable!("a dict converts to a table"),
+            },
+            None => toml::Table::new(),
+        };
+        let approach =
+            safezones::experiment::spec::ApproachSpec { name: name.into(), strategy: strategy.into(), params };
+        self.inner.add_approach(approach, &registry(py)).map_err(py_err)
+    }
+
+    /// Joint torques of eq. (8) [N·m] at (q, dq, ddq), one list per joint.
+    #[pyo3(signature = (q, dq, ddq, gravity=true, friction=true, point=None))]
+    fn rnea(
+        &self,
+        q: Vec<f64>,
+        dq: Vec<f64>,
+        ddq: Vec<f64>,
+        gravity: bool,
+        friction: bool,
+        point: Option<usize>,
+    ) -> PyResult<Vec<f64>> {
+        let robot = &self.plan(point)?.robot;
+        let n = robot.dof();
+        let (q, dq, ddq) = (joint_vec(&q, n, "q")?, joint_vec(&dq, n, "dq")?, joint_vec(&ddq, n, "ddq")?);
+        let mut data = RneaData::default();
+        let tau = rnea(robot, &mut data, &q, &dq, &ddq, Terms { gravity, friction });
+        Ok(tau.iter().take(n).copied().collect())
+    }
+
+    /// The robot's capsules at q in the base frame: one row (a_x, a_y, a_z, b_x, b_y, b_z, r) [m]
+    /// per capsule.
+    #[pyo3(signature = (q, point=None))]
+    fn robot_capsules(&self, q: Vec<f64>, point: Option<usize>) -> PyResult<Vec<[f64; 7]>> {
+        let robot = &self.plan(point)?.robot;
+        let q = joint_vec(&q, robot.dof(), "q")?;
+        let segments = capsule_segments(robot, &forward_kinematics(robot, &q));
+        Ok(segments
+            .iter()
+            .zip(&robot.capsules)
+            .map(|(s, c)| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, c.radius])
+            .collect())
+    }
+
+    /// The human's capsules at time t [s] in the robot base frame, rows as [`Self::robot_capsules`].
+    #[pyo3(signature = (t, point=None))]
+    fn human_capsules(&self, t: f64, point: Option<usize>) -> PyResult<Vec<[f64; 7]>> {
+        let human = &self.plan(point)?.human;
+        Ok(human
+            .state_at(t)
+            .capsules
+            .iter()
+            .map(|c| {
+                let (a, b) = (c.segment.a, c.segment.b);
+                [a.x, a.y, a.z, b.x, b.y, b.z, c.radius]
+            })
+            .collect())
+    }
+
+    /// The names of the robot's capsules and of the human's.
+    #[pyo3(signature = (point=None))]
+    fn capsule_names(&self, point: Option<usize>) -> PyResult<(Vec<String>, Vec<String>)> {
+        let plan = self.plan(point)?;
+        let robot = plan.robot.capsules.iter().map(|c| c.name.clone()).collect();
+        let human = safezones::human::HUMAN_CAPSULE_NAMES.iter().map(|s| s.to_string()).collect();
+        Ok((robot, human))
+    }
+
+    fn __repr__(&self) -> String {
+        let kind = match &self.inner {
+            Experiment::Single(_) => "experiment".to_string(),
+            Experiment::Sweep(s) => format!("sweep of {} points", s.points.len()),
+        };
+        format!(
+            "<safezones.Experiment {:?} ({kind}), {} simulations, approaches {}>",
+            self.name(),
+            self.simulations(),
+            self.approaches().join(", ")
+        )
+    }
+}
+
+/// `load(path)`: an experiment file with or without `[sweep]`, its strategies resolved among
+/// the built-in and the registered Python ones.
+#[pyfunction]
+fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyExperiment> {
+    let inner = Experiment::load_with(&path, &registry(py)).map_err(py_err)?;
+    Ok(PyExperiment { inner })
+}
+
+/// One column of a table for the Python layer: a name and its values.
+type Columns = Vec<(String, Py<PyAny>)>;
+
+fn column<T: for<'py> IntoPyObject<'py> + Clone>(
+    py: Python<'_>,
+    name: &str,
+    v: Vec<T>,
+) -> PyResult<(String, Py<PyAny>)> {
+    Ok((name.to_string(), PyList::new(py, v)?.into_any().unbind()))
+}
+
+/// A column of numbers, NaN where a value does not exist (a float column in pandas, as
+/// `read_csv` reads an empty cell).
+fn numbers(py: Python<'_>, name: &str, v: Vec<Option<f64>>) -> PyResult<(String, Py<PyAny>)> {
+    column(py, name, v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+}
+
+/// Rows as columns, named as in runs.csv (a sweep's rows led by `point` and its swept keys).
+fn runs_columns(py: Python<'_>, rows: &[(Option<&(usize, Vec<(String, toml::Value)>)>, RunRow)]) -> PyResult<Columns> {
+    let mut cols = Columns::new();
+    if let Some((Some((_, values)), _)) = rows.first() {
+        cols.push(column(py, "point", rows.iter().map(|(p, _)| p.map(|p| p.0)).collect())?);
+        for (i, (key, _)) in values.iter().enumerate() {
+            let list = PyList::empty(py);
+            for (p, _) in rows {
+                list.append(toml_to_py(py, &p.expect("every row of a sweep has its point").1[i].1)?)?;
+            }
+            cols.push((key.clone(), list.into_any().unbind()));
+        }
+    }
+    cols.push(column(py, "sim", rows.iter().map(|r| r.1.sim).collect())?);
+    cols.push(column(py, "approach", rows.iter().map(|r| r.1.approach.clone()).collect())?);
+    cols.push(column(py, "strategy", rows.iter().map(|r| r.1.strategy.clone()).collect())?);
+    cols.push(column(py, "seed", rows.iter().map(|r| r.1.seed).collect())?);
+    cols.push(column(py, "status", rows.iter().map(|r| r.1.status.as_str()).collect())?);
+    let fault = |f: &dyn Fn(&(safezones::sim::FaultReason, usize, f64)) -> Option<f64>| -> Vec<Option<f64>> {
+        rows.iter().map(|r| r.1.fault.as_ref().and_then(f)).collect()
+    };
+    cols.push(column(py, FAULT_COLUMNS[0], rows.iter().map(|r| r.1.fault.map(|f| f.0.to_string())).collect())?);
+    cols.push(numbers(py, FAULT_COLUMNS[1], fault(&|f| Some((f.1 + 1) as f64)))?);
+    cols.push(numbers(py, FAULT_COLUMNS[2], fault(&|f| Some(f.2)))?);
+    cols.push(column(py, DIVERGED_COLUMN, rows.iter().map(|r| r.1.diverged_cause.clone()).collect())?);
+    for m in Metric::ALL {
+        cols.push(numbers(py, m.name(), rows.iter().map(|r| r.1.get(m)).collect())?);
+    }
+    Ok(cols)
+}
+
+/// `run(experiment, simulations=None, threads=None, out=None, force=False)`: every run, as
+/// columns. Without `out` the runs are kept in memory only; with it the results folder is
+/// written as `safezones run` writes it (reports and figures included) and the rows are those
+/// of its runs.csv files.
+#[pyfunction]
+#[pyo3(signature = (experiment, simulations=None, threads=None, out=None, force=false))]
+fn run(
+    py: Python<'_>,
+    experiment: &mut PyExperiment,
+    simulations: Option<usize>,
+    threads: Option<usize>,
+    out: Option<std::path::PathBuf>,
+    force: bool,
+) -> PyResult<Columns> {
+    let before = experiment.simulations();
+    if let Some(n) = simulations {
+        experiment.inner.set_simulations(n).map_err(py_err)?;
+    }
+    let result = run_rows(py, experiment, threads, out, force);
+    if simulations.is_some() {
+        experiment.inner.set_simulations(before).map_err(py_err)?;
+    }
+    result
+}
+
+fn run_rows(
+    py: Python<'_>,
+    experiment: &PyExperiment,
+    threads: Option<usize>,
+    out: Option<std::path::PathBuf>,
+    force: bool,
+) -> PyResult<Columns> {
+    let plans = experiment.plans();
+    // The GIL is released for the whole batch: Python strategies take it per decision.
+    let rows: Vec<(Option<&(usize, Vec<(String, toml::Value)>)>, RunRow)> = match out {
+        Some(out) => {
+            let opts = RunOptions { threads, force, ..RunOptions::new(&out) };
+            let finished = py.detach(|| run_experiment(&experiment.inner, &opts)).map_err(py_err)?;
+            if let Some(e) = finished.divergence() {
+                return Err(py_err(e));
+            }
+            let folder = safezones::folder::ResultsFolder::new(&out);
+            let mut rows = Vec::new();
+            for (point, _) in &plans {
+                let file = match point {
+                    None => folder.runs(),
+                    Some((k, _)) => safezones::folder::ResultsFolder::new(folder.point(*k).dir()).runs(),
+                };
+                let read = safezones::report::csv::read_runs_exact(&file, false).map_err(py_err)?;
+                rows.extend(read.into_iter().map(|r| (point.as_ref(), r)));
+            }
+            rows
+        }
+        None => {
+            let jobs: Vec<(usize, usize, usize)> = plans
+                .iter()
+                .enumerate()
+                .flat_map(|(k, (_, p))| {
+                    let n = p.approaches.len();
+                    (0..p.spec.experiment.simulations * n).map(move |j| (k, j / n, j % n))
+                })
+                .collect();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+            let done: Vec<safezones::Result<RunRow>> = py.detach(|| {
+                pool.install(|| {
+                    jobs.par_iter().map(|&(k, sim, a)| run_one(plans[k].1, sim, a).map(|o| o.row)).collect()
+                })
+            });
+            let mut rows = Vec::with_capacity(done.len());
+            for ((k, _, _), row) in jobs.iter().zip(done) {
+                rows.push((plans[*k].0.as_ref(), row.map_err(py_err)?));
+            }
+            rows
+        }
+    };
+    runs_columns(py, &rows)
+}
+
+/// Rows back from columns named as in runs.csv (a DataFrame's, NaN and None for empty cells).
+fn rows_from_columns(cols: &Bound<'_, PyDict>) -> PyResult<Vec<RunRow>> {
+    let get = |name: &str| -> PyResult<Vec<Bound<'_, PyAny>>> {
+        let col = cols.get_item(name)?.ok_or_else(|| {
+            PyValueError::new_err(format!("column {name:?} missing; allowed: the columns of runs.csv"))
+        })?;
+        col.try_iter()?.collect()
+    };
+    let absent = |v: &Bound<'_, PyAny>| -> bool { v.is_none() || v.extract::<f64>().is_ok_and(f64::is_nan) };
+    let number = |v: &Bound<'_, PyAny>| -> PyResult<Option<f64>> {
+        if absent(v) {
+            Ok(None)
+        } else {
+            v.extract().map(Some)
+        }
+    };
+    let text = |v: &Bound<'_, PyAny>| -> PyResult<Option<String>> {
+        if absent(v) {
+            Ok(None)
+        } else {
+            v.extract().map(Some)
+        }
+    };
+    let (sim, approach, strategy, seed, status) =
+        (get("sim")?, get("approach")?, get("strategy")?, get("seed")?, get("status")?);
+    let (reason, joint, at, cause) =
+        (get(FAULT_COLUMNS[0])?, get(FAULT_COLUMNS[1])?, get(FAULT_COLUMNS[2])?, get(DIVERGED_COLUMN)?);
+    let metrics: Vec<Vec<Bound<'_, PyAny>>> = Metric::ALL.iter().map(|m| get(m.name())).collect::<PyResult<_>>()?;
+    let mut rows = Vec::with_capacity(sim.len());
+    for i in 0..sim.len() {
+        let status_text: String = status[i].extract()?;
+        let status = RunStatus::parse(&status_text).ok_or_else(|| {
+            PyValueError::new_err(format!("row {i}: status {status_text:?}; allowed: ok, timeout, diverged, fault"))
+        })?;
+        let fault = match (text(&reason[i])?, number(&joint[i])?, number(&at[i])?) {
+            (Some(r), Some(j), Some(t)) => {
+                let r = safezones::sim::FaultReason::parse(&r)
+                    .ok_or_else(|| PyValueError::new_err(format!("row {i}: fault_reason {r:?} is not a reflex")))?;
+                Some((r, j as usize - 1, t))
+            }
+            _ => None,
+        };
+        rows.push(RunRow {
+            sim: sim[i].extract::<f64>()? as usize,
+            approach: approach[i].extract()?,
+            strategy: strategy[i].extract()?,
+            seed: seed[i].extract()?,
+            status,
+            fault,
+            diverged_cause: text(&cause[i])?,
+            values: metrics.iter().map(|m| number(&m[i])).collect::<PyResult<_>>()?,
+        });
+    }
+    Ok(rows)
+}
+
+/// `summary(columns)`: summary.csv's table of these runs, as columns.
+#[pyfunction]
+fn summary(py: Python<'_>, columns: &Bound<'_, PyDict>) -> PyResult<Columns> {
+    let rows = rows_from_columns(columns)?;
+    let table = safezones::report::table::summarize_runs(&rows, &approach_order(&rows));
+    let stat = |f: &dyn Fn(&safezones::metrics::stats::Summary) -> f64| -> Vec<Option<f64>> {
+        table.iter().map(|s| s.stats.as_ref().map(f)).collect()
+    };
+    Ok(vec![
+        column(py, "approach", table.iter().map(|s| s.approach.clone()).collect())?,
+        column(py, "strategy", table.iter().map(|s| s.strategy.clone()).collect())?,
+        column(py, "metric", table.iter().map(|s| s.metric.name()).collect())?,
+        column(py, "runs", table.iter().map(|s| s.runs.iter().sum::<usize>()).collect())?,
+        column(py, "timeout", table.iter().map(|s| s.runs_with(RunStatus::Timeout)).collect())?,
+        column(py, "diverged", table.iter().map(|s| s.runs_with(RunStatus::Diverged)).collect())?,
+        column(py, "fault", table.iter().map(|s| s.runs_with(RunStatus::Fault)).collect())?,
+        column(py, "n", table.iter().map(|s| s.stats.as_ref().map_or(0, |st| st.n)).collect())?,
+        numbers(py, "mean", stat(&|st| st.mean))?,
+        numbers(py, "std", stat(&|st| st.std))?,
+        numbers(py, "min", stat(&|st| st.min))?,
+        numbers(py, "max", stat(&|st| st.max))?,
+    ])
+}
+
+/// `paired(columns)`: paired.csv's table of these runs (every pair of approaches, task by
+/// task), as columns.
+#[pyfunction]
+fn paired(py: Python<'_>, columns: &Bound<'_, PyDict>) -> PyResult<Columns> {
+    let rows = rows_from_columns(columns)?;
+    let pairs = safezones::report::paired::pair_rows(&rows, &approach_order(&rows));
+    let better = |m: Metric| match safezones::report::paired::better_of(m) {
+        safezones::metrics::paired::Better::Lower => "lower",
+        safezones::metrics::paired::Better::Higher => "higher",
+    };
+    Ok(vec![
+        column(py, "first", pairs.iter().map(|p| p.first.clone()).collect())?,
+        column(py, "second", pairs.iter().map(|p| p.second.clone()).collect())?,
+        column(py, "metric", pairs.iter().map(|p| p.metric.name()).collect())?,
+        column(py, "better", pairs.iter().map(|p| better(p.metric)).collect())?,
+        column(py, "n", pairs.iter().map(|p| p.stats.n).collect())?,
+        numbers(py, "mean_diff", pairs.iter().map(|p| p.stats.mean_diff).collect())?,
+        numbers(py, "ci_lo", pairs.iter().map(|p| p.stats.ci.map(|c| c.0)).collect())?,
+        numbers(py, "ci_hi", pairs.iter().map(|p| p.stats.ci.map(|c| c.1)).collect())?,
+        numbers(py, "p_wilcoxon", pairs.iter().map(|p| p.stats.p_wilcoxon).collect())?,
+        column(py, "first_better", pairs.iter().map(|p| p.stats.first_better).collect())?,
+        column(py, "equal", pairs.iter().map(|p| p.stats.equal).collect())?,
+    ])
+}
+
+/// `trace(experiment, sim, approach, point=None)`: one run's time series, as trace.csv's columns.
+#[pyfunction]
+#[pyo3(signature = (experiment, sim, approach, point=None))]
+fn trace(
+    py: Python<'_>,
+    experiment: &PyExperiment,
+    sim: usize,
+    approach: &str,
+    point: Option<usize>,
+) -> PyResult<Columns> {
+    let plan = experiment.plan(point)?;
+    let a = plan.approaches.iter().position(|a| a.name == approach).ok_or_else(|| {
+        let names: Vec<&str> = plan.approaches.iter().map(|a| a.name.as_str()).collect();
+        PyValueError::new_err(format!("approach {approach:?}; allowed: {}", names.join(", ")))
+    })?;
+    if sim >= plan.spec.experiment.simulations {
+        return Err(PyValueError::new_err(format!("sim {sim}; allowed: 0..{}", plan.spec.experiment.simulations)));
+    }
+    let one = py.detach(|| run_one(plan, sim, a)).map_err(py_err)?;
+    trace_columns(&one.trace, &plan.human)
+        .into_iter()
+        .map(|(name, col)| match col {
+            TraceColumn::Numbers(v) => numbers(py, &name, v),
+            TraceColumn::Text(v) => column(py, &name, v),
+        })
+        .collect()
+}
+
+/// What a Python strategy sees at one tick (valid only during the `decide` call it is given
+/// to): the stop's start state, the supervisor's parameters, the robot's limits, and the
+/// stops, checks and zones a Rust strategy has.
+#[pyclass(name = "Context", module = "safezones._native")]
+struct Context {
+    ptr: *mut DecisionContext<'static>,
+    /// The worker thread whose decide call the context belongs to.
+    owner: std::thread::ThreadId,
+    /// Its strategy's mappings of the parameters and limits.
+    cache: Arc<Mutex<Cache>>,
+}
+
+// SAFETY: the pointer is dereferenced only by `Context::ctx`, on the thread that owns the
+// context, while the decide call it was made for runs (it is nulled when the call returns).
+unsafe impl Send for Context {}
+unsafe impl Sync for Context {}
+
+impl Context {
+    fn ctx(&mut self) -> PyResult<&mut DecisionContext<'static>> {
+        if self.ptr.is_null() || std::thread::current().id() != self.owner {
+            return Err(PyRuntimeError::new_err("a Context is valid only during the decide(ctx) call it was given to"));
+        }
+        // SAFETY: non-null only while the decide call that owns the context runs on this
+        // thread (PyStrategy::decide), and `&mut self` keeps the borrow exclusive.
+        Ok(unsafe { &mut *self.ptr })
+    }
+}
+
+fn family(name: &str) -> PyResult<StopFamily> {
+    Ok(match name {
+        "return-to-start" => StopFamily::ReturnToStart,
+        "glide" => StopFamily::Glide,
+        "brake" => StopFamily::Brake,
+        "along-path" => StopFamily::AlongPath,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "stop family {other:?}; allowed: return-to-start, glide, brake, along-path"
+            )))
+        }
+    })
+}
+
+fn joints(v: &JointVec, n: usize) -> Vec<f64> {
+    v.iter().take(n).copied().collect()
+}
+
+#[pymethods]
+impl Context {
+    /// The robot's number of joints.
+    #[getter]
+    fn dof(&mut self) -> PyResult<usize> {
+        Ok(self.ctx()?.model.dof())
+    }
+
+    /// The predicted state at t0 + t_r where a stop starts: (q, dq, ddq), one list each.
+    fn stop_start(&mut self) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+        let ctx = self.ctx()?;
+        let (s, n) = (ctx.stop_start(), ctx.model.dof());
+        Ok((joints(&s.q, n), joints(&s.dq, n), joints(&s.ddq, n)))
+    }
+
+    /// The supervisor's parameters, as `[supervisor]` keys (a read-only mapping).
+    #[getter]
+    fn params(&mut self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let params = *self.ctx()?.params;
+        let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((p, mapping)) = &cache.params {
+            if *p == params {
+                return Ok(mapping.clone_ref(py));
+            }
+        }
+        let value = toml::Value::try_from(params).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let dict = toml_to_py(py, &value)?.into_bound(py).cast_into::<PyDict>()?;
+        let mapping = read_only(dict)?;
+        cache.params = Some((params, mapping.clone_ref(py)));
+        Ok(mapping)
+    }
+
+    /// The robot's limits per joint: q_min, q_max [rad], dq_max [rad/s], ddq_max [rad/s²],
+    /// tau_max [N·m] (a read-only mapping of lists).
+    #[getter]
+    fn limits(&mut self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let cache = self.cache.clone();
+        let ctx = self.ctx()?;
+        let model = ctx.model as *const _ as usize;
+        let mut cache = cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((m, mapping)) = &cache.limits {
+            if *m == model {
+                return Ok(mapping.clone_ref(py));
+            }
+        }
+        let (l, n) = (&ctx.model.limits, ctx.model.dof());
+        let d = PyDict::new(py);
+        d.set_item("q_min", joints(&l.q_min, n))?;
+        d.set_item("q_max", joints(&l.q_max, n))?;
+        d.set_item("dq_max", joints(&l.dq_max, n))?;
+        d.set_item("ddq_max", joints(&l.ddq_max, n))?;
+        d.set_item("tau_max", joints(&l.tau_max, n))?;
+        let mapping = read_only(d)?;
+        cache.limits = Some((model, mapping.clone_ref(py)));
+        Ok(mapping)
+    }
+
+    /// How old the perceived human is [s] (0 with perfect perception).
+    #[getter]
+    fn human_age_s(&mut self) -> PyResult<f64> {
+        Ok(self.ctx()?.human_age_s)
+    }
+
+    /// The path speed κ this context was predicted under.
+    #[getter]
+    fn speed(&mut self) -> PyResult<f64> {
+        Ok(self.ctx()?.speed)
+    }
+
+    /// Whether the stop of `family` and duration `t_s` meets eq. (7) and the joint limits.
+    fn feasible_in(&mut self, family_name: &str, t_s: f64) -> PyResult<bool> {
+        let f = family(family_name)?;
+        Ok(self.ctx()?.feasible_in(f, t_s))
+    }
+
+    /// The stop of `family` and duration `t_s` from the stop's start.
+    fn stop(&mut self, family_name: &str, t_s: f64) -> PyResult<PyStop> {
+        let f = family(family_name)?;
+        let ctx = self.ctx()?;
+        if f == StopFamily::AlongPath && ctx.ahead.is_none() {
+            return Err(PyValueError::new_err("along-path: this context has no motion ahead"));
+        }
+        Ok(PyStop(ctx.stop(f, t_s)))
+    }
+
+    /// Zone radii r_SZ [m] of the four robot capsules for `stop`, directed at the human (eq. 9)
+    /// or not.
+    #[pyo3(signature = (stop, directed=true))]
+    fn zone_radii(&mut self, stop: &PyStop, directed: bool) -> PyResult<Vec<f64>> {
+        Ok(self.ctx()?.zone_radii(&stop.0, directed).to_vec())
+    }
+
+    /// The decision to engage `stop` with zones `radii` (`feasible`: whether a search found it
+    /// feasible; None for a strategy that searches nothing).
+    #[pyo3(signature = (stop, radii, feasible=None))]
+    fn decision(&mut self, stop: &PyStop, radii: Vec<f64>, feasible: Option<bool>) -> PyResult<PyDecision> {
+        let radii: [f64; 4] = radii
+            .try_into()
+            .map_err(|r: Vec<f64>| PyValueError::new_err(format!("radii: {} values, allowed: 4", r.len())))?;
+        Ok(PyDecision(self.ctx()?.decision(stop.0, radii, feasible)))
+    }
+
+    /// The paper's decision: its stop (back to where it starts) of `t_s` with zones `radii`.
+    #[pyo3(signature = (t_s, radii, feasible=None))]
+    fn paper_decision(&mut self, t_s: f64, radii: Vec<f64>, feasible: Option<bool>) -> PyResult<PyDecision> {
+        let stop = PyStop(self.ctx()?.stop(StopFamily::ReturnToStart, t_s));
+        self.decision(&stop, radii, feasible)
+    }
+
+    /// What the built-in strategy `name` (with its default parameters) decides here: approach
+    /// (1) is `optimal`, the paper's.
+    fn decide_as(&mut self, name: &str) -> PyResult<PyDecision> {
+        let strategy = Registry::builtin().build(name, &toml::Table::new()).map_err(PyValueError::new_err)?;
+        Ok(PyDecision(strategy.decide(self.ctx()?)))
+    }
+}
+
+/// A stop trajectory (from `Context.stop`).
+#[pyclass(frozen, name = "Stop", module = "safezones._native")]
+struct PyStop(StopTrajectory);
+
+#[pymethods]
+impl PyStop {
+    /// Its duration t_s [s].
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.0.duration()
+    }
+}
+
+/// A strategy's decision (from `Context.decision`).
+#[pyclass(frozen, name = "Decision", module = "safezones._native")]
+struct PyDecision(Decision);
+
+#[pymethods]
+impl PyDecision {
+    /// The stop's duration t_s [s].
+    #[getter]
+    fn stop_time_s(&self) -> f64 {
+        self.0.stop_time_s()
+    }
+
+    /// The zone radii [m].
+    #[getter]
+    fn radii_m(&self) -> Vec<f64> {
+        self.0.radii_m.to_vec()
+    }
+
+    /// Whether its search found it feasible (None: no search).
+    #[getter]
+    fn feasible(&self) -> Option<bool> {
+        self.0.feasible
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("Error", m.py().get_type::<Error>())?;
+    m.add_class::<PyExperiment>()?;
+    m.add_class::<Context>()?;
+    m.add_class::<PyStop>()?;
+    m.add_class::<PyDecision>()?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(summary, m)?)?;
+    m.add_function(wrap_pyfunction!(paired, m)?)?;
+    m.add_function(wrap_pyfunction!(trace, m)?)?;
+    m.add_function(wrap_pyfunction!(register, m)?)?;
+    m.add_function(wrap_pyfunction!(strategies, m)?)?;
+    Ok(())
+}
