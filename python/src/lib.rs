@@ -94,8 +94,49 @@ fn read_only<'py>(dict: Bound<'py, PyDict>) -> PyResult<Py<PyAny>> {
     Ok(py.import("types")?.getattr("MappingProxyType")?.call1((dict,))?.unbind())
 }
 
+/// Gives a worker thread that Python does not know a Python thread state of its own, kept
+/// while the thread lives with the GIL released: every decision then only takes the GIL,
+/// instead of also creating and deleting a thread state (what taking the GIL on a thread
+/// Python did not start does), about 10 µs a decision here. The state is deleted when the
+/// thread ends (the runner's worker threads end with their batch).
+fn keep_thread_state() {
+    struct Kept {
+        gil: pyo3::ffi::PyGILState_STATE,
+        state: *mut pyo3::ffi::PyThreadState,
+    }
+    impl Drop for Kept {
+        fn drop(&mut self) {
+            // SAFETY: the state this thread made in keep_thread_state, still its own; undone
+            // in the order it was made (take the GIL with it, then release and delete it).
+            unsafe {
+                if pyo3::ffi::Py_IsInitialized() != 0 {
+                    pyo3::ffi::PyEval_RestoreThread(self.state);
+                    pyo3::ffi::PyGILState_Release(self.gil);
+                }
+            }
+        }
+    }
+    thread_local! { static KEPT: std::cell::RefCell<Option<Kept>> = const { std::cell::RefCell::new(None) }; }
+    // A thread already known to Python (the caller's own, while `trace` runs on it) keeps
+    // the state it has.
+    // SAFETY: reads this thread's state pointer only.
+    if unsafe { !pyo3::ffi::PyGILState_GetThisThreadState().is_null() } {
+        return;
+    }
+    KEPT.with(|kept| {
+        // SAFETY: on a thread without a thread state: Ensure makes one and takes the GIL,
+        // SaveThread releases the GIL and keeps the state.
+        let made = unsafe {
+            let gil = pyo3::ffi::PyGILState_Ensure();
+            Kept { gil, state: pyo3::ffi::PyEval_SaveThread() }
+        };
+        *kept.borrow_mut() = Some(made);
+    });
+}
+
 impl StopStrategy for PyStrategy {
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+        keep_thread_state();
         Python::attach(|py| {
             // The context lives for this call only: the handle Python gets is cut off from it
             // when decide returns, so a kept one raises instead of reading freed memory.

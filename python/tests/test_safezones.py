@@ -153,6 +153,9 @@ def test_a_python_strategy_named_in_a_file_runs_on_the_same_tasks(tmp_path):
     wc = runs[runs.approach == "wc"]
     assert list(wc.strategy) == ["trivial-wc"] * 2 and set(wc.status) == {"ok"}
     assert (wc.ts_rms_s == 0.4).all(), "every stop at t_s,wc"
+    # Traced on the caller's own thread, the Python strategy decides the same run.
+    tr = safezones.trace(e, sim=0, approach="wc")
+    assert len(tr) == round(wc.t_time_s.iloc[0] / 0.001) and set(tr.ts_s.dropna()) == {0.4}
     # The other approaches' rows are Table 2's.
     committed = read_csv(ROOT / "results/table2/runs.csv")
     for a in ["1", "3"]:
