@@ -205,10 +205,10 @@ fn per_part_speeds_size_each_capsules_s_h_from_its_own_speed() {
     assert_eq!(u.human_margin_m, [0.0; N_HUMAN_CAPSULES], "a uniform human adds nothing");
     assert_eq!(u.radii_m, d.radii_m, "the robot's radii keep S_h at v_h");
     let horizon = uniform.reaction_time_s + d.stop_time_s();
-    for j in 0..N_HUMAN_CAPSULES {
+    for (j, v_j) in parts.iter().enumerate() {
         // S_h of capsule j = v_h·h + margin_j = v_j·h.
         let s_h = uniform.human_speed_mps * horizon + d.human_margin_m[j];
-        assert!((s_h - parts[j] * horizon).abs() < 1e-12, "capsule {j}: {s_h} vs {}", parts[j] * horizon);
+        assert!((s_h - v_j * horizon).abs() < 1e-12, "capsule {j}: {s_h} vs {}", v_j * horizon);
     }
     // The zone test keeps each pair apart by r_SZ,k + r_j + margin_j: a human capsule just
     // outside the uniform zone is inside the per-part one when its part is faster.

@@ -140,7 +140,7 @@ impl StopStrategy for PyStrategy {
         Python::attach(|py| {
             // The context lives for this call only: the handle Python gets is cut off from it
             // when decide returns, so a kept one raises instead of reading freed memory.
-            let ptr = ctx as *mut DecisionContext<'_> as *mut DecisionContext<'static>;
+            let ptr = (ctx as *mut DecisionContext<'_>).cast::<DecisionContext<'static>>();
             let owner = std::thread::current().id();
             let handle = Py::new(py, Context { ptr, owner, cache: self.cache.clone() }).expect("a Context object");
             let result = self.obj.call_method1(py, "decide", (handle.clone_ref(py),));
@@ -239,7 +239,7 @@ struct PyExperiment {
 
 impl PyExperiment {
     /// The plans to run: (point index, its values by key) and the plan.
-    fn plans(&self) -> Vec<(Option<(usize, Vec<(String, toml::Value)>)>, &Plan)> {
+    fn plans(&self) -> Vec<(Option<PointValues>, &Plan)> {
         match &self.inner {
             Experiment::Single(p) => vec![(None, p.as_ref())],
             Experiment::Sweep(s) => s
@@ -434,6 +434,12 @@ fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<PyExperiment> {
     Ok(PyExperiment { inner })
 }
 
+/// A sweep point's index and its values by key.
+type PointValues = (usize, Vec<(String, toml::Value)>);
+
+/// A run's row and the sweep point it belongs to (None for one experiment).
+type PointRow<'a> = (Option<&'a PointValues>, RunRow);
+
 /// One column of a table for the Python layer: a name and its values.
 type Columns = Vec<(String, Py<PyAny>)>;
 
@@ -452,7 +458,7 @@ fn numbers(py: Python<'_>, name: &str, v: Vec<Option<f64>>) -> PyResult<(String,
 }
 
 /// Rows as columns, named as in runs.csv (a sweep's rows led by `point` and its swept keys).
-fn runs_columns(py: Python<'_>, rows: &[(Option<&(usize, Vec<(String, toml::Value)>)>, RunRow)]) -> PyResult<Columns> {
+fn runs_columns(py: Python<'_>, rows: &[PointRow<'_>]) -> PyResult<Columns> {
     let mut cols = Columns::new();
     if let Some((Some((_, values)), _)) = rows.first() {
         cols.push(column(py, "point", rows.iter().map(|(p, _)| p.map(|p| p.0)).collect())?);
@@ -469,12 +475,11 @@ fn runs_columns(py: Python<'_>, rows: &[(Option<&(usize, Vec<(String, toml::Valu
     cols.push(column(py, "strategy", rows.iter().map(|r| r.1.strategy.clone()).collect())?);
     cols.push(column(py, "seed", rows.iter().map(|r| r.1.seed).collect())?);
     cols.push(column(py, "status", rows.iter().map(|r| r.1.status.as_str()).collect())?);
-    let fault = |f: &dyn Fn(&(safezones::sim::FaultReason, usize, f64)) -> Option<f64>| -> Vec<Option<f64>> {
-        rows.iter().map(|r| r.1.fault.as_ref().and_then(f)).collect()
-    };
+    type Fault = (safezones::sim::FaultReason, usize, f64);
+    let fault = |f: fn(&Fault) -> f64| -> Vec<Option<f64>> { rows.iter().map(|r| r.1.fault.as_ref().map(f)).collect() };
     cols.push(column(py, FAULT_COLUMNS[0], rows.iter().map(|r| r.1.fault.map(|f| f.0.to_string())).collect())?);
-    cols.push(numbers(py, FAULT_COLUMNS[1], fault(&|f| Some((f.1 + 1) as f64)))?);
-    cols.push(numbers(py, FAULT_COLUMNS[2], fault(&|f| Some(f.2)))?);
+    cols.push(numbers(py, FAULT_COLUMNS[1], fault(|f| (f.1 + 1) as f64))?);
+    cols.push(numbers(py, FAULT_COLUMNS[2], fault(|f| f.2))?);
     cols.push(column(py, DIVERGED_COLUMN, rows.iter().map(|r| r.1.diverged_cause.clone()).collect())?);
     for m in Metric::ALL {
         cols.push(numbers(py, m.name(), rows.iter().map(|r| r.1.get(m)).collect())?);
@@ -516,7 +521,7 @@ fn run_rows(
 ) -> PyResult<Columns> {
     let plans = experiment.plans();
     // The GIL is released for the whole batch: Python strategies take it per decision.
-    let rows: Vec<(Option<&(usize, Vec<(String, toml::Value)>)>, RunRow)> = match out {
+    let rows: Vec<PointRow<'_>> = match out {
         Some(out) => {
             let opts = RunOptions { threads, force, ..RunOptions::new(&out) };
             let finished = py.detach(|| run_experiment(&experiment.inner, &opts)).map_err(py_err)?;

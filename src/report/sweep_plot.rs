@@ -23,6 +23,9 @@ pub const LINE_PANELS: [(Metric, &str, &str); 6] = [
     (Metric::MinSepMoving, "(f) minimum clearance while moving", "clearance [m]"),
 ];
 
+/// One approach's line: per x value, (x, mean, band low, band high), None where it has none.
+type Line = Vec<Option<(f64, f64, f64, f64)>>;
+
 /// Where the swept values go on the x axis: numbers at their value, anything else at its slot.
 #[derive(Debug, Clone)]
 pub enum XAxis {
@@ -93,7 +96,7 @@ pub fn draw_sweep_lines(
         ))
         .map_err(err)?;
         for (area, (metric, title, y_label)) in body.split_evenly((2, 3)).iter().zip(LINE_PANELS) {
-            let series: Vec<Vec<Option<(f64, f64, f64, f64)>>> = approaches
+            let series: Vec<Line> = approaches
                 .iter()
                 .enumerate()
                 .map(|(i, a)| {
@@ -119,7 +122,7 @@ fn draw_line_panel(
     y_label: &str,
     x_label: &str,
     x: &XAxis,
-    series: &[Vec<Option<(f64, f64, f64, f64)>>],
+    series: &[Line],
 ) -> std::result::Result<(), String> {
     let ys = series.iter().flatten().flatten().flat_map(|(_, m, lo, hi)| [*m, *lo, *hi]);
     let (mut lo, mut hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
@@ -521,7 +524,7 @@ pub fn draw_sweep_slices(
             label.draw(&Text::new(slice.label.clone(), (12, 4), (FONT, 17))).map_err(err)?;
             for (area, (metric, panel_title, y_label)) in panels.split_evenly((1, 3)).iter().zip(SLICE_PANELS) {
                 let n_x = slice.cells.len() / approaches.len().max(1);
-                let series: Vec<Vec<Option<(f64, f64, f64, f64)>>> = (0..approaches.len())
+                let series: Vec<Line> = (0..approaches.len())
                     .map(|a| {
                         (0..n_x)
                             .map(|j| {

@@ -51,9 +51,7 @@ pub fn trace_columns(trace: &Trace, human: &HumanModel) -> Vec<(String, TraceCol
     let joints: [(&str, &Vec<crate::JointVec>); 4] =
         [("q_rad_", &trace.q), ("qd_rad_", &trace.q_d), ("dq_radps_", &trace.dq), ("tau_nm_", &trace.tau_cmd)];
     for (prefix, series) in joints {
-        for j in 0..7 {
-            cols.push((format!("{prefix}{}", j + 1), numbers(&|i| Some(series[i][j]))));
-        }
+        cols.extend((0..7).map(|j| (format!("{prefix}{}", j + 1), numbers(&|i| Some(series[i][j])))));
     }
     let held = held_decisions(trace);
     for k in 0..4 {

@@ -67,7 +67,7 @@ impl crate::error::Validate for PerceptionSpec {
         for (i, w) in self.occlusions_s.iter().enumerate() {
             if !(w[0].is_finite() && w[1].is_finite() && w[0] < w[1]) {
                 return Err(Problem::new(
-                    &format!("occlusions_s[{i}]"),
+                    format!("occlusions_s[{i}]"),
                     format!("is {w:?}, allowed: [start, end] with finite start < end (seconds)"),
                 ));
             }
