@@ -7,7 +7,9 @@
 #   bash tools/regenerate-results.sh table2 ci  # only the named steps (see `steps` below)
 # results/identify/ and results/identify-staged/ are not regenerated: they are the record of the
 # identifications before the v_h contract (revision 7a2b11b), whose scenarios this version
-# refuses; stage 4 (identify-contract) replaces them.
+# refuses; stage 4 (identify-contract) replaces them. results/identify-contract/ was last
+# regenerated before runs.csv gained its last column, progress_pct (every other column is
+# unchanged); the step identify-contract brings it up to date (~100 min).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --bin safezones --example own_strategy

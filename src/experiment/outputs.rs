@@ -100,7 +100,7 @@ pub fn write_folder_readme(dir: &Path) -> Result<()> {
         (F::SWEEP_PAIRED_CSV, crate::report::sweep::paired_csv_note()),
         (F::SWEEP_SLICES, "T-TIME, R-STOPS and the least clearance while moving against the axis `[sweep] lines_over` names, one row per combination of the other axes; mean per point with its 95 % bootstrap band".into()),
         (F::OBJECTIVE_CSV, objective.as_ref().map_or(String::new(), crate::report::objective::objective_note)),
-        (F::LEADERBOARD, "a sweep over the human file: its approaches ranked over the scenarios (mean rank by T-TIME over the (scenario, task) blocks, Friedman test, Nemenyi critical difference, a safety gate) and each scenario's figures".into()),
+        (F::LEADERBOARD, "a sweep over the human file: its approaches ranked over the scenarios (mean rank over the (scenario, task) blocks: finished runs by T-TIME, then unfinished ones by progress_pct; Friedman test, Nemenyi critical difference, a safety gate) and each scenario's figures".into()),
         (F::LEADERBOARD_PNG, "the leaderboard's critical-difference diagram: mean ranks, the Nemenyi CD, a bar under each group not told apart, unsafe approaches in red".into()),
         (F::OBJECTIVE_PNG, "each term of the objective and J against its x axis".into()),
         (F::TIMING_CSV, "machine-dependent timing of the batch: per approach the runs' simulated and wall seconds, decision-time percentiles [µs] and the shares of the runs' wall time per stage [%]; the row `all` is the whole batch, its run_wall_s the batch's wall time on `threads` threads".into()),
@@ -373,7 +373,7 @@ pub fn write_sweep_reports(dir: &Path) -> Result<Vec<PathBuf>> {
                 .map(|s| CdEntry { label: s.approach.clone(), mean_rank: s.mean_rank, safe: s.safe })
                 .collect();
             let title = format!(
-                "{name}: mean rank by T-TIME over {} (scenario, task) blocks; Nemenyi CD at α = 0.05 (Friedman χ² = {:.1})",
+                "{name}: mean rank over {} (scenario, task) blocks (finished by T-TIME, then unfinished by progress); Nemenyi CD at α = 0.05 (Friedman χ² = {:.1})",
                 f.n, f.chi2
             );
             let png = dir.join(F::LEADERBOARD_PNG);
