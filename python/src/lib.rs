@@ -584,11 +584,19 @@ fn rows_from_columns(cols: &Bound<'_, PyDict>) -> PyResult<Vec<RunRow>> {
             v.extract().map(Some)
         }
     };
+    // A name as text: an approach named `1` reads as a number from a CSV unless told otherwise.
+    let name = |v: &Bound<'_, PyAny>| -> PyResult<String> {
+        match (v.extract::<String>(), v.extract::<i64>()) {
+            (Ok(s), _) => Ok(s),
+            (_, Ok(i)) => Ok(i.to_string()),
+            _ => Ok(v.str()?.to_string()),
+        }
+    };
     let text = |v: &Bound<'_, PyAny>| -> PyResult<Option<String>> {
         if absent(v) {
             Ok(None)
         } else {
-            v.extract().map(Some)
+            name(v).map(Some)
         }
     };
     let (sim, approach, strategy, seed, status) =
@@ -612,8 +620,8 @@ fn rows_from_columns(cols: &Bound<'_, PyDict>) -> PyResult<Vec<RunRow>> {
         };
         rows.push(RunRow {
             sim: sim[i].extract::<f64>()? as usize,
-            approach: approach[i].extract()?,
-            strategy: strategy[i].extract()?,
+            approach: name(&approach[i])?,
+            strategy: name(&strategy[i])?,
             seed: seed[i].extract()?,
             status,
             fault,

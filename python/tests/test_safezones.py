@@ -112,8 +112,8 @@ def test_summary_and_paired_are_the_tables_the_harness_writes(tmp_path):
     for table, name in [(safezones.summary(runs), "summary.csv"), (safezones.paired(runs), "paired.csv")]:
         written = read_csv(tmp_path / "out" / name)
         assert_same(table[list(written.columns)], written, name)
-    # From a runs.csv read with pandas as well.
-    again = safezones.summary(read_csv(tmp_path / "out/runs.csv"))
+    # From a runs.csv read with pandas as well, its approach names read as numbers.
+    again = safezones.summary(pd.read_csv(tmp_path / "out/runs.csv"))
     assert_same(again, safezones.summary(runs), "summary of read_csv")
 
 
