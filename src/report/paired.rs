@@ -8,12 +8,12 @@ use crate::metrics::stats::Bootstrap;
 use crate::metrics::Metric;
 use crate::sim::RunStatus;
 
-/// Which way a metric of `runs.csv` is better: higher for concurrent activity, clearances and
-/// contact depths (≤ 0: nearer 0 is shallower), lower for everything else (times, idle share,
-/// stops, zone sizes, stop torques, contact time and speed).
+/// Which way a metric of `runs.csv` is better: higher for concurrent activity, clearances,
+/// contact depths (≤ 0: nearer 0 is shallower) and the share of the task done, lower for
+/// everything else (times, idle share, stops, zone sizes, stop torques, contact time and speed).
 pub fn better_of(metric: Metric) -> Better {
     use Metric::*;
-    if matches!(metric, CActWs | MinSepMoving | MinSep | ContactWithinVh | ContactBeyondVh) {
+    if matches!(metric, CActWs | MinSepMoving | MinSep | ContactWithinVh | ContactBeyondVh | ProgressPct) {
         Better::Higher
     } else {
         Better::Lower
@@ -153,5 +153,17 @@ pub(crate) fn p_text(p: f64) -> String {
         format!("p = {p:.1e}")
     } else {
         format!("p = {p:.3}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn more_of_the_task_done_is_better() {
+        assert_eq!(better_of(Metric::ProgressPct), Better::Higher);
+        assert_eq!(better_of(Metric::CActWs), Better::Higher);
+        assert_eq!(better_of(Metric::TTime), Better::Lower);
     }
 }
