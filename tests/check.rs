@@ -116,11 +116,13 @@ fn check_passes_on_the_baseline_and_fails_on_regressions() {
     let (code, _, _) = check(&results, &new_base, &["--write-baseline"]);
     assert_eq!(code, 0);
     assert!(new_base.exists());
-    // A fresh baseline's directions are the metrics' own: larger clearances and concurrent
-    // activity are better, everything else smaller (the paired comparisons use the same).
+    // A fresh baseline's directions are the metrics' own: larger clearances, concurrent
+    // activity and more of the task done are better, everything else smaller (the paired
+    // comparisons use the same).
     let written: toml::Value = toml::from_str(&std::fs::read_to_string(&new_base).unwrap()).unwrap();
     for m in written["metric"].as_array().unwrap() {
-        let higher = ["c_act_ws_pct", "min_sep_moving_m", "min_sep_m"].contains(&m["metric"].as_str().unwrap());
+        let higher =
+            ["c_act_ws_pct", "min_sep_moving_m", "min_sep_m", "progress_pct"].contains(&m["metric"].as_str().unwrap());
         let want = if higher { "higher-is-better" } else { "lower-is-better" };
         assert_eq!(m["direction"].as_str(), Some(want), "{m}");
     }
