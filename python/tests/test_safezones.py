@@ -117,15 +117,9 @@ def test_summary_and_paired_are_the_tables_the_harness_writes(tmp_path):
     assert_same(again, safezones.summary(runs), "summary of read_csv")
 
 
-class Trivial:
-    """A strategy that always engages the paper's stop at t_s,wc with undirected zones."""
-
-    name = "trivial-wc"
-
-    def decide(self, ctx):
-        t_wc = ctx.params["stop_time_worst_case_s"]
-        stop = ctx.stop("return-to-start", t_wc)
-        return ctx.decision(stop, ctx.zone_radii(stop, directed=False), None)
+# The overhead benchmark's strategy: `fixed-time` in Python, the paper's stop at t_s,wc with
+# undirected zones at every tick.
+Trivial = runpy.run_path(str(ROOT / "python/bench/decision_overhead.py"))["FixedTimePy"]
 
 
 def test_the_python_example_strategy_gives_the_rust_examples_rows_to_the_byte(tmp_path):
@@ -145,13 +139,13 @@ def test_the_python_example_strategy_gives_the_rust_examples_rows_to_the_byte(tm
 
 def test_a_python_strategy_named_in_a_file_runs_on_the_same_tasks(tmp_path):
     safezones.register(Trivial.name, Trivial)
-    assert "trivial-wc" in safezones.strategies()
+    assert Trivial.name in safezones.strategies()
     file = table2_with('name = "2"\nstrategy = "tentative"\n[approach.params]\ncandidates = 10',
-                       'name = "wc"\nstrategy = "trivial-wc"', tmp_path)
+                       f'name = "wc"\nstrategy = "{Trivial.name}"', tmp_path)
     e = safezones.load(file)
     runs = safezones.run(e, simulations=2)
     wc = runs[runs.approach == "wc"]
-    assert list(wc.strategy) == ["trivial-wc"] * 2 and set(wc.status) == {"ok"}
+    assert list(wc.strategy) == [Trivial.name] * 2 and set(wc.status) == {"ok"}
     assert (wc.ts_rms_s == 0.4).all(), "every stop at t_s,wc"
     # Traced on the caller's own thread, the Python strategy decides the same run.
     tr = safezones.trace(e, sim=0, approach="wc")
