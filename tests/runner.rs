@@ -89,8 +89,21 @@ fn start_and_wait_for_rows(out: &Path) -> std::process::Child {
     panic!("the batch finished before it could be interrupted, three times");
 }
 
+/// Whether this process ignores SIGINT (and so will the batch it starts): a shell without job
+/// control starts background commands so, and then Ctrl-C cannot stop anything.
+fn sigint_ignored() -> bool {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let mask = status.lines().find_map(|l| l.strip_prefix("SigIgn:")).map(str::trim);
+    mask.and_then(|m| u64::from_str_radix(m, 16).ok()).is_some_and(|m| m & (1 << (2 - 1)) != 0)
+}
+
 #[test]
 fn an_interrupted_batch_resumes_to_the_same_bytes() {
+    assert!(
+        !sigint_ignored(),
+        "the tests were started with SIGINT ignored (a background job of a shell without job control): \
+         run them in the foreground, or with `set -m`"
+    );
     let dir = temp_dir("sigint");
     let (whole, interrupted) = (dir.join("whole"), dir.join("interrupted"));
     run(&[SMOKE, "--simulations", "3", "--threads", "1"], &whole);
