@@ -272,7 +272,7 @@ impl Registry {
     /// If a strategy of the same name is registered already (a programming error: two
     /// strategies would answer to one name in experiment files).
     pub fn with(mut self, entry: StrategyEntry) -> Self {
-        Self::check_name(&self, entry.name);
+        self.check_name(entry.name);
         self.entries.push(entry);
         self
     }
@@ -283,7 +283,7 @@ impl Registry {
     /// # Panics
     /// As [`Self::with`].
     pub fn with_builder(mut self, name: &str, build: Builder) -> Self {
-        Self::check_name(&self, name);
+        self.check_name(name);
         self.builders.push((name.to_string(), build));
         self
     }
