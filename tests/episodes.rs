@@ -427,10 +427,13 @@ fn progress_is_the_share_of_the_nominal_task_done() {
     // The last tick at or before 3 s sees the reference 3 s into the task (ticks every 5 ms).
     let expected = 100.0 * 3.0 / nominal;
     assert!((cut.progress_pct - expected).abs() < 100.0 * 0.0051 / nominal, "{} vs {expected}", cut.progress_pct);
-    // A human in the way: stopped runs progress less, and more with a longer timeout.
+    // A human 6 cm from the arm: it starts, stops for good and stays there, so its progress is
+    // where the stop left it — above 0, below the free run's at the same time, and the same
+    // whether the run is cut at 2 or at 4 s (a later timeout never moves it back).
     let near = stationary_human(human_at_clearance(0.06), 0.0);
     let (_, short) = run(&near, &task, "optimal", 2.0);
     let (_, long) = run(&near, &task, "optimal", 4.0);
     assert!(short.status == RunStatus::Timeout && long.status == RunStatus::Timeout);
-    assert!(short.progress_pct <= long.progress_pct && long.progress_pct < 100.0 * 4.0 / nominal, "{short:?} {long:?}");
+    assert!(short.progress_pct > 0.0 && short.progress_pct < 100.0 * 2.0 / nominal, "{short:?}");
+    assert_eq!(short.progress_pct, long.progress_pct, "no progress while stopped");
 }
