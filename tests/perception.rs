@@ -8,9 +8,9 @@ use common::temp_dir;
 use std::path::Path;
 
 use safezones::experiment::{run_one, Plan};
-use safezones::human::{HumanModel, N_HUMAN_CAPSULES};
+use safezones::human::{HumanModel, HumanState, N_HUMAN_CAPSULES};
 use safezones::safety::{HumanSpeedModel, SupervisorParams, Xi};
-use safezones::sim::perception::{within, Perceiver, PerceptionSpec};
+use safezones::sim::perception::{Perceiver, PerceptionSpec};
 use safezones::trajectory::JointState;
 
 fn spec(rate_hz: f64, latency_s: f64) -> PerceptionSpec {
@@ -83,6 +83,14 @@ fn latency_delays_the_perceived_pose_exactly() {
         assert!(same(&seen.human.unwrap(), &human.state_at(captured)), "t = {t}");
         assert!((seen.age_s - 0.05).abs() < 1e-9, "t = {t}: age {}", seen.age_s);
     }
+}
+
+/// Every human capsule's end points lie within `bound` of the other's.
+fn within(a: &HumanState, b: &HumanState, bound: f64) -> bool {
+    a.capsules
+        .iter()
+        .zip(&b.capsules)
+        .all(|(p, q)| (p.segment.a - q.segment.a).norm() <= bound && (p.segment.b - q.segment.b).norm() <= bound)
 }
 
 #[test]

@@ -94,16 +94,11 @@ pub fn ranking(scenarios: &[Scenario], order: &[String]) -> Ranking {
     for s in scenarios {
         let sims: std::collections::BTreeSet<usize> = s.rows.iter().map(|r| r.sim).collect();
         for sim in sims {
-            let block: Option<Vec<f64>> = order
-                .iter()
-                .map(|a| s.rows.iter().find(|r| r.sim == sim && &r.approach == a).and_then(block_key))
-                .collect();
-            match block {
+            let runs: Vec<Option<&RunRow>> =
+                order.iter().map(|a| s.rows.iter().find(|r| r.sim == sim && &r.approach == a)).collect();
+            match runs.iter().map(|r| r.and_then(block_key)).collect::<Option<Vec<f64>>>() {
                 Some(b) => {
-                    let done = s.rows.iter().filter(|r| r.sim == sim && order.contains(&r.approach));
-                    if done.into_iter().any(|r| r.status != RunStatus::Ok) {
-                        unfinished += 1;
-                    }
+                    unfinished += runs.iter().flatten().any(|r| r.status != RunStatus::Ok) as usize;
                     blocks.push(b)
                 }
                 None => left_out += 1,

@@ -96,24 +96,36 @@ pub fn draw_sweep_lines(
         ))
         .map_err(err)?;
         for (area, (metric, title, y_label)) in body.split_evenly((2, 3)).iter().zip(LINE_PANELS) {
-            let series: Vec<Line> = approaches
-                .iter()
-                .enumerate()
-                .map(|(i, a)| {
-                    (0..n_points)
-                        .map(|p| {
-                            let cell = &cells[p * approaches.len() + i];
-                            debug_assert_eq!(&cell.approach, a);
-                            let s = cell.metric(metric)?;
-                            Some((x.x(p), s.summary.mean, s.mean_ci.0, s.mean_ci.1))
-                        })
-                        .collect()
-                })
-                .collect();
+            let series = lines(approaches.len(), n_points, x, metric, |p, i| {
+                let cell = &cells[p * approaches.len() + i];
+                debug_assert_eq!(cell.approach, approaches[i]);
+                Some(cell)
+            });
             draw_line_panel(area, title, y_label, x_label, x, &series)?;
         }
         Ok(())
     })
+}
+
+/// One [`Line`] of `metric` per approach over `n_x` x values: `cell(j, a)` is approach `a`'s
+/// cell at x value `j` (None: a gap).
+fn lines<'a>(
+    approaches: usize,
+    n_x: usize,
+    x: &XAxis,
+    metric: Metric,
+    cell: impl Fn(usize, usize) -> Option<&'a SweepCell>,
+) -> Vec<Line> {
+    (0..approaches)
+        .map(|a| {
+            (0..n_x)
+                .map(|j| {
+                    let s = cell(j, a)?.metric(metric)?;
+                    Some((x.x(j), s.summary.mean, s.mean_ci.0, s.mean_ci.1))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 fn draw_line_panel(
@@ -524,16 +536,7 @@ pub fn draw_sweep_slices(
             label.draw(&Text::new(slice.label.clone(), (12, 4), (FONT, 17))).map_err(err)?;
             for (area, (metric, panel_title, y_label)) in panels.split_evenly((1, 3)).iter().zip(SLICE_PANELS) {
                 let n_x = slice.cells.len() / approaches.len().max(1);
-                let series: Vec<Line> = (0..approaches.len())
-                    .map(|a| {
-                        (0..n_x)
-                            .map(|j| {
-                                let s = slice.cells[j * approaches.len() + a]?.metric(metric)?;
-                                Some((x.x(j), s.summary.mean, s.mean_ci.0, s.mean_ci.1))
-                            })
-                            .collect()
-                    })
-                    .collect();
+                let series = lines(approaches.len(), n_x, x, metric, |j, a| slice.cells[j * approaches.len() + a]);
                 draw_line_panel(area, panel_title, y_label, x_label, x, &series)?;
             }
         }

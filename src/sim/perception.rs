@@ -11,7 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::Capsule;
-use crate::human::{HumanModel, HumanState, N_HUMAN_CAPSULES};
+use crate::human::{HumanModel, HumanState};
 use crate::math::Vec3;
 use crate::rng::{mix64, Rng};
 pub use crate::safety::supervisor::Sighting;
@@ -138,7 +138,7 @@ impl<'a> Perceiver<'a> {
             let bound = self.spec.noise_bound_m();
             let mut rng = Rng::new(mix64(self.seed ^ mix64(i) ^ 0x0015_E000_0000_0000));
             let mut noise = || {
-                let g = Vec3::from_fn(|_, _| gaussian(&mut rng)) * sigma;
+                let g = Vec3::from_fn(|_, _| rng.gaussian()) * sigma;
                 let n = g.norm();
                 if n > bound {
                     g * (bound / n)
@@ -175,19 +175,4 @@ impl<'a> Perceiver<'a> {
             }
         }
     }
-}
-
-/// A standard normal draw (Box–Muller, one of the pair).
-fn gaussian(rng: &mut Rng) -> f64 {
-    let u1 = 1.0 - rng.unit();
-    let u2 = rng.unit();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
-/// Every human capsule's end points lie within `bound` of the other's (for tests and checks).
-pub fn within(a: &HumanState, b: &HumanState, bound: f64) -> bool {
-    (0..N_HUMAN_CAPSULES).all(|j| {
-        let (p, q) = (&a.capsules[j].segment, &b.capsules[j].segment);
-        (p.a - q.a).norm() <= bound && (p.b - q.b).norm() <= bound
-    })
 }
