@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use safezones::robot::RobotModel;
+use safezones::Vec3;
 
 const PANDA: &str = include_str!("../robots/panda.toml");
 
@@ -237,4 +238,124 @@ fn the_shipped_urdf_arms_load() {
     let xarm = RobotModel::from_file(&Path::new(root).join("robots/xarm7.toml")).unwrap();
     assert_eq!(xarm.dof(), 7);
     assert_eq!(xarm.limits.tau_max.as_slice(), &[50.0, 50.0, 30.0, 30.0, 30.0, 20.0, 20.0]);
+}
+
+/// A URDF robot from any URDF text and robot-file text, in a folder of its own.
+fn urdf_text_robot(name: &str, urdf: &str, toml: &str) -> Result<RobotModel, String> {
+    let dir = std::env::temp_dir().join(format!("safezones-urdf-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("two.urdf"), urdf).unwrap();
+    std::fs::write(dir.join("two.toml"), toml).unwrap();
+    RobotModel::from_file(&dir.join("two.toml")).map_err(|e| e.to_string())
+}
+
+/// The two-joint URDF with a finger on l2: a revolute joint `jf` off the chain carrying 0.5 kg
+/// 0.1 m along its x; `extra` is put inside the finger joint (a `<mimic>`, say).
+fn with_finger(extra: &str) -> String {
+    TWO_JOINTS.replace("JOINT2", "revolute").replace(
+        "</robot>",
+        &format!(
+            r#"  <link name="finger"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="jf" type="revolute"><parent link="l2"/><child link="finger"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" velocity="1" effort="2"/>{extra}</joint>
+</robot>"#
+        ),
+    )
+}
+
+/// A continuous joint has one turn (±π), not ±∞ refused under a key nobody wrote (the Kinova
+/// j2s6s200's joints 1, 4 and 6 were refused so).
+#[test]
+fn a_continuous_joint_gets_one_turn() {
+    let m = urdf_robot("continuous", "continuous", TWO_JOINTS_TOML).unwrap();
+    let pi = std::f64::consts::PI;
+    assert_eq!((m.limits.q_min[1], m.limits.q_max[1]), (-pi, pi));
+    assert_eq!(m.manifest_spec().limits.q_max_rad, Some(vec![2.0, pi]));
+}
+
+/// A bad value the URDF supplied is reported at the URDF joint's <limit>, not at a robot-file
+/// key the user never wrote; one the robot file gives is reported at its key.
+#[test]
+fn a_bad_urdf_limit_names_the_urdf_joint() {
+    let urdf =
+        TWO_JOINTS.replace("JOINT2", "revolute").replace("velocity=\"3\" effort=\"20\"", "velocity=\"3\" effort=\"0\"");
+    let err = urdf_text_robot("effort", &urdf, TWO_JOINTS_TOML).unwrap_err();
+    assert!(err.contains("joint \"j2\"") && err.contains("<limit effort>") && err.contains("> 0"), "{err}");
+    assert!(!err.contains("limits.tau_max_nm["), "{err}");
+    let urdf =
+        TWO_JOINTS.replace("JOINT2", "revolute").replace("lower=\"-1\" upper=\"1.5\"", "lower=\"1.5\" upper=\"-1\"");
+    let err = urdf_text_robot("lower", &urdf, TWO_JOINTS_TOML).unwrap_err();
+    assert!(err.contains("joint \"j2\"") && err.contains("<limit lower>"), "{err}");
+    let toml = TWO_JOINTS_TOML
+        .replace("[limits]\n", "[limits]\ntau_max_nm = [30.0, -1.0]\noverride_source = \"a datasheet\"\n");
+    let err = urdf_robot("effort-file", "revolute", &toml).unwrap_err();
+    assert!(err.contains("limits.tau_max_nm[1]") && !err.contains("<limit"), "{err}");
+}
+
+/// A moving joint off the chain (the Unitree Z1's jointGripper) is refused naming it and how
+/// to lock it; locked, it is folded into its parent link at its value, its mass kept.
+#[test]
+fn a_joint_off_the_chain_is_locked_with_its_mass() {
+    let urdf = with_finger("");
+    let err = urdf_text_robot("finger", &urdf, TWO_JOINTS_TOML).unwrap_err();
+    assert!(err.contains("joint \"jf\"") && err.contains("lock = { jf = value }"), "{err}");
+    let locked = |name: &str, value: f64| {
+        let toml = TWO_JOINTS_TOML
+            .replace("flange_link = \"tip\"", &format!("flange_link = \"tip\"\nlock = {{ jf = {value} }}"));
+        urdf_text_robot(name, &urdf, &toml).unwrap()
+    };
+    let (at0, at1) = (locked("finger-0", 0.0), locked("finger-1", 1.0));
+    let plain = urdf_robot("plain", "revolute", TWO_JOINTS_TOML).unwrap();
+    assert_eq!(at0.dof(), 2);
+    assert!((at0.links[1].mass - 1.5).abs() < 1e-15, "{}", at0.links[1].mass);
+    // Link 2's first moment gains the finger's: 0.5 kg at 0.3 m along l2's x plus 0.1 m along
+    // the finger's x, turned by the locked value about its z (compared by norm, which the
+    // frame's axes do not change).
+    let m_c = |m: &RobotModel| m.links[1].first_moment;
+    let f0 = m_c(&at0) - m_c(&plain);
+    let f1 = m_c(&at1) - m_c(&plain);
+    assert!((f0.norm() - 0.5 * 0.4).abs() < 1e-12, "{f0}");
+    let expected = 0.5 * (Vec3::new(0.3, 0.0, 0.0) + 0.1 * Vec3::new(1f64.cos(), 1f64.sin(), 0.0)).norm();
+    assert!((f1.norm() - expected).abs() < 1e-12, "{f1} vs {expected}");
+    // Out of range, or no such joint: refused at the lock key.
+    let toml = TWO_JOINTS_TOML.replace("flange_link = \"tip\"", "flange_link = \"tip\"\nlock = { jf = 2.0 }");
+    let err = urdf_text_robot("finger-range", &urdf, &toml).unwrap_err();
+    assert!(err.contains("urdf.lock.jf") && err.contains("[-1, 1]"), "{err}");
+    let toml = TWO_JOINTS_TOML.replace("flange_link = \"tip\"", "flange_link = \"tip\"\nlock = { jx = 0.0 }");
+    let err = urdf_text_robot("finger-none", &urdf, &toml).unwrap_err();
+    assert!(err.contains("urdf.lock.jx") && err.contains("jf"), "{err}");
+}
+
+/// A joint on the chain can be locked too: the chain loses it, the flange moves with its value.
+#[test]
+fn a_joint_on_the_chain_is_locked_at_its_value() {
+    let toml = TWO_JOINTS_TOML.replace("flange_link = \"tip\"", "flange_link = \"tip\"\nlock = { j2 = 0.5 }");
+    // One joint left: the per-joint arrays shrink.
+    let toml = toml
+        .replace("[10.0, 10.0]", "[10.0]")
+        .replace("[1000.0, 1000.0]", "[1000.0]")
+        .replace("[0.0, 0.0]\n", "[0.0]\n")
+        .replace("frame = \"frame2\"", "frame = \"frame1\"")
+        .replace("[0.0, 0.0]\nphi2", "[0.0]\nphi2")
+        .replace("reach_m = 0.5", "reach_m = 0.3");
+    let m = urdf_robot("lock-chain", "revolute", &toml).unwrap();
+    assert_eq!(m.dof(), 1);
+    assert!((m.links[0].mass - 3.0).abs() < 1e-15);
+    // The tip, 0.3 m along l2's x, turned by 0.5 rad about joint 2's axis (y of its joint
+    // frame, which the rpy turns onto the base's z).
+    let p = safezones::robot::forward_kinematics(&m, &safezones::JointVec::zeros()).flange_position();
+    let expected = safezones::Vec3::new(0.3 * 0.5f64.cos(), 0.3 * 0.5f64.sin(), 0.5);
+    assert!((p - expected).norm() < 1e-15, "{p} vs {expected}");
+}
+
+/// A mimic joint is refused naming it unless locked (it loaded as an independent joint).
+#[test]
+fn a_mimic_joint_is_refused_unless_locked() {
+    let urdf = with_finger(r#"<mimic joint="j2" multiplier="1"/>"#);
+    let err = urdf_text_robot("mimic", &urdf, TWO_JOINTS_TOML).unwrap_err();
+    assert!(err.contains("joint \"jf\"") && err.contains("mimics joint \"j2\"") && err.contains("lock"), "{err}");
+    let toml = TWO_JOINTS_TOML.replace("flange_link = \"tip\"", "flange_link = \"tip\"\nlock = { jf = 0.0 }");
+    assert_eq!(urdf_text_robot("mimic-locked", &urdf, &toml).unwrap().dof(), 2);
 }

@@ -56,6 +56,11 @@ pub mod spec {
         pub base_link: String,
         /// The link whose frame is the flange.
         pub flange_link: String,
+        /// Joints held fixed at a value [rad, or m for a prismatic joint], each folded with
+        /// its sub-tree into its parent link, masses kept (a gripper, a finger): `{ joint =
+        /// value }`.
+        #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+        pub lock: std::collections::BTreeMap<String, f64>,
     }
 
     /// `[robot]`
@@ -335,6 +340,9 @@ pub(crate) struct Chain {
     pub flange_origin: Vec3,
     /// (q_min, q_max, dq_max, tau_max) per joint, from a URDF's `<limit>` elements.
     pub limits: Option<[Vec<f64>; 4]>,
+    /// The URDF names of the moving joints, in order (none for DH): where a limit the URDF
+    /// supplied comes from.
+    pub joint_names: Vec<String>,
     /// The URDF's link names (none for DH): what a capsule may enclose.
     pub link_names: Vec<String>,
 }
@@ -499,13 +507,48 @@ impl RobotModel {
             l.dq_max_radps.as_deref().expect("filled"),
             l.tau_max_nm.as_deref().expect("filled"),
         );
-        per_joint("limits.q_min_rad", q_min)?;
-        per_joint("limits.q_max_rad", q_max)?;
+        // Where a bad limit value is: the robot file's key, or the URDF joint's <limit> it was
+        // taken from (a key the user never wrote names nothing).
+        let where_ = |key: &str, i: usize| -> String {
+            let from_urdf = match key {
+                "limits.q_min_rad" => !given[0],
+                "limits.q_max_rad" => !given[1],
+                "limits.dq_max_radps" => !given[2],
+                "limits.tau_max_nm" => !given[3],
+                _ => false,
+            };
+            match chain.joint_names.get(i) {
+                Some(name) if from_urdf => {
+                    let attribute = match key {
+                        "limits.q_min_rad" => "lower",
+                        "limits.q_max_rad" => "upper",
+                        "limits.dq_max_radps" => "velocity",
+                        _ => "effort",
+                    };
+                    format!(
+                        "{} <limit {attribute}> (joint {i}; replace it with {key} and limits.override_source)",
+                        super::urdf::joint_key(name)
+                    )
+                }
+                _ => format!("{key}[{i}]"),
+            }
+        };
+        for (key, v) in [("limits.q_min_rad", q_min), ("limits.q_max_rad", q_max)] {
+            if v.len() != n {
+                return Err(bad(key.into(), format!("has {} entries, allowed: one per joint ({n})", v.len())));
+            }
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(bad(where_(key, i), format!("is {}; allowed: a finite number", v[i])));
+            }
+        }
         for i in 0..n {
             if q_min[i] >= q_max[i] {
                 return Err(bad(
-                    format!("limits.q_min_rad[{i}]"),
-                    format!("is {} but q_max_rad[{i}] is {}; allowed: q_min_rad < q_max_rad", q_min[i], q_max[i]),
+                    where_("limits.q_min_rad", i),
+                    format!(
+                        "is {} but the upper limit is {}; allowed: lower < upper (q_min_rad < q_max_rad)",
+                        q_min[i], q_max[i]
+                    ),
                 ));
             }
         }
@@ -520,7 +563,7 @@ impl RobotModel {
                 return Err(bad(key.into(), format!("has {} entries, allowed: one per joint ({n})", v.len())));
             }
             if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-                return Err(bad(format!("{key}[{i}]"), format!("is {}, allowed: a finite value > 0", v[i])));
+                return Err(bad(where_(key, i), format!("is {}, allowed: a finite value > 0", v[i])));
             }
         }
         // The inert tail: q pinned at 0 (its only value), every rate limit 1 (never reached).
@@ -753,6 +796,7 @@ fn dh_chain(path: &Path, k: &spec::Kinematics, link: &[spec::Link]) -> Result<Ch
         flange_rot: flange.rot_alpha * crate::math::rot_z(fl.theta_rad),
         flange_origin: flange.origin,
         limits: None,
+        joint_names: Vec::new(),
         link_names: Vec::new(),
     })
 }

@@ -8,10 +8,12 @@
 //! (same axis, same sign), so states, torques and the mass matrix are the URDF's.
 //!
 //! Fixed joints are folded: on the chain into the next joint's (or the flange's) transform,
-//! and off the chain (a fixed sub-tree of a link) into the link's inertial. A moving joint off
-//! the chain, or a prismatic, planar or floating joint on it, is refused.
+//! and off the chain (a fixed sub-tree of a link) into the link's inertial. A joint the robot
+//! file locks (`[urdf] lock`) is folded the same way, at its locked value. A moving joint off
+//! the chain, a prismatic, planar or floating joint on it, or a mimic joint anywhere, is
+//! refused unless locked, naming the URDF joint. A continuous joint gets one turn, ±π.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use super::model::{check_inertia, spec, Chain, DhJoint, LinkInertia};
@@ -36,6 +38,86 @@ impl Transform {
     fn then(&self, next: &Transform) -> Transform {
         Transform { rot: self.rot * next.rot, pos: self.pos + self.rot * next.pos }
     }
+}
+
+/// The rotation by `angle` about the unit axis `a` (Rodrigues).
+fn rot_about(a: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let k = Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0);
+    Mat3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// The key naming one URDF joint in messages.
+pub(crate) fn joint_key(name: &str) -> String {
+    format!("urdf: joint {name:?}")
+}
+
+/// The fixed transform of a joint that does not move: a fixed joint's origin, or a locked
+/// joint's origin and its motion at the locked value; `None` for a moving joint.
+fn rigid_transform(j: &urdf_rs::Joint, lock: &BTreeMap<String, f64>) -> Option<Transform> {
+    let origin = Transform::of(&j.origin);
+    if j.joint_type == urdf_rs::JointType::Fixed {
+        return Some(origin);
+    }
+    let value = *lock.get(&j.name)?;
+    let axis = Vec3::from(j.axis.xyz.0).normalize();
+    let motion = match j.joint_type {
+        urdf_rs::JointType::Prismatic => Transform { rot: Mat3::identity(), pos: axis * value },
+        _ => Transform { rot: rot_about(&axis, value), pos: Vec3::zeros() },
+    };
+    Some(origin.then(&motion))
+}
+
+/// Checks the robot file's `[urdf] lock` against the URDF: every locked joint exists, can be
+/// locked (revolute, continuous or prismatic) and is locked within its limits.
+fn check_locks(robot_file: &Path, urdf: &urdf_rs::Robot, u: &spec::Urdf) -> Result<()> {
+    use urdf_rs::JointType as T;
+    for (name, &value) in &u.lock {
+        let key = format!("urdf.lock.{name}");
+        let Some(j) = urdf.joints.iter().find(|j| &j.name == name) else {
+            let movable: Vec<&str> =
+                urdf.joints.iter().filter(|j| j.joint_type != T::Fixed).map(|j| j.name.as_str()).collect();
+            return Err(Error::invalid(
+                robot_file,
+                key,
+                format!("names no joint of the URDF; allowed: one of {}", movable.join(", ")),
+            ));
+        };
+        if !value.is_finite() {
+            return Err(Error::invalid(robot_file, key, format!("is {value}; allowed: a finite value")));
+        }
+        let axis = Vec3::from(j.axis.xyz.0);
+        if !(axis.iter().all(|x| x.is_finite()) && axis.norm() > 1e-9) {
+            return Err(Error::invalid(
+                robot_file,
+                joint_key(name),
+                format!("has axis {axis:?}; allowed: a non-zero finite axis"),
+            ));
+        }
+        match &j.joint_type {
+            T::Revolute | T::Prismatic => {
+                let (lo, hi) = (j.limit.lower, j.limit.upper);
+                if !(lo..=hi).contains(&value) {
+                    return Err(Error::invalid(
+                        robot_file,
+                        key,
+                        format!("is {value}; allowed: within joint {name:?}'s <limit> [{lo}, {hi}]"),
+                    ));
+                }
+            }
+            T::Continuous => {}
+            other => {
+                return Err(Error::invalid(
+                    robot_file,
+                    key,
+                    format!(
+                        "locks joint {name:?}, which is {other:?}; allowed: a revolute, continuous or prismatic joint"
+                    ),
+                ))
+            }
+        }
+    }
+    Ok(())
 }
 
 /// URDF's roll-pitch-yaw: `Rz(yaw) Ry(pitch) Rx(roll)`.
@@ -133,6 +215,22 @@ pub fn chain_joints<'a>(
 pub(crate) fn chain(robot_file: &Path, u: &spec::Urdf) -> Result<Chain> {
     let bad = |key: &str, msg: String| Error::invalid(robot_file, key, msg);
     let urdf = read(robot_file, u)?;
+    check_locks(robot_file, &urdf, u)?;
+    if let Some(j) = urdf
+        .joints
+        .iter()
+        .find(|j| j.mimic.is_some() && j.joint_type != urdf_rs::JointType::Fixed && !u.lock.contains_key(&j.name))
+    {
+        let leader = &j.mimic.as_ref().expect("found with a mimic").joint;
+        return Err(bad(
+            &joint_key(&j.name),
+            format!(
+                "mimics joint {leader:?}; allowed: an independent joint (the harness has no coupled joints): lock \
+                 it (`[urdf] lock = {{ {} = value }}`, `--lock {}=VALUE` for `robot new`)",
+                j.name, j.name
+            ),
+        ));
+    }
     let path = chain_joints(robot_file, &urdf, u)?;
     let links: HashMap<&str, &urdf_rs::Link> = urdf.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let on_chain: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
@@ -144,17 +242,18 @@ pub(crate) fn chain(robot_file: &Path, u: &spec::Urdf) -> Result<Chain> {
         let mut stack = vec![(link.to_string(), Transform::IDENTITY)];
         while let Some((parent, at)) = stack.pop() {
             for j in urdf.joints.iter().filter(|j| j.parent.link == parent && !on_chain.contains(&j.name.as_str())) {
-                if j.joint_type != urdf_rs::JointType::Fixed {
+                let Some(rigid) = rigid_transform(j, &u.lock) else {
                     return Err(bad(
-                        "urdf.flange_link",
+                        &joint_key(&j.name),
                         format!(
-                            "leaves joint {:?} ({:?}) off the chain {} → {}; allowed: only fixed joints off the chain \
-                             (folded into their link)",
-                            j.name, j.joint_type, u.base_link, u.flange_link
+                            "is {:?} and off the chain {} → {}; allowed: a fixed joint, or lock it (`[urdf] lock = {{ \
+                             {} = value }}` in the robot file, `--lock {}=VALUE` for `robot new`), or choose a flange \
+                             below it",
+                            j.joint_type, u.base_link, u.flange_link, j.name, j.name
                         ),
                     ));
-                }
-                let child_at = at.then(&Transform::of(&j.origin));
+                };
+                let child_at = at.then(&rigid);
                 found.push((links[j.child.link.as_str()], child_at));
                 stack.push((j.child.link.clone(), child_at));
             }
@@ -179,11 +278,17 @@ pub(crate) fn chain(robot_file: &Path, u: &spec::Urdf) -> Result<Chain> {
         }
         Ok(())
     };
+    let mut joint_names = Vec::new();
     for j in &path {
-        let key = format!("urdf: joint {:?}", j.name);
+        let key = joint_key(&j.name);
         let to_joint = to_link.then(&Transform::of(&j.origin));
+        if let Some(rigid) = rigid_transform(j, &u.lock) {
+            to_link = to_link.then(&rigid);
+            attach(&mut inertials, &j.child.link, &to_link)?;
+            continue;
+        }
         match &j.joint_type {
-            urdf_rs::JointType::Fixed => to_link = to_joint,
+            urdf_rs::JointType::Fixed => unreachable!("a fixed joint is rigid"),
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
                 if joints.len() == MAX_JOINTS {
                     return Err(bad(
@@ -204,13 +309,25 @@ pub(crate) fn chain(robot_file: &Path, u: &spec::Urdf) -> Result<Chain> {
                     q_min.push(l.lower);
                     q_max.push(l.upper);
                 } else {
-                    q_min.push(f64::NEG_INFINITY);
-                    q_max.push(f64::INFINITY);
+                    // A continuous joint's <limit> has no range: one turn (the robot file's
+                    // [limits] may give another, with its source).
+                    q_min.push(-std::f64::consts::PI);
+                    q_max.push(std::f64::consts::PI);
                 }
                 dq_max.push(l.velocity);
                 tau_max.push(l.effort);
+                joint_names.push(j.name.clone());
             }
-            other => return Err(bad(&key, format!("is {other:?}; allowed: revolute, continuous or fixed"))),
+            other => {
+                return Err(bad(
+                    &key,
+                    format!(
+                        "is {other:?} on the chain {} → {}; allowed: revolute, continuous or fixed, or lock it \
+                         (`[urdf] lock = {{ {} = value }}`)",
+                        u.base_link, u.flange_link, j.name
+                    ),
+                ))
+            }
         }
         attach(&mut inertials, &j.child.link, &to_link)?;
     }
@@ -239,6 +356,7 @@ pub(crate) fn chain(robot_file: &Path, u: &spec::Urdf) -> Result<Chain> {
         flange_rot: to_link.rot,
         flange_origin: to_link.pos,
         limits: Some([q_min, q_max, dq_max, tau_max]),
+        joint_names,
         link_names: urdf.links.iter().map(|l| l.name.clone()).collect(),
     })
 }
@@ -260,15 +378,16 @@ pub fn links_by_frame(robot_file: &Path, u: &spec::Urdf) -> Result<(urdf_rs::Rob
         while let Some((name, at)) = stack.pop() {
             frames.last_mut().expect("frame 0 exists").push((name.clone(), at.rot, at.pos));
             for j in urdf.joints.iter().filter(|j| j.parent.link == name && !on_chain.contains(&j.name.as_str())) {
-                stack.push((j.child.link.clone(), at.then(&Transform::of(&j.origin))));
+                // Moving joints off the chain are refused by `chain`, which every model ran.
+                let rigid = rigid_transform(j, &u.lock).unwrap_or_else(|| Transform::of(&j.origin));
+                stack.push((j.child.link.clone(), at.then(&rigid)));
             }
         }
     };
     add(&mut frames, &u.base_link, to_link);
     for j in &path {
-        let to_joint = to_link.then(&Transform::of(&j.origin));
-        if j.joint_type == urdf_rs::JointType::Fixed {
-            to_link = to_joint;
+        if let Some(rigid) = rigid_transform(j, &u.lock) {
+            to_link = to_link.then(&rigid);
         } else {
             let r_a = z_onto(&Vec3::from(j.axis.xyz.0).normalize());
             to_link = Transform { rot: r_a.transpose(), pos: Vec3::zeros() };
