@@ -89,25 +89,111 @@ pub fn resolve_mesh(urdf: &Path, address: &str) -> Option<PathBuf> {
     None
 }
 
-/// Vertices and enclosed volume of an STL file, scaled per axis.
-fn read_stl(path: &Path, scale: Vec3) -> Result<(Vec<Vec3>, f64)> {
-    let mut file = std::fs::File::open(path).map_err(Error::io(path, "cannot read"))?;
-    let mesh = stl_io::read_stl(&mut file)
-        .map_err(|e| Error::Parse { file: path.to_path_buf(), message: format!("not an STL mesh: {e}") })?;
-    let vertices: Vec<Vec3> = mesh
-        .vertices
-        .iter()
-        .map(|v| Vec3::new(v.0[0] as f64, v.0[1] as f64, v.0[2] as f64).component_mul(&scale))
-        .collect();
-    let volume: f64 = mesh
-        .faces
-        .iter()
-        .map(|f| {
-            let [a, b, c] = f.vertices.map(|i| vertices[i]);
-            a.dot(&b.cross(&c)) / 6.0
-        })
-        .sum();
+/// Vertices and enclosed volume of a mesh file (STL, COLLADA or OBJ, by its extension),
+/// scaled per axis. A COLLADA file's `<unit>` and node transforms are applied; one whose
+/// `<up_axis>` is not Z_UP (ROS's convention) is refused rather than read turned.
+fn read_mesh(path: &Path, scale: Vec3) -> Result<(Vec<Vec3>, f64)> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let bytes = std::fs::read(path).map_err(Error::io(path, "cannot read"))?;
+    let parse = |message: String| Error::Parse { file: path.to_path_buf(), message };
+    let loader = mesh_loader::Loader::default();
+    let scene = match ext.as_str() {
+        "stl" => loader.load_stl_from_slice(&bytes, path).map_err(|e| parse(format!("not an STL mesh: {e}")))?,
+        "dae" => {
+            let text = String::from_utf8_lossy(&bytes);
+            if let Some(axis) = text
+                .split("<up_axis>")
+                .nth(1)
+                .and_then(|rest| rest.split("</up_axis>").next())
+                .map(str::trim)
+                .filter(|axis| *axis != "Z_UP")
+            {
+                return Err(parse(format!("<up_axis> is {axis}; allowed: Z_UP (the URDF convention)")));
+            }
+            loader.load_collada_from_slice(&bytes, path).map_err(|e| parse(format!("not a COLLADA mesh: {e}")))?
+        }
+        "obj" => loader.load_obj_from_slice(&bytes, path).map_err(|e| parse(format!("not an OBJ mesh: {e}")))?,
+        other => {
+            return Err(parse(format!(
+                "has extension {other:?}; allowed: a mesh in STL (.stl), COLLADA (.dae) or OBJ (.obj)"
+            )))
+        }
+    };
+    let (mut vertices, mut volume) = (Vec::new(), 0.0);
+    for mesh in &scene.meshes {
+        let first = vertices.len();
+        vertices.extend(
+            mesh.vertices.iter().map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64).component_mul(&scale)),
+        );
+        let at = |i: u32| vertices[first + i as usize];
+        volume += mesh
+            .faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(at);
+                a.dot(&b.cross(&c)) / 6.0
+            })
+            .sum::<f64>();
+    }
+    if vertices.is_empty() {
+        return Err(parse("holds no vertex; allowed: a mesh with at least one face".into()));
+    }
     Ok((vertices, volume.abs()))
+}
+
+/// Sides of the polygon standing for a circle of a primitive.
+const CIRCLE_SIDES: usize = 64;
+
+/// The vertices of a polygon circumscribing the circle of `radius` in the plane z = `z` (so
+/// every point of the circle lies inside it).
+fn circle(radius: f64, z: f64) -> impl Iterator<Item = Vec3> {
+    let outer = radius / (std::f64::consts::PI / CIRCLE_SIDES as f64).cos();
+    (0..CIRCLE_SIDES).map(move |k| {
+        let a = 2.0 * std::f64::consts::PI * k as f64 / CIRCLE_SIDES as f64;
+        Vec3::new(outer * a.cos(), outer * a.sin(), z)
+    })
+}
+
+/// Points whose convex hull contains the sphere of `radius` about `centre`: latitude rings of
+/// circumscribing polygons, pushed out by the rings' angular spacing (under 0.8 % outside the
+/// sphere).
+fn sphere(radius: f64, centre: Vec3) -> impl Iterator<Item = Vec3> {
+    const RINGS: usize = 16;
+    let half_step = std::f64::consts::PI / (2 * RINGS) as f64;
+    let outer = radius / half_step.cos();
+    (0..=RINGS).flat_map(move |k| {
+        let polar = std::f64::consts::PI * k as f64 / RINGS as f64;
+        circle(outer * polar.sin(), outer * polar.cos()).map(move |p| p + centre)
+    })
+}
+
+/// The vertices (in the geometry's frame) and volume of a URDF primitive: box, cylinder
+/// (axis z), sphere or capsule (axis z); the curved ones as points whose hull contains them.
+fn primitive(geometry: &urdf_rs::Geometry) -> Option<(Vec<Vec3>, f64)> {
+    use std::f64::consts::PI;
+    Some(match geometry {
+        urdf_rs::Geometry::Box { size } => {
+            let h = Vec3::from(size.0) / 2.0;
+            let corners = (0..8).map(|k| {
+                Vec3::new(h.x, h.y, h.z).component_mul(&Vec3::from_fn(|i, _| if k >> i & 1 == 1 { 1.0 } else { -1.0 }))
+            });
+            (corners.collect(), 8.0 * h.x * h.y * h.z)
+        }
+        urdf_rs::Geometry::Cylinder { radius, length } => (
+            circle(*radius, -length / 2.0).chain(circle(*radius, length / 2.0)).collect(),
+            PI * radius * radius * length,
+        ),
+        urdf_rs::Geometry::Sphere { radius } => {
+            (sphere(*radius, Vec3::zeros()).collect(), 4.0 / 3.0 * PI * radius.powi(3))
+        }
+        urdf_rs::Geometry::Capsule { radius, length } => (
+            sphere(*radius, Vec3::new(0.0, 0.0, -length / 2.0))
+                .chain(sphere(*radius, Vec3::new(0.0, 0.0, length / 2.0)))
+                .collect(),
+            PI * radius * radius * (length + 4.0 / 3.0 * radius),
+        ),
+        urdf_rs::Geometry::Mesh { .. } => return None,
+    })
 }
 
 /// The collision geometry of every link a capsule of `robot_file` encloses, in the frames
@@ -135,28 +221,9 @@ pub fn link_points(robot_file: &Path, model: &RobotModel) -> Result<Vec<LinkPoin
                                 format!("{filename:?} names no file below the URDF's folder or its parents"),
                             )
                         })?;
-                        read_stl(&path, scale.as_ref().map_or(Vec3::repeat(1.0), |s| Vec3::from(s.0)))?
+                        read_mesh(&path, scale.as_ref().map_or(Vec3::repeat(1.0), |s| Vec3::from(s.0)))?
                     }
-                    urdf_rs::Geometry::Box { size } => {
-                        let h = Vec3::from(size.0) / 2.0;
-                        let corners = (0..8).map(|k| {
-                            Vec3::new(h.x, h.y, h.z).component_mul(&Vec3::from_fn(|i, _| {
-                                if k >> i & 1 == 1 {
-                                    1.0
-                                } else {
-                                    -1.0
-                                }
-                            }))
-                        });
-                        (corners.collect(), 8.0 * h.x * h.y * h.z)
-                    }
-                    other => {
-                        return Err(Error::invalid(
-                            &urdf_file,
-                            format!("link {name:?} collision geometry"),
-                            format!("is {other:?}; allowed: a mesh (STL) or a box"),
-                        ))
-                    }
+                    other => primitive(other).expect("every geometry but a mesh is a primitive"),
                 };
                 points.vertices.extend(local.iter().map(|v| p_c + r_c * v));
                 points.volume += volume;
