@@ -53,3 +53,23 @@ fn every_robot_runs_the_comparison_and_the_pandas_point_is_table_2() {
         assert!(manifest["experiment"]["experiment"]["robot"].as_str().unwrap().ends_with(file));
     }
 }
+
+/// `trace.csv` has one column per joint the robot has (it had seven whatever the robot).
+#[test]
+fn a_trace_has_the_robots_joint_count() {
+    let out = temp_dir("robots-trace");
+    let status = bin()
+        .args(["trace", "experiments/robots.toml", "--point", "1", "--sim", "0", "--approach", "2", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for prefix in ["q_rad_", "qd_rad_", "dq_radps_", "tau_nm_"] {
+        let joints: Vec<&&str> = header.iter().filter(|h| h.starts_with(prefix)).collect();
+        assert_eq!(joints.len(), 6, "the UR5 has six joints: {joints:?}");
+    }
+    let width = header.len();
+    assert!(text.lines().skip(1).all(|l| l.split(',').count() == width));
+}

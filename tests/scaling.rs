@@ -336,7 +336,7 @@ fn the_path_speed_is_recorded_in_the_trace() {
     assert_eq!(trace.speed.len(), trace.t.len());
     let slowed = trace.speed.iter().zip(&trace.mode).filter(|(k, m)| **m == Mode::Tracking && **k < 1.0).count();
     assert!(slowed > 0, "optimal-scaling never slowed in Table 2's task 0");
-    let csv = safezones::report::timeseries::trace_csv(trace, &plan.human);
+    let csv = safezones::report::timeseries::trace_csv(trace, &plan.human, plan.robot.dof());
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     assert_eq!(header.last(), Some(&"path_speed"));
     // The two speed metrics, recomputed from the trace.

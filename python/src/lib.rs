@@ -700,7 +700,7 @@ fn trace(
         return Err(PyValueError::new_err(format!("sim {sim}; allowed: 0..{}", plan.spec.experiment.simulations)));
     }
     let one = py.detach(|| run_one(plan, sim, a)).map_err(py_err)?;
-    trace_columns(&one.trace, &plan.human)
+    trace_columns(&one.trace, &plan.human, plan.robot.dof())
         .into_iter()
         .map(|(name, col)| match col {
             TraceColumn::Numbers(v) => numbers(py, &name, v),

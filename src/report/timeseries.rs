@@ -41,17 +41,18 @@ pub enum TraceColumn {
 }
 
 /// The columns of `trace.csv`, in order, one value per plant step: t, the measured and
-/// reference joint positions, velocities and commanded torques per joint, the latest
+/// reference joint positions, velocities and commanded torques of each of the robot's `dof`
+/// joints, the latest
 /// decision's four zone radii and t_s (held between ticks; none before the first), the
 /// supervisor's mode, the human's position and heading, and the path speed κ.
-pub fn trace_columns(trace: &Trace, human: &HumanModel) -> Vec<(String, TraceColumn)> {
+pub fn trace_columns(trace: &Trace, human: &HumanModel, dof: usize) -> Vec<(String, TraceColumn)> {
     let n = trace.t.len();
     let numbers = |f: &dyn Fn(usize) -> Option<f64>| TraceColumn::Numbers((0..n).map(f).collect());
     let mut cols = vec![("t_s".to_string(), numbers(&|i| Some(trace.t[i])))];
     let joints: [(&str, &Vec<crate::JointVec>); 4] =
         [("q_rad_", &trace.q), ("qd_rad_", &trace.q_d), ("dq_radps_", &trace.dq), ("tau_nm_", &trace.tau_cmd)];
     for (prefix, series) in joints {
-        cols.extend((0..7).map(|j| (format!("{prefix}{}", j + 1), numbers(&|i| Some(series[i][j])))));
+        cols.extend((0..dof).map(|j| (format!("{prefix}{}", j + 1), numbers(&|i| Some(series[i][j])))));
     }
     let held = held_decisions(trace);
     for k in 0..4 {
@@ -69,8 +70,8 @@ pub fn trace_columns(trace: &Trace, human: &HumanModel) -> Vec<(String, TraceCol
 }
 
 /// `trace.csv`: one row per plant step, the columns of [`trace_columns`].
-pub fn trace_csv(trace: &Trace, human: &HumanModel) -> String {
-    let cols = trace_columns(trace, human);
+pub fn trace_csv(trace: &Trace, human: &HumanModel, dof: usize) -> String {
+    let cols = trace_columns(trace, human, dof);
     let mut text = cols.iter().map(|(name, _)| name.as_str()).collect::<Vec<_>>().join(",");
     text.push('\n');
     for i in 0..trace.t.len() {
@@ -258,7 +259,7 @@ pub fn draw_frames(trace: &Trace, robot: &RobotModel, human: &HumanModel, times:
 /// Writes `trace.csv`, `fig7.png`, `fig8.png` and `frames.png` of one run into `dir`.
 pub fn write_trace(dir: &Path, trace: &Trace, robot: &RobotModel, human: &HumanModel) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(crate::Error::io(dir, "cannot create folder"))?;
-    write_atomic(&dir.join("trace.csv"), trace_csv(trace, human).as_bytes())?;
+    write_atomic(&dir.join("trace.csv"), trace_csv(trace, human, robot.dof()).as_bytes())?;
     draw_fig7(trace, robot.dof(), &dir.join("fig7.png"))?;
     draw_fig8(trace, human, &dir.join("fig8.png"))?;
     // Five frames: the start, around the first stop, and the end (or evenly spaced without stops).
