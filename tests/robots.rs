@@ -73,3 +73,60 @@ fn a_trace_has_the_robots_joint_count() {
     let width = header.len();
     assert!(text.lines().skip(1).all(|l| l.split(',').count() == width));
 }
+
+/// A robot whose joints cannot move as far as the task rule asks (one joint to its velocity
+/// limit per segment) is refused before the batch, naming `task.segment_time_s`, the joint and
+/// a segment time that works; at that time its tasks are found. (The Unitree Z1 aborted after
+/// four runs: "no valid waypoint 1 in 100000 attempts".)
+#[test]
+fn a_task_rule_the_arm_cannot_follow_is_refused_with_a_segment_time_that_works() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("robots-task-rule");
+    std::fs::create_dir_all(&dir).unwrap();
+    // The UR5 with its elbow (joint 3) limited to ±1 rad: 2 rad less 10 % margins = 1.8 rad,
+    // where the rule would move it 3.15 x 2 / 1.875 = 3.36 rad.
+    let ur5 = std::fs::read_to_string(root.join("robots/ur5.toml")).unwrap();
+    let urdf = root.join("robots/example-robot-data/ur_description/urdf/ur5_robot.urdf");
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let limited = ur5
+        .replace(
+            "file = \"example-robot-data/ur_description/urdf/ur5_robot.urdf\"",
+            &format!("file = {:?}", urdf.to_str().unwrap()),
+        )
+        .replace(
+            "[limits]                                                             # [C]\n",
+            &format!(
+                "[limits]\nq_min_rad = [-{two_pi}, -{two_pi}, -1.0, -{two_pi}, -{two_pi}, -{two_pi}]\n\
+                 q_max_rad = [{two_pi}, {two_pi}, 1.0, {two_pi}, {two_pi}, {two_pi}]\noverride_source = \"a test\"\n"
+            ),
+        );
+    assert_ne!(limited, ur5);
+    std::fs::write(dir.join("elbow.toml"), limited).unwrap();
+    let experiment = |segment: f64| {
+        // Table 2's set-up as experiments/robots.toml has it, without its sweep over robots.
+        let text = std::fs::read_to_string(root.join("experiments/robots.toml")).unwrap();
+        let text = text[..text.find("[sweep]").unwrap()]
+            .replace(
+                "robot = \"../robots/panda.toml\"",
+                &format!("robot = {:?}", dir.join("elbow.toml").to_str().unwrap()),
+            )
+            .replace("human = \"../humans/", &format!("human = \"{}/humans/", root.display()))
+            .replace("segment_time_s = 2.0", &format!("segment_time_s = {segment}"));
+        let path = dir.join(format!("t{segment}.toml"));
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let out = bin().arg("validate").arg(experiment(2.0)).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("task.segment_time_s") && err.contains("joint 3") && err.contains("elbow.toml"), "{err}");
+    // The longest segment time every joint fits: 1.875 x 1.8 / 3.15 = 1.071 s.
+    assert!(err.contains("segment_time_s <= 1.071 s"), "{err}");
+    let out = bin()
+        .args(["run", "--simulations", "2", "--force", "--out"])
+        .arg(dir.join("out"))
+        .arg(experiment(1.071))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

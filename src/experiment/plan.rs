@@ -275,6 +275,14 @@ impl Plan {
         };
         // The gains, one per joint of this robot (the manifest records them).
         let controller = spec.controller.resolved(robot.dof()).map_err(|p| p.in_section(file, "controller"))?;
+        // The paper's task rule moves one joint to its velocity limit per segment; if that
+        // joint's displacement exceeds its range the rule never finds a waypoint with it as
+        // the limiting joint, and the random search fails far into a batch.
+        let random_tasks = t.explicit_rad.is_none() && t.pinned.len() < spec.experiment.simulations;
+        if random_tasks {
+            crate::trajectory::task::check_task_rule(&robot, t)
+                .map_err(|m| bad("task.segment_time_s", format!("{m} ({})", robot_file.display())))?;
+        }
         let mut rnea = crate::robot::RneaData::default();
         for (key, w) in &explicit {
             for (i, q) in w.iter().enumerate() {

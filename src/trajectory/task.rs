@@ -224,6 +224,41 @@ pub fn segment_problem(
     None
 }
 
+/// Whether the random task rule can make every joint its segments' limiting one: a segment
+/// moves its limiting joint j by Δq_j = dq_max_j·T/1.875 (its peak velocity then dq_max_j),
+/// which must fit in the joint's range less the limit margins, (q_max − q_min)(1 − 2·margin).
+/// A joint that cannot be limiting narrows the rule's directions to the others and makes its
+/// random search fail far into a batch (the Unitree Z1's joints 2–5 at T = 2 s); the error
+/// names the joint and the longest segment time for which every joint fits.
+pub fn check_task_rule(model: &RobotModel, spec: &TaskSpec) -> Result<(), String> {
+    let l = &model.limits;
+    let t = spec.segment_time_s;
+    let usable = |j: usize| (l.q_max[j] - l.q_min[j]) * (1.0 - 2.0 * spec.limit_margin);
+    let step = |j: usize| l.dq_max[j] * t / REST_TO_REST_PEAK_VELOCITY;
+    let n = model.dof();
+    let Some(j) = (0..n)
+        .filter(|&j| step(j) > usable(j))
+        .max_by(|&a, &b| (step(a) / usable(a)).total_cmp(&(step(b) / usable(b))))
+    else {
+        return Ok(());
+    };
+    let longest = (0..n).map(|k| REST_TO_REST_PEAK_VELOCITY * usable(k) / l.dq_max[k]).fold(f64::INFINITY, f64::min);
+    let share = usable(j) / step(j);
+    Err(format!(
+        "is {t} s: a segment whose limiting joint is joint {} would move it {:.3} rad (dq_max {} rad/s x {t} s / 1.875), \
+         more than its {:.3} rad range less the task.limit_margin of {}; allowed: segment_time_s <= {:.3} s (every \
+         joint fits), or joint {}'s velocity limit at {:.0} % (limits.dq_max_radps with limits.override_source)",
+        j + 1,
+        step(j),
+        l.dq_max[j],
+        usable(j),
+        spec.limit_margin,
+        (longest * 1000.0).floor() / 1000.0,
+        j + 1,
+        (share * 100.0).floor()
+    ))
+}
+
 /// A random task, deterministic from `seed`: q_d,0 uniform within the (margin-reduced) joint
 /// limits; each next waypoint displaced along a uniformly random direction, scaled so that
 /// exactly one joint reaches its velocity limit at the middle of the segment
