@@ -130,3 +130,47 @@ fn a_task_rule_the_arm_cannot_follow_is_refused_with_a_segment_time_that_works()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// `experiment.cell_drawn_for_reach_m` scales the human's cell to the robot's reach: corners,
+/// offset, lap and start times by reach / drawn-for (the manifest records the path walked); at
+/// the Panda's own reach nothing changes, to the bit.
+#[test]
+fn the_cell_scales_to_the_robots_reach() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = temp_dir("robots-cell");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(root.join("experiments/robots.toml")).unwrap();
+    let base = &base[..base.find("[sweep]").unwrap()];
+    let manifest = |robot: &str, drawn_for: Option<f64>| -> toml::Value {
+        let mut text = base
+            .replace("robot = \"../robots/panda.toml\"", &format!("robot = \"{}/robots/{robot}\"", root.display()))
+            .replace("human = \"../humans/", &format!("human = \"{}/humans/", root.display()));
+        if let Some(r) = drawn_for {
+            text = text.replace("timeout_s = 120.0", &format!("timeout_s = 120.0\ncell_drawn_for_reach_m = {r}"));
+        }
+        let path = dir.join("e.toml");
+        std::fs::write(&path, text).unwrap();
+        toml::from_str(&safezones::experiment::Plan::load(&path).unwrap().manifest()).unwrap()
+    };
+    let motion = |m: &toml::Value| m["human"]["motion"].clone();
+    let corners = |m: &toml::Value| -> Vec<f64> {
+        motion(m)["corners_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|c| c.as_array().unwrap().clone())
+            .map(|x| x.as_float().unwrap())
+            .collect()
+    };
+    let lap = |m: &toml::Value| motion(m)["lap_time_s"].as_float().unwrap();
+    // The Panda (reach 0.855 m): the cell as drawn, to the bit.
+    let (panda, panda_scaled) = (manifest("panda.toml", None), manifest("panda.toml", Some(0.855)));
+    assert_eq!(motion(&panda), motion(&panda_scaled));
+    // The UR5 (0.85 m) in a cell drawn for an arm of 0.425 m: twice the size, twice the lap.
+    let (ur5, ur5_scaled) = (manifest("ur5.toml", None), manifest("ur5.toml", Some(0.425)));
+    let (a, b) = (corners(&ur5), corners(&ur5_scaled));
+    assert!(a.iter().zip(&b).all(|(x, y)| *y == 2.0 * x) && !a.is_empty(), "{a:?} {b:?}");
+    assert_eq!(lap(&ur5_scaled), 2.0 * lap(&ur5));
+    assert_eq!(motion(&ur5_scaled)["speed_mps"], motion(&ur5)["speed_mps"]);
+    assert_eq!(ur5_scaled["experiment"]["experiment"]["cell_drawn_for_reach_m"].as_float(), Some(0.425));
+}

@@ -269,9 +269,19 @@ impl Plan {
             Some(r) => RobotModel::from_spec(&robot_file, r)?,
             None => RobotModel::from_file(&robot_file).map_err(|e| referenced("experiment.robot", e))?,
         };
-        let human = match human {
-            Some(h) => HumanModel::from_spec(&human_file, h)?,
-            None => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
+        let human = match (human, spec.experiment.cell_drawn_for_reach_m) {
+            (Some(h), None) => HumanModel::from_spec(&human_file, h)?,
+            (None, None) => HumanModel::from_file(&human_file).map_err(|e| referenced("experiment.human", e))?,
+            (h, Some(drawn_for)) => {
+                let h = match h {
+                    Some(h) => h,
+                    None => crate::error::read_toml(&human_file).map_err(|e| referenced("experiment.human", e))?,
+                };
+                let key = "experiment.cell_drawn_for_reach_m";
+                let scaled = HumanModel::scale_cell(file, key, h, robot.reach / drawn_for)?;
+                HumanModel::from_spec(&human_file, scaled)
+                    .map_err(|e| bad(key, format!("scales the human's cell to an unusable one: {e}")))?
+            }
         };
         // The gains, one per joint of this robot (the manifest records them).
         let controller = spec.controller.resolved(robot.dof()).map_err(|p| p.in_section(file, "controller"))?;

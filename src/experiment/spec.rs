@@ -68,6 +68,12 @@ pub struct ExperimentSection {
     /// Simulated time after which an unfinished run is a timeout \[s\].
     #[serde(default = "default_timeout")]
     pub timeout_s: f64,
+    /// The robot reach the human's cell is drawn for \[m\] (0.855, the Panda's r_ws, for the
+    /// shipped humans): the path's corners, offset, lap and start times are scaled by the
+    /// robot's `reach_m` over it, so the paper's scenario means the same on a small and a large
+    /// arm (README "Other robots"). Absent: the cell as drawn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_drawn_for_reach_m: Option<f64>,
 }
 
 fn default_timeout() -> f64 {
@@ -82,6 +88,9 @@ impl crate::error::Validate for ExperimentSection {
             return Err(Problem::new("name", format!("is {:?}, allowed: letters, digits, '-', '_', '.'", self.name)));
         }
         check::within("simulations", self.simulations, 1, MAX_SIMULATIONS)?;
+        if let Some(r) = self.cell_drawn_for_reach_m {
+            check::positive_at_most("cell_drawn_for_reach_m", r, 10.0, "m")?;
+        }
         check::positive_at_most("timeout_s", self.timeout_s, MAX_TIMEOUT_S, "s")
     }
 }

@@ -790,6 +790,42 @@ impl HumanModel {
         .clone()
     }
 
+    /// The human file `s` with its cell scaled by `scale` about the robot's base axis: a path's
+    /// corners and offset, and its lap and start times with them (so the walk keeps its peak
+    /// speed and its ramps' share of each side), or a standing position. The body, its turns
+    /// and pauses are not scaled. `key` (the experiment's) is named in a refusal: a recorded
+    /// clip's positions are the recording's, and the other people of a `[cell]` have files of
+    /// their own.
+    pub fn scale_cell(file: &Path, key: &str, mut s: spec::HumanFile, scale: f64) -> Result<spec::HumanFile> {
+        if s.cell.as_ref().is_some_and(|c| !c.others.is_empty()) {
+            return Err(Error::invalid(
+                file,
+                key,
+                "scales one person's cell, and this human file names others ([cell] others); allowed: a human \
+                 file of one person, or no scaling",
+            ));
+        }
+        match &mut s.motion {
+            spec::Motion::Path { corners_m, lap_time_s, start_time_s, offset_m, .. } => {
+                for c in corners_m.iter_mut().chain(std::iter::once(offset_m)) {
+                    *c = [c[0] * scale, c[1] * scale];
+                }
+                *lap_time_s *= scale;
+                *start_time_s *= scale;
+            }
+            spec::Motion::Stationary { position_m, .. } => *position_m = [position_m[0] * scale, position_m[1] * scale],
+            spec::Motion::Recorded { .. } => {
+                return Err(Error::invalid(
+                    file,
+                    key,
+                    "scales a walked path or a standing position, and this human plays a recorded clip (its \
+                     positions are the recording's); allowed: a path or stationary human, or no scaling",
+                ))
+            }
+        }
+        Ok(s)
+    }
+
     /// Validates a parsed file.
     pub fn from_spec(path: &Path, s: spec::HumanFile) -> Result<Self> {
         let bad = |key: &str, msg: String| Error::invalid(path, key, msg);
