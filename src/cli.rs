@@ -231,6 +231,38 @@ pub enum PflCommand {
 /// `safezones robot` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum RobotCommand {
+    /// Write a complete robot file from a URDF: its chain and limits, the limits it lacks
+    /// derived by written rules (each marked in the file), four fitted capsules, the
+    /// self-collision pairs, the table and the reach (README "Other robots"). The file is
+    /// checked as `validate` checks a robot before it is written.
+    New {
+        /// The URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// The robot file to write (TOML); its [urdf] file is relative to its folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// The flange link [default: the child link of the last moving joint of the longest chain].
+        #[arg(long)]
+        flange: Option<String>,
+        /// The base link [default: the URDF's root link].
+        #[arg(long)]
+        base: Option<String>,
+        /// Hold a joint fixed at a value (rad, or m for a prismatic joint), e.g. a gripper:
+        /// JOINT=VALUE, repeatable.
+        #[arg(long, value_parser = parse_lock)]
+        lock: Vec<(String, f64)>,
+        /// The maker's acceleration limits, one per joint, comma-separated [rad/s²]
+        /// [default: derived from the dynamics].
+        #[arg(long, value_delimiter = ',')]
+        ddq_max: Option<Vec<f64>>,
+        /// The robot's name [default: the URDF's].
+        #[arg(long)]
+        name: Option<String>,
+        /// Replace an existing file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Fit each capsule that lists `encloses` to those links' collision meshes (end offsets
     /// that make it small, the radius that holds every vertex at q = 0 and 512 seeded
     /// configurations, to the millimetre) and write them into the robot file, its comments
@@ -252,6 +284,31 @@ pub fn run(cli: Cli) -> Result<bool> {
     }
     if let Command::Robot { action: RobotCommand::FitCapsules { robot, check } } = &cli.command {
         return fit_capsules_command(robot, *check);
+    }
+    if let Command::Robot { action: RobotCommand::New { urdf, out, flange, base, lock, ddq_max, name, force } } =
+        &cli.command
+    {
+        if out.exists() && !force {
+            return Err(Error::invalid(
+                out,
+                "--out",
+                "already exists; allowed: a new file, or --force to replace it",
+            ));
+        }
+        let opts = crate::robot::new::NewRobot {
+            urdf: urdf.clone(),
+            out: out.clone(),
+            base: base.clone(),
+            flange: flange.clone(),
+            lock: lock.iter().cloned().collect(),
+            ddq_max: ddq_max.clone(),
+            name: name.clone(),
+        };
+        let (text, table) = crate::robot::new::new_robot(&opts)?;
+        print!("{table}");
+        crate::io::write_atomic(out, text.as_bytes())?;
+        println!("wrote {}", out.display());
+        return Ok(true);
     }
     run_other(cli).map(|_| true)
 }
@@ -354,6 +411,16 @@ fn run_other(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn parse_lock(text: &str) -> std::result::Result<(String, f64), String> {
+    let bad = || format!("`{text}` is not JOINT=VALUE with a finite number, e.g. jointGripper=0");
+    let (joint, value) = text.split_once('=').ok_or_else(bad)?;
+    let value: f64 = value.trim().parse().map_err(|_| bad())?;
+    if joint.trim().is_empty() || !value.is_finite() {
+        return Err(bad());
+    }
+    Ok((joint.trim().to_string(), value))
 }
 
 fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {

@@ -173,4 +173,13 @@ fn the_cell_scales_to_the_robots_reach() {
     assert_eq!(lap(&ur5_scaled), 2.0 * lap(&ur5));
     assert_eq!(motion(&ur5_scaled)["speed_mps"], motion(&ur5)["speed_mps"]);
     assert_eq!(ur5_scaled["experiment"]["experiment"]["cell_drawn_for_reach_m"].as_float(), Some(0.425));
+    // Drawn for 1.7 m: half the size, the lap as long, the walk at half the speed, its turns
+    // still bounded by the drawn speed.
+    let small = manifest("ur5.toml", Some(1.7));
+    let c = corners(&small);
+    assert!(a.iter().zip(&c).all(|(x, y)| *y == 0.5 * x), "{a:?} {c:?}");
+    assert_eq!(lap(&small), lap(&ur5));
+    let speed = |m: &toml::Value| motion(m)["speed_mps"].as_float().unwrap();
+    assert_eq!(speed(&small), 0.5 * speed(&ur5));
+    assert_eq!(motion(&small)["point_speed_max_mps"].as_float(), Some(speed(&ur5)));
 }

@@ -791,9 +791,11 @@ impl HumanModel {
     }
 
     /// The human file `s` with its cell scaled by `scale` about the robot's base axis: a path's
-    /// corners and offset, and its lap and start times with them (so the walk keeps its peak
-    /// speed and its ramps' share of each side), or a standing position. The body, its turns
-    /// and pauses are not scaled. `key` (the experiment's) is named in a refusal: a recorded
+    /// corners and offset, or a standing position. In a larger cell (`scale` > 1) the lap and
+    /// start times grow with it, so the person walks the paper's peak speed and no faster; in a
+    /// smaller one they stay and the walk slows by `scale` (the paper's speed profile does not
+    /// fit the shorter sides), its accelerations with it, its turns as drawn (a `within-speed`
+    /// turn keeps the drawn speed bound). The body, its turns and pauses are not scaled. `key` (the experiment's) is named in a refusal: a recorded
     /// clip's positions are the recording's, and the other people of a `[cell]` have files of
     /// their own.
     pub fn scale_cell(file: &Path, key: &str, mut s: spec::HumanFile, scale: f64) -> Result<spec::HumanFile> {
@@ -806,12 +808,17 @@ impl HumanModel {
             ));
         }
         match &mut s.motion {
-            spec::Motion::Path { corners_m, lap_time_s, start_time_s, offset_m, .. } => {
+            spec::Motion::Path { corners_m, lap_time_s, start_time_s, offset_m, speed_mps, point_speed_max_mps, .. } => {
                 for c in corners_m.iter_mut().chain(std::iter::once(offset_m)) {
                     *c = [c[0] * scale, c[1] * scale];
                 }
-                *lap_time_s *= scale;
-                *start_time_s *= scale;
+                let time = scale.max(1.0);
+                *lap_time_s *= time;
+                *start_time_s *= time;
+                if scale < 1.0 {
+                    point_speed_max_mps.get_or_insert(*speed_mps);
+                    *speed_mps *= scale;
+                }
             }
             spec::Motion::Stationary { position_m, .. } => *position_m = [position_m[0] * scale, position_m[1] * scale],
             spec::Motion::Recorded { .. } => {

@@ -210,14 +210,21 @@ pub fn link_points(robot_file: &Path, model: &RobotModel) -> Result<Vec<LinkPoin
         for (name, rot, pos) in links.iter().filter(|(name, _, _)| wanted.contains(&name)) {
             let link = urdf.links.iter().find(|l| &l.name == name).expect("a link of the URDF");
             let mut points = LinkPoints { link: name.clone(), frame, vertices: Vec::new(), volume: 0.0 };
-            for c in &link.collision {
-                let (r_c, p_c) = (rot * rpy(c.origin.rpy.0), pos + rot * Vec3::from(c.origin.xyz.0));
-                let (local, volume) = match &c.geometry {
+            // A link without collision geometry is enclosed by its visual geometry (the body
+            // the capsule must hold is there all the same).
+            let elements: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry)> = if link.collision.is_empty() {
+                link.visual.iter().map(|v| (&v.origin, &v.geometry)).collect()
+            } else {
+                link.collision.iter().map(|c| (&c.origin, &c.geometry)).collect()
+            };
+            for (origin, geometry) in elements {
+                let (r_c, p_c) = (rot * rpy(origin.rpy.0), pos + rot * Vec3::from(origin.xyz.0));
+                let (local, volume) = match geometry {
                     urdf_rs::Geometry::Mesh { filename, scale } => {
                         let path = resolve_mesh(&urdf_file, filename).ok_or_else(|| {
                             Error::invalid(
                                 &urdf_file,
-                                format!("link {name:?} collision mesh"),
+                                format!("link {name:?} mesh"),
                                 format!("{filename:?} names no file below the URDF's folder or its parents"),
                             )
                         })?;
@@ -232,7 +239,7 @@ pub fn link_points(robot_file: &Path, model: &RobotModel) -> Result<Vec<LinkPoin
                 return Err(Error::invalid(
                     &urdf_file,
                     format!("link {name:?}"),
-                    "has no collision geometry; allowed: a capsule encloses links with collision meshes",
+                    "has no collision or visual geometry; allowed: a capsule encloses links with geometry",
                 ));
             }
             out.push(points);

@@ -9,6 +9,8 @@ pub mod friction;
 pub mod kinematics;
 pub mod lanes;
 pub mod model;
+#[cfg(feature = "harness")]
+pub mod new;
 pub mod reflected;
 pub mod rnea;
 pub mod urdf;
