@@ -289,11 +289,7 @@ pub fn run(cli: Cli) -> Result<bool> {
         &cli.command
     {
         if out.exists() && !force {
-            return Err(Error::invalid(
-                out,
-                "--out",
-                "already exists; allowed: a new file, or --force to replace it",
-            ));
+            return Err(Error::invalid(out, "--out", "already exists; allowed: a new file, or --force to replace it"));
         }
         let opts = crate::robot::new::NewRobot {
             urdf: urdf.clone(),

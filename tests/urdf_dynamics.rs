@@ -81,3 +81,26 @@ fn the_ur5_has_pinocchios_dynamics() {
 fn the_xarm7_has_pinocchios_dynamics() {
     agrees_with_pinocchio("robots/xarm7.toml", "tests/reference/pinocchio-xarm7.json", 7);
 }
+
+/// The four arms `safezones robot new` wrote (issue 48), each against Pinocchio on its own URDF:
+/// the Kinova's continuous joints (Pinocchio's cos/sin pairs, given here as angles), the Z1 with
+/// its gripper joint locked at 0 (Pinocchio's reduced model).
+#[test]
+fn the_ur10_has_pinocchios_dynamics() {
+    agrees_with_pinocchio("robots/ur10.toml", "tests/reference/pinocchio-ur10.json", 6);
+}
+
+#[test]
+fn the_ur3_has_pinocchios_dynamics() {
+    agrees_with_pinocchio("robots/ur3.toml", "tests/reference/pinocchio-ur3.json", 6);
+}
+
+#[test]
+fn the_kinova_j2s6s200_has_pinocchios_dynamics() {
+    agrees_with_pinocchio("robots/kinova-j2s6s200.toml", "tests/reference/pinocchio-kinova-j2s6s200.json", 6);
+}
+
+#[test]
+fn the_z1_with_its_gripper_locked_has_pinocchios_dynamics() {
+    agrees_with_pinocchio("robots/z1.toml", "tests/reference/pinocchio-z1.json", 6);
+}

@@ -15,6 +15,15 @@ the reflected mass 1 / (u^T J_v M^-1 J_v^T u) that `safezones pfl mass` must giv
     /tmp/pin/bin/python tools/pinocchio-reference.py \
         robots/example-robot-data/xarm_description/urdf/xarm7.urdf link7 9.81 \
         tests/reference/pinocchio-xarm7.json
+
+Any URDF: a joint held fixed is given as JOINT=VALUE after the output file (Pinocchio's
+buildReducedModel at that value); a continuous joint (Pinocchio's cos/sin pair) is drawn as
+an angle within one turn, and the JSON holds angles, one per moving joint, as `safezones
+dynamics` reads them:
+
+    /tmp/pin/bin/python tools/pinocchio-reference.py \
+        robots/example-robot-data/z1_description/urdf/z1.urdf link06 9.81 \
+        tests/reference/pinocchio-z1.json jointGripper=0
 """
 import json
 import sys
@@ -26,20 +35,52 @@ STATES = 50
 SEED = 2022
 
 
-def main(urdf, flange, gravity, out):
+def configuration(model, angles):
+    """Pinocchio's q for one angle (or position) per moving joint: cos/sin for a continuous one."""
+    q = pin.neutral(model)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        a = angles[joint.idx_v]
+        if joint.nq == 2:
+            q[joint.idx_q:joint.idx_q + 2] = [np.cos(a), np.sin(a)]
+        else:
+            q[joint.idx_q] = a
+    return q
+
+
+def main(urdf, flange, gravity, out, *locks):
     model = pin.buildModelFromUrdf(urdf)
+    if locks:
+        values = dict((k, float(v)) for k, v in (lock.split("=") for lock in locks))
+        ids = [model.getJointId(name) for name in values]
+        q_lock = pin.neutral(model)
+        for name, v in values.items():
+            q_lock[model.joints[model.getJointId(name)].idx_q] = v
+        model = pin.buildReducedModel(model, ids, q_lock)
     model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
     data = model.createData()
     frame = model.getFrameId(flange)
     rng = np.random.default_rng(SEED)
     directions = np.random.default_rng(SEED + 1)
-    lo = np.maximum(model.lowerPositionLimit, -np.pi)
-    hi = np.minimum(model.upperPositionLimit, np.pi)
+    continuous = any(model.joints[j].nq == 2 for j in range(1, model.njoints))
+    if continuous:
+        # One angle per joint; a continuous joint's range one turn.
+        lo = np.array([-np.pi] * model.nv)
+        hi = np.array([np.pi] * model.nv)
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            if joint.nq == 1:
+                lo[joint.idx_v] = max(model.lowerPositionLimit[joint.idx_q], -np.pi)
+                hi[joint.idx_v] = min(model.upperPositionLimit[joint.idx_q], np.pi)
+    else:
+        lo = np.maximum(model.lowerPositionLimit, -np.pi)
+        hi = np.minimum(model.upperPositionLimit, np.pi)
     states = []
     for k in range(STATES):
         # Rest, then states from slow to well beyond the limits.
         scale = [0.0, 0.3, 1.0, 3.0][k % 4]
-        q = rng.uniform(lo, hi)
+        angles = rng.uniform(lo, hi)
+        q = configuration(model, angles) if continuous else angles
         dq = scale * rng.uniform(-1.0, 1.0, model.nv) * model.velocityLimit
         ddq = scale * rng.uniform(-10.0, 10.0, model.nv)
         tau = pin.rnea(model, data, q, dq, ddq)
@@ -55,7 +96,7 @@ def main(urdf, flange, gravity, out):
         m_inv = np.triu(m_inv) + np.triu(m_inv, 1).T
         w = jac.T @ u
         states.append({
-            "q": q.tolist(), "dq": dq.tolist(), "ddq": ddq.tolist(),
+            "q": angles.tolist(), "dq": dq.tolist(), "ddq": ddq.tolist(),
             "tau": tau.tolist(), "g": g.tolist(), "mass_matrix": m.tolist(),
             "flange": data.oMf[frame].translation.tolist(),
             "direction": u.tolist(), "jacobian": jac.tolist(), "mass_matrix_inverse": m_inv.tolist(),
@@ -67,12 +108,14 @@ def main(urdf, flange, gravity, out):
         "joints": [model.names[i] for i in range(1, model.njoints)],
         "states": states,
     }
+    if locks:
+        record["locked"] = list(locks)
     with open(out, "w") as f:
         json.dump(record, f, indent=1)
         f.write("\n")
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 5:
+    if len(sys.argv) < 5:
         sys.exit(__doc__)
     main(*sys.argv[1:])

@@ -808,7 +808,15 @@ impl HumanModel {
             ));
         }
         match &mut s.motion {
-            spec::Motion::Path { corners_m, lap_time_s, start_time_s, offset_m, speed_mps, point_speed_max_mps, .. } => {
+            spec::Motion::Path {
+                corners_m,
+                lap_time_s,
+                start_time_s,
+                offset_m,
+                speed_mps,
+                point_speed_max_mps,
+                ..
+            } => {
                 for c in corners_m.iter_mut().chain(std::iter::once(offset_m)) {
                     *c = [c[0] * scale, c[1] * scale];
                 }

@@ -334,9 +334,25 @@ fn mm(x: f64) -> f64 {
     (x * 1000.0).round() / 1000.0 + 0.0
 }
 
-/// Fits every capsule that lists links; the others are returned unchanged.
+/// The vertices of the convex hull of `points` (a subset of them, unchanged), or all of them
+/// when the hull cannot be built (fewer than four points, or a flat set). The farthest point
+/// of a set from a segment is a vertex of its hull (the distance is convex), so a search
+/// over the hull finds what a search over every point finds, on far fewer points.
+fn hull_vertices(points: &[Vec3]) -> Vec<Vec3> {
+    let p: Vec<parry3d_f64::math::Vector3> =
+        points.iter().map(|v| parry3d_f64::math::Vector3::new(v.x, v.y, v.z)).collect();
+    match parry3d_f64::transformation::try_convex_hull(&p) {
+        Ok((hull, _)) if hull.len() >= 4 => hull.iter().map(|v| Vec3::new(v.x, v.y, v.z)).collect(),
+        _ => points.to_vec(),
+    }
+}
+
+/// Fits every capsule that lists links; the others are returned unchanged. The end offsets
+/// are searched over the links' hull vertices; the radius is measured over every vertex.
 pub fn fit_capsules(robot_file: &Path, model: &RobotModel) -> Result<Vec<FittedCapsule>> {
     let points = link_points(robot_file, model)?;
+    let hulls: Vec<LinkPoints> =
+        points.iter().map(|l| LinkPoints { vertices: hull_vertices(&l.vertices), ..l.clone() }).collect();
     let configs = configurations(model, FIT_CONFIGURATIONS, FIT_SEED);
     let poses: Vec<FramePoses> = configs.iter().map(|q| forward_kinematics(model, q)).collect();
     let search = &poses[..64.min(poses.len())];
@@ -344,6 +360,7 @@ pub fn fit_capsules(robot_file: &Path, model: &RobotModel) -> Result<Vec<FittedC
     for c in &model.capsules {
         let spec = &model.spec.capsule[fitted.len()];
         let links: Vec<&LinkPoints> = points.iter().filter(|p| spec.encloses.contains(&p.link)).collect();
+        let hull: Vec<&LinkPoints> = hulls.iter().filter(|p| spec.encloses.contains(&p.link)).collect();
         let (frames, given) = ([c.a.frame, c.b.frame], [c.a.offset, c.b.offset]);
         let ends = |x: &[f64; 6]| [(frames[0], Vec3::new(x[0], x[1], x[2])), (frames[1], Vec3::new(x[3], x[4], x[5]))];
         let length = |e: [(usize, Vec3); 2]| {
@@ -354,7 +371,7 @@ pub fn fit_capsules(robot_file: &Path, model: &RobotModel) -> Result<Vec<FittedC
             (c.radius, given, 0, 0.0)
         } else {
             let volume = |x: &[f64; 6]| {
-                let r = search.iter().map(|p| farthest_vertex(p, ends(x), &links)).fold(0.0, f64::max);
+                let r = search.iter().map(|p| farthest_vertex(p, ends(x), &hull)).fold(0.0, f64::max);
                 capsule_volume(r, length(ends(x)))
             };
             // From the frames' origins, whatever the file holds: the fit is a function of the

@@ -84,15 +84,27 @@ impl Draft {
         let n = self.ddq.len();
         let mut s = String::new();
         let w = &mut s;
-        let _ = writeln!(w, "# {}: written by `safezones robot new` from {} (README \"Other robots\").", self.name, self.source);
-        let _ = writeln!(w, "# Marks: [U] from the URDF; [D] derived by the rule beside it; [C] a choice the URDF leaves");
-        let _ = writeln!(w, "# open. Replace a [D] or [C] value with a maker's figure when there is one (limits the URDF");
-        let _ = writeln!(w, "# gives are replaced with limits.override_source). Frames: frame k is the URDF link after");
+        let _ = writeln!(
+            w,
+            "# {}: written by `safezones robot new` from {} (README \"Other robots\").",
+            self.name, self.source
+        );
+        let _ =
+            writeln!(w, "# Marks: [U] from the URDF; [D] derived by the rule beside it; [C] a choice the URDF leaves");
+        let _ =
+            writeln!(w, "# open. Replace a [D] or [C] value with a maker's figure when there is one (limits the URDF");
+        let _ =
+            writeln!(w, "# gives are replaced with limits.override_source). Frames: frame k is the URDF link after");
         let _ = writeln!(w, "# moving joint k turned so its z axis is the joint axis; frame0 is the base link.\n");
-        let _ = writeln!(w, "[robot]\nname = {:?}\ngravity_mps2 = 9.81{:>49}", self.name, "# [C] ROS's and Pinocchio's value");
+        let _ = writeln!(
+            w,
+            "[robot]\nname = {:?}\ngravity_mps2 = 9.81{:>49}",
+            self.name, "# [C] ROS's and Pinocchio's value"
+        );
         let _ = writeln!(w, "reach_m = {}{:>40} {}\n", self.reach, "# [D]", self.reach_rule);
         let _ = writeln!(w, "[urdf]{:>60}", "# [U] chain, inertials and the q, dq, tau limits");
-        let _ = writeln!(w, "file = {:?}\nbase_link = {:?}\nflange_link = {:?}", self.urdf_file, self.base, self.flange);
+        let _ =
+            writeln!(w, "file = {:?}\nbase_link = {:?}\nflange_link = {:?}", self.urdf_file, self.base, self.flange);
         if !self.lock.is_empty() {
             let locks: Vec<String> = self.lock.iter().map(|(j, v)| format!("{j:?} = {v:?}")).collect();
             let _ = writeln!(w, "lock = {{ {} }}", locks.join(", "));
@@ -107,7 +119,8 @@ impl Draft {
         let zeros = list(&vec![0.0; n]);
         let _ = writeln!(w, "phi1_nm = {zeros}\nphi2_sprad = {zeros}\nphi3_radps = {zeros}\n");
         let _ = writeln!(w, "# [D] Four capsules: the two longest links between consecutive joints are the upper arm");
-        let _ = writeln!(w, "# and the forearm, the links before them the base, after them the wrist. Each encloses its");
+        let _ =
+            writeln!(w, "# and the forearm, the links before them the base, after them the wrist. Each encloses its");
         let _ = writeln!(w, "# links' collision geometry (else visual); radius_m and the offsets are written by");
         let _ = writeln!(w, "# `safezones robot fit-capsules`.");
         for (name, frames, radius, offsets, encloses) in &self.capsules {
@@ -154,7 +167,11 @@ fn root_link(file: &Path, urdf: &urdf_rs::Robot) -> Result<String> {
         .collect();
     match roots.as_slice() {
         [one] => Ok(one.to_string()),
-        _ => Err(Error::invalid(file, "--base", format!("is needed: the URDF has root links {roots:?}; allowed: one of them"))),
+        _ => Err(Error::invalid(
+            file,
+            "--base",
+            format!("is needed: the URDF has root links {roots:?}; allowed: one of them"),
+        )),
     }
 }
 
@@ -162,7 +179,11 @@ fn root_link(file: &Path, urdf: &urdf_rs::Robot) -> Result<String> {
 /// (fixed and locked joints do not count); two different longest chains are refused.
 fn default_flange(file: &Path, urdf: &urdf_rs::Robot, base: &str, lock: &BTreeMap<String, f64>) -> Result<String> {
     // (moving joints below, the last moving link of that chain)
-    fn best(urdf: &urdf_rs::Robot, link: &str, lock: &BTreeMap<String, f64>) -> std::result::Result<(usize, Option<String>), Vec<String>> {
+    fn best(
+        urdf: &urdf_rs::Robot,
+        link: &str,
+        lock: &BTreeMap<String, f64>,
+    ) -> std::result::Result<(usize, Option<String>), Vec<String>> {
         let mut found: (usize, Option<String>) = (0, None);
         for j in urdf.joints.iter().filter(|j| j.parent.link == link) {
             let moving = j.joint_type != urdf_rs::JointType::Fixed && !lock.contains_key(&j.name);
@@ -179,7 +200,11 @@ fn default_flange(file: &Path, urdf: &urdf_rs::Robot, base: &str, lock: &BTreeMa
     }
     match best(urdf, base, lock) {
         Ok((n, Some(link))) if n > 0 => Ok(link),
-        Ok(_) => Err(Error::invalid(file, "--base", format!("{base:?} has no moving joint below it; allowed: a link above the arm"))),
+        Ok(_) => Err(Error::invalid(
+            file,
+            "--base",
+            format!("{base:?} has no moving joint below it; allowed: a link above the arm"),
+        )),
         Err(tied) => Err(Error::invalid(
             file,
             "--flange",
@@ -231,7 +256,8 @@ fn reach(model: &RobotModel) -> f64 {
 
 /// Writes nothing: the robot file `new` describes, as text, and the fitted capsules' table.
 pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
-    let urdf = urdf_rs::read_file(&opts.urdf).map_err(|e| Error::Parse { file: opts.urdf.clone(), message: format!("cannot be read as a URDF: {e}") })?;
+    let urdf = urdf_rs::read_file(&opts.urdf)
+        .map_err(|e| Error::Parse { file: opts.urdf.clone(), message: format!("cannot be read as a URDF: {e}") })?;
     let base = match &opts.base {
         Some(b) => b.clone(),
         None => root_link(&opts.urdf, &urdf)?,
@@ -247,7 +273,12 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
     let load = |text: &str| RobotModel::from_toml_str(&opts.out, text);
 
     // A first draft: the chain's joint count and its frames' links.
-    let u = spec::Urdf { file: urdf_file.clone(), base_link: base.clone(), flange_link: flange.clone(), lock: opts.lock.clone() };
+    let u = spec::Urdf {
+        file: urdf_file.clone(),
+        base_link: base.clone(),
+        flange_link: flange.clone(),
+        lock: opts.lock.clone(),
+    };
     let chain = super::urdf::chain(&opts.out, &u)?;
     let n = chain.joints.len();
     if n < 3 {
@@ -258,7 +289,8 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
         ));
     }
     let (_, frames) = super::urdf::links_by_frame(&opts.out, &u)?;
-    let has_geometry = |link: &str| urdf.links.iter().any(|l| l.name == link && !(l.collision.is_empty() && l.visual.is_empty()));
+    let has_geometry =
+        |link: &str| urdf.links.iter().any(|l| l.name == link && !(l.collision.is_empty() && l.visual.is_empty()));
     let links_of = |range: std::ops::Range<usize>| -> Vec<String> {
         frames[range].iter().flatten().map(|(l, _, _)| l.clone()).filter(|l| has_geometry(l)).collect()
     };
@@ -315,7 +347,11 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
             draft.ddq_rule = "[D] ddq_max: the maker's figure given to `robot new --ddq-max`".into();
         }
         Some(v) => {
-            return Err(Error::invalid(&opts.out, "--ddq-max", format!("has {} values; allowed: one per joint ({n})", v.len())))
+            return Err(Error::invalid(
+                &opts.out,
+                "--ddq-max",
+                format!("has {} values; allowed: one per joint ({n})", v.len()),
+            ))
         }
         None => {
             let mut data = CrbaData::default();
@@ -327,10 +363,12 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
                 }
             }
             let l = &model.limits;
-            draft.ddq = (0..n).map(|j| two_figures_down((0.5 * l.tau_max[j] / inertia[j]).min(l.dq_max[j] / 0.1))).collect();
-            draft.ddq_rule = "[D] ddq_max: half the torque limit over the joint's largest own inertia M_jj, at most dq_max \
+            draft.ddq =
+                (0..n).map(|j| two_figures_down((0.5 * l.tau_max[j] / inertia[j]).min(l.dq_max[j] / 0.1))).collect();
+            draft.ddq_rule =
+                "[D] ddq_max: half the torque limit over the joint's largest own inertia M_jj, at most dq_max \
                               reached in 0.1 s, two figures down"
-                .into();
+                    .into();
         }
     }
     draft.reach = (reach(&model) * 1000.0).ceil() / 1000.0;
@@ -354,7 +392,11 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
     let (mut kept, mut left) = (Vec::new(), Vec::new());
     for [i, j] in [[1, 3], [1, 4], [2, 4]] {
         let clear = share(&|c| capsule_clearance(&c[i - 1], &c[j - 1]) > 0.0);
-        if clear >= 0.1 { kept.push([i, j]) } else { left.push(format!("({i}, {j}) clear at {:.0} %", clear * 100.0)) }
+        if clear >= 0.1 {
+            kept.push([i, j])
+        } else {
+            left.push(format!("({i}, {j}) clear at {:.0} %", clear * 100.0))
+        }
     }
     draft.pairs = kept;
     draft.pairs_note = format!(
@@ -365,7 +407,11 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
     let mut left = Vec::new();
     for k in 2..=4 {
         let above = share(&|c| c[k - 1].segment.a.z.min(c[k - 1].segment.b.z) - c[k - 1].radius > 0.0);
-        if above >= 0.1 { draft.table_capsules.push(k) } else { left.push(format!("{k} above at {:.0} %", above * 100.0)) }
+        if above >= 0.1 {
+            draft.table_capsules.push(k)
+        } else {
+            left.push(format!("{k} above at {:.0} %", above * 100.0))
+        }
     }
     draft.table_note = format!(
         "the base's plane; capsules 2-4 kept above it unless one is below at 90 % of those configurations or more{}",
