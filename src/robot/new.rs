@@ -268,7 +268,9 @@ pub fn new_robot(opts: &NewRobot) -> Result<(String, String)> {
     };
     let folder = opts.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let urdf_file = relative(&opts.urdf, folder)?;
-    let source = format!("{} (base {base:?}, flange {flange:?})", opts.urdf.display());
+    // Named as the [urdf] file is, relative to the robot file: the text does not depend on where
+    // the command ran.
+    let source = format!("{urdf_file} (base {base:?}, flange {flange:?})");
     let name = opts.name.clone().unwrap_or_else(|| urdf.name.clone());
     let load = |text: &str| RobotModel::from_toml_str(&opts.out, text);
 
