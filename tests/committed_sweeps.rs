@@ -1,5 +1,5 @@
-//! The committed `results/recorded/` (README "Recorded humans") and `results/pfl/` (README
-//! "Power and force limiting"): sampled runs of every point re-simulated from their experiment
+//! The committed `results/recorded/` (README "Recorded humans"), `results/pfl/` (README
+//! "Power and force limiting") and `results/robots/` (README "Other robots"): sampled runs of every point re-simulated from their experiment
 //! files byte for byte, so the folders are what the committed code produces.
 mod common;
 
@@ -33,4 +33,10 @@ fn sampled_runs_of_every_recorded_scenario_reproduce_their_committed_rows() {
 #[test]
 fn sampled_runs_of_every_pfl_scenario_reproduce_their_committed_rows() {
     assert_points_reproduce("experiments/pfl.toml", "results/pfl");
+}
+
+/// results/robots (README "Other robots"): two runs of every arm, each in its cell.
+#[test]
+fn sampled_runs_of_every_robot_reproduce_their_committed_rows() {
+    assert_points_reproduce("experiments/robots.toml", "results/robots");
 }

@@ -27,7 +27,14 @@ fn every_robot_runs_the_comparison_and_the_pandas_point_is_table_2() {
     for line in of_paper {
         assert!(table2.lines().any(|t| t == line), "not a row of results/table2: {line}");
     }
-    for (point, joints, file) in [(1, 6, "ur5.toml"), (2, 7, "xarm7.toml")] {
+    for (point, joints, file) in [
+        (1, 6, "ur5.toml"),
+        (2, 7, "xarm7.toml"),
+        (3, 6, "ur10.toml"),
+        (4, 6, "ur3.toml"),
+        (5, 6, "kinova-j2s6s200.toml"),
+        (6, 6, "z1.toml"),
+    ] {
         let dir = out.join(format!("points/{point}"));
         let text = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
         let mut lines = text.lines();
