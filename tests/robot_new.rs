@@ -78,7 +78,10 @@ fn on_the_ur5_it_agrees_with_the_hand_made_file() {
     let (_, _, hand) = committed("ur5.toml");
     same_chain_and_limits(&generated, &hand);
     for (g, h) in generated.capsules.iter().zip(&hand.capsules) {
-        assert_eq!((g.a.frame, g.b.frame, g.radius, g.a.offset, g.b.offset), (h.a.frame, h.b.frame, h.radius, h.a.offset, h.b.offset));
+        assert_eq!(
+            (g.a.frame, g.b.frame, g.radius, g.a.offset, g.b.offset),
+            (h.a.frame, h.b.frame, h.radius, h.a.offset, h.b.offset)
+        );
     }
     let encloses = |m: &RobotModel| m.spec.capsule.iter().map(|c| c.encloses.clone()).collect::<Vec<_>>();
     let (mut g, h) = (encloses(&generated), encloses(&hand));
@@ -137,7 +140,9 @@ fn the_command_writes_a_valid_file_and_refuses_what_it_cannot() {
     let out = dir.join("ur10.toml");
     let bin = || std::process::Command::new(env!("CARGO_BIN_EXE_safezones"));
     let urdf = Path::new(ROOT).join(ERD).join("ur_description/urdf/ur10_robot.urdf");
-    let run = |extra: &[&str]| bin().args(["robot", "new", "--urdf"]).arg(&urdf).arg("--out").arg(&out).args(extra).output().unwrap();
+    let run = |extra: &[&str]| {
+        bin().args(["robot", "new", "--urdf"]).arg(&urdf).arg("--out").arg(&out).args(extra).output().unwrap()
+    };
     let first = run(&[]);
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
     RobotModel::from_file(&out).unwrap();
@@ -145,7 +150,13 @@ fn the_command_writes_a_valid_file_and_refuses_what_it_cannot() {
     let err = String::from_utf8_lossy(&again.stderr);
     assert!(!again.status.success() && err.contains("--out") && err.contains("--force"), "{err}");
     let z1 = Path::new(ROOT).join(ERD).join("z1_description/urdf/z1.urdf");
-    let o = bin().args(["robot", "new", "--force", "--urdf"]).arg(&z1).arg("--out").arg(dir.join("z1.toml")).output().unwrap();
+    let o = bin()
+        .args(["robot", "new", "--force", "--urdf"])
+        .arg(&z1)
+        .arg("--out")
+        .arg(dir.join("z1.toml"))
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     // Without the lock the longest chain runs through the gripper: seven joints, the flange
     // the gripper's moving jaw; with --flange link06 the gripper is refused naming its joint.
@@ -159,5 +170,8 @@ fn the_command_writes_a_valid_file_and_refuses_what_it_cannot() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("joint \"jointGripper\"") && err.contains("--lock jointGripper=VALUE"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("joint \"jointGripper\"") && err.contains("--lock jointGripper=VALUE"),
+        "{err}"
+    );
 }

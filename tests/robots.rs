@@ -147,7 +147,12 @@ fn the_cell_scales_to_the_robots_reach() {
     let dir = temp_dir("robots-cell");
     std::fs::create_dir_all(&dir).unwrap();
     let base = std::fs::read_to_string(root.join("experiments/robots.toml")).unwrap();
-    let base = &base[..base.find("[sweep]").unwrap()];
+    // Table 2's set-up without the sweep and without the file's own cell scaling.
+    let base: String = base[..base.find("[sweep]").unwrap()]
+        .lines()
+        .filter(|l| !l.starts_with("cell_drawn_for_reach_m"))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let manifest = |robot: &str, drawn_for: Option<f64>| -> toml::Value {
         let mut text = base
             .replace("robot = \"../robots/panda.toml\"", &format!("robot = \"{}/robots/{robot}\"", root.display()))

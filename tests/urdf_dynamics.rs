@@ -29,7 +29,9 @@ fn agrees_with_pinocchio(robot: &str, reference: &str, joints: usize) {
             ["q", "dq", "ddq"].iter().flat_map(|k| numbers(&s[k])).map(|v| format!("{v:e}")).collect();
         csv += &(row.join(",") + "\n");
     }
-    let dir = temp_dir(&format!("pin-{joints}"));
+    // One folder per robot: the tests run in parallel, and five arms have six joints.
+    let stem = std::path::Path::new(robot).file_stem().unwrap().to_string_lossy().to_string();
+    let dir = temp_dir(&format!("pin-{stem}"));
     let input = dir.join("states.csv");
     std::fs::write(&input, csv).unwrap();
     let out = bin().args(["dynamics", "--robot", robot, "--input"]).arg(&input).output().unwrap();
