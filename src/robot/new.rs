@@ -49,7 +49,7 @@ pub struct NewRobot {
     pub flange: Option<String>,
     /// Joints held fixed, with their values \[rad or m\].
     pub lock: BTreeMap<String, f64>,
-    /// A maker's acceleration limits, one per joint [rad/s²].
+    /// A maker's acceleration limits, one per joint \[rad/s²\].
     pub ddq_max: Option<Vec<f64>>,
     /// The robot's name (default: the URDF's).
     pub name: Option<String>,
