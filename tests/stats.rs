@@ -515,3 +515,28 @@ fn a_critical_difference_diagrams_title_fits_its_image() {
     assert!(title_width(long, size) <= max && title_width(long, size + 1) > max);
     assert_eq!(fitted_title_size("recorded: leaderboard", max), 18);
 }
+
+/// A sweep figure's title and point labels fit their space: the stage-5 sweep's title (eight
+/// swept keys) ran past the 1500 px image at 19 px, and the robots sweep's "kinova-j2s6s200"
+/// ran into its neighbours' labels. The title shrinks; a label is cut, ending in "…".
+#[test]
+fn a_sweep_figures_title_and_labels_fit_their_space() {
+    use safezones::report::cd_plot::{fitted_label, fitted_size, title_width};
+    let long = "Sweep over human.pose / human.motion.heading_offset_rad / human.motion.lateral_offset_m / \
+                human.motion.offset_m[0] / human.motion.start_time_s / human.motion.turn / supervisor.restart / \
+                supervisor.restart_dwell_s: mean per point with its 95 % bootstrap band; (1) blue, (3) orange";
+    let max = 1500 - 24;
+    assert!(title_width(long, 19) > max);
+    let size = fitted_size(long, max, 19);
+    assert!(title_width(long, size) <= max && (size == 10 || title_width(long, size + 1) > max), "size {size}");
+    assert_eq!(fitted_size("Sweep over experiment.human", max, 19), 19);
+
+    let share = 55;
+    assert!(title_width("kinova-j2s6s200", 14) > share);
+    let cut = fitted_label("kinova-j2s6s200", share, 14);
+    assert!(cut.ends_with('…') && cut.len() > "…".len(), "{cut}");
+    assert!(title_width(&cut, 14) <= share, "{cut}");
+    assert!("kinova-j2s6s200".starts_with(cut.trim_end_matches('…')));
+    assert_eq!(fitted_label("panda", share, 14), "panda");
+    assert_eq!(fitted_label("kinova-j2s6s200", 1, 14), "…");
+}

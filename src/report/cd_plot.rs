@@ -52,7 +52,27 @@ pub fn title_width(title: &str, size: u32) -> u32 {
 /// (10 px if none does): a leaderboard's title names the blocks and the test, and at 18 px it
 /// ran past the image's right edge.
 pub fn fitted_title_size(title: &str, max_width: u32) -> u32 {
-    (TITLE_MIN_PX..=TITLE_PX).rev().find(|&s| title_width(title, s) <= max_width).unwrap_or(TITLE_MIN_PX)
+    fitted_size(title, max_width, TITLE_PX)
+}
+
+/// The largest size from `size` px down to 10 px at which `text` fits in `max_width` px (10 px
+/// if none does).
+pub fn fitted_size(text: &str, max_width: u32, size: u32) -> u32 {
+    (TITLE_MIN_PX..=size.max(TITLE_MIN_PX)).rev().find(|&s| title_width(text, s) <= max_width).unwrap_or(TITLE_MIN_PX)
+}
+
+/// `label` cut to fit `max_width` px at `size` px, ending in "…" when cut ("…" alone when not
+/// even one character fits).
+pub fn fitted_label(label: &str, max_width: u32, size: u32) -> String {
+    if title_width(label, size) <= max_width {
+        return label.to_string();
+    }
+    let chars: Vec<char> = label.chars().collect();
+    (1..chars.len())
+        .rev()
+        .map(|n| chars[..n].iter().collect::<String>() + "…")
+        .find(|t| title_width(t, size) <= max_width)
+        .unwrap_or_else(|| "…".into())
 }
 
 /// Draws the diagram of `entries` (any order) with k = `entries.len()` and critical

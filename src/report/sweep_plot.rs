@@ -89,12 +89,9 @@ pub fn draw_sweep_lines(
     let n_points = cells.len() / approaches.len().max(1);
     write_png(path, (1500, 1000), |root| {
         let (top, body) = root.split_vertically(36);
-        top.draw(&Text::new(
-            format!("Sweep over {x_label}: mean per point with its 95 % bootstrap band; {}", legend(approaches)),
-            (12, 8),
-            (FONT, 19),
-        ))
-        .map_err(err)?;
+        let title = format!("Sweep over {x_label}: mean per point with its 95 % bootstrap band; {}", legend(approaches));
+        let size = super::cd_plot::fitted_size(&title, 1500 - 24, 19);
+        top.draw(&Text::new(title, (12, 8), (FONT, size))).map_err(err)?;
         for (area, (metric, title, y_label)) in body.split_evenly((2, 3)).iter().zip(LINE_PANELS) {
             let series = lines(approaches.len(), n_points, x, metric, |p, i| {
                 let cell = &cells[p * approaches.len() + i];
@@ -151,10 +148,26 @@ fn draw_line_panel(
         .build_cartesian_2d(x0..x1, (lo - pad)..(hi + pad))
         .map_err(err)?;
     let mut mesh = chart.configure_mesh();
+    // Each point's label within its share of the plot's width (the area less the y labels and
+    // margins), a few pixels apart.
+    // When a share holds too little of a label to tell the points apart, the points are
+    // numbered as in sweep.csv's `point` column instead, and the axis says so.
+    let plot_width = area.dim_in_pixel().0.saturating_sub(80);
+    let mut x_desc = x_label.to_string();
     let labels = match x {
-        XAxis::Labels(l) => Some(l.clone()),
+        XAxis::Labels(l) => {
+            let share = (plot_width / l.len().max(1) as u32).saturating_sub(6);
+            let cut: Vec<String> = l.iter().map(|t| super::cd_plot::fitted_label(t, share, 14)).collect();
+            if cut.iter().any(|c| c.ends_with('…') && c.chars().count() < 5) {
+                x_desc = format!("point of sweep.csv ({x_label})");
+                Some((0..l.len()).map(|i| i.to_string()).collect::<Vec<_>>())
+            } else {
+                Some(cut)
+            }
+        }
         XAxis::Numbers(_) => None,
     };
+    let x_desc = super::cd_plot::fitted_label(&x_desc, plot_width, 15);
     let formatter = move |v: &f64| match &labels {
         Some(l) => {
             let i = v.round();
@@ -170,7 +183,7 @@ fn draw_line_panel(
         mesh.x_labels(l.len().max(1) * 2 + 1);
     }
     mesh.x_label_formatter(&formatter)
-        .x_desc(x_label)
+        .x_desc(x_desc)
         .y_desc(y_label)
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 15))
@@ -525,12 +538,9 @@ pub fn draw_sweep_slices(
     let height = 40 + ROW * slices.len().max(1) as u32;
     write_png(path, (1500, height), |root| {
         let (top, body) = root.split_vertically(40);
-        top.draw(&Text::new(
-            format!("{title}: mean per point with its 95 % bootstrap band; {}", legend(approaches)),
-            (12, 10),
-            (FONT, 19),
-        ))
-        .map_err(err)?;
+        let title = format!("{title}: mean per point with its 95 % bootstrap band; {}", legend(approaches));
+        let size = super::cd_plot::fitted_size(&title, 1500 - 24, 19);
+        top.draw(&Text::new(title, (12, 10), (FONT, size))).map_err(err)?;
         for (row, slice) in body.split_evenly((slices.len().max(1), 1)).iter().zip(slices) {
             let (label, panels) = row.split_vertically(26);
             label.draw(&Text::new(slice.label.clone(), (12, 4), (FONT, 17))).map_err(err)?;
