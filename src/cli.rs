@@ -457,6 +457,7 @@ fn run_command(experiment: &Path, out: Option<PathBuf>, args: RunArgs) -> Result
         shard: args.shard,
         resume: args.resume,
         force: args.force,
+        control: None,
     };
     let finished = run_experiment(&loaded, &opts)?;
     eprintln!(

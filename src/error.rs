@@ -35,6 +35,15 @@ pub enum Error {
         /// The value found and what is allowed.
         message: String,
     },
+    /// A batch was stopped before its end ([`crate::experiment::runner::BatchControl::cancel`]):
+    /// its finished rows are in the folders' `runs.partial.csv`, and a resumed batch completes it.
+    #[error("{file}: interrupted with {finished} runs finished (kept in runs.partial.csv); resume to complete the batch")]
+    Interrupted {
+        /// The results folder.
+        file: PathBuf,
+        /// Runs finished in its folders (kept and new).
+        finished: usize,
+    },
 }
 
 /// Result type of the library.

@@ -119,7 +119,7 @@ fn names_a_key(e: &Error) -> bool {
     match e {
         Error::Invalid { key, .. } => !key.is_empty(),
         Error::Parse { message, .. } => message.contains("line ") || message.contains("field `"),
-        Error::Io { .. } => false,
+        Error::Io { .. } | Error::Interrupted { .. } => false,
     }
 }
 

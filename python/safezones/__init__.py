@@ -9,14 +9,20 @@
 A strategy is any object with ``decide(ctx)`` returning ``ctx.decision(...)``; register a
 factory for it by name (``safezones.register("mine", Mine)``) and add it beside the file's
 approaches (``exp.add_approach("m", "mine", {"param": 1.0})``) or name it in an experiment file
-loaded afterwards. It runs on exactly the tasks of the other approaches. Its decisions take
-the GIL one at a time; the built-in approaches run on every thread meanwhile.
+loaded afterwards. It runs on exactly the tasks of the other approaches. The factory is called
+once per run (``factory(**params)``), so whatever an instance keeps stays within its run. Its
+decisions take the GIL one at a time; the built-in approaches run on every thread meanwhile.
+
+Ctrl-C stops a batch within a second: the runs in flight are dropped and ``Interrupted`` (a
+KeyboardInterrupt) carries the finished rows; with ``out=`` they are also in the folder's
+runs.partial.csv and ``run(..., out=..., resume=True)`` completes it.
 """
 
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable, Optional, Sequence
+import sys
+from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
 import pandas as pd
@@ -24,14 +30,20 @@ import pandas as pd
 from . import _native
 from ._native import Context, Decision, Stop
 
+__version__: str = _native.__version__
+
 __all__ = [
     "Context",
     "Decision",
     "Experiment",
+    "Interrupted",
     "SafezonesError",
+    "SafezonesFileNotFoundError",
     "Stop",
+    "__version__",
     "load",
     "paired",
+    "read_runs",
     "register",
     "run",
     "strategies",
@@ -56,13 +68,68 @@ class SafezonesError(ValueError):
         self.message = message
 
 
-def _translated(f: Callable) -> Callable:
+class SafezonesFileNotFoundError(SafezonesError, FileNotFoundError):
+    """A file the harness needs does not exist (``except FileNotFoundError`` catches it)."""
+
+    def __init__(self, text: str, file: Optional[str] = None, key: Optional[str] = None,
+                 message: Optional[str] = None):
+        SafezonesError.__init__(self, text, file, key, message)
+        self.filename = file
+
+
+class Interrupted(KeyboardInterrupt):
+    """A batch stopped by Ctrl-C. ``runs`` holds the rows of the runs that finished (as
+    ``run`` returns them); the runs in flight were dropped. With ``out=`` the rows are also in
+    the folder's runs.partial.csv: ``run(exp, out=..., resume=True)`` completes the batch."""
+
+    def __init__(self, text: str, runs: pd.DataFrame):
+        super().__init__(text)
+        self.runs = runs
+
+
+# The command line's names in the library's messages, and the Python arguments they are.
+_ARGUMENTS = {
+    "--out": "out",
+    "--simulations": "simulations",
+    "--threads": "threads",
+    "--force": "force=True",
+    "--resume": "resume=True",
+    "experiment.seed": "seed",
+    "experiment.timeout_s": "timeout_s",
+}
+
+
+def _pythonic(text: Optional[str]) -> Optional[str]:
+    if text is None:
+        return None
+    for flag, arg in _ARGUMENTS.items():
+        if flag.startswith("--"):
+            text = text.replace(f"key `{flag}`", f"argument `{arg}`").replace(flag, arg)
+    return text
+
+
+def _error(args: tuple, python_keys: bool) -> SafezonesError:
+    text, file, key, message, kind = args
+    if key is not None and key.startswith("--"):
+        key = _ARGUMENTS[key].split("=")[0] if key in _ARGUMENTS else key[2:]
+        text, message = _pythonic(text), _pythonic(message)
+    elif python_keys and key in _ARGUMENTS:
+        key = _ARGUMENTS[key]
+    cls = SafezonesFileNotFoundError if kind == "not-found" else SafezonesError
+    return cls(text, file or None, key, message)
+
+
+def _translated(f: Callable = None, *, python_keys: bool = False) -> Callable:
+    """Raises the library's errors as SafezonesError, keys named as the Python arguments."""
+    if f is None:
+        return functools.partial(_translated, python_keys=python_keys)
+
     @functools.wraps(f)
     def call(*args, **kwargs):
         try:
             return f(*args, **kwargs)
         except _native.Error as e:
-            raise SafezonesError(*e.args) from None
+            raise _error(e.args, python_keys) from None
 
     return call
 
@@ -72,10 +139,24 @@ def _frame(columns) -> pd.DataFrame:
 
 
 class Experiment:
-    """An experiment file, loaded and validated (``load``): one experiment or a sweep."""
+    """An experiment file, loaded and validated (``load``): one experiment or a sweep.
+
+    ``simulations``, ``seed`` and ``timeout_s`` may be set; any other attribute is read-only,
+    and an unknown one raises AttributeError.
+    """
+
+    __slots__ = ("_native",)
 
     def __init__(self, native: _native.Experiment):
-        self._native = native
+        object.__setattr__(self, "_native", native)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        prop = getattr(type(self), name, None)
+        if not isinstance(prop, property):
+            raise AttributeError(f"Experiment has no attribute {name!r}; settable: simulations, seed, timeout_s")
+        if prop.fset is None:
+            raise AttributeError(f"Experiment.{name} is read-only; settable: simulations, seed, timeout_s")
+        prop.fset(self, value)
 
     name = property(lambda self: self._native.name, doc="The experiment's name.")
     file = property(lambda self: self._native.file, doc="The experiment file.")
@@ -90,9 +171,33 @@ class Experiment:
         return self._native.simulations
 
     @simulations.setter
-    @_translated
+    @_translated(python_keys=True)
     def simulations(self, n: int) -> None:
+        if isinstance(n, bool) or not isinstance(n, int):
+            raise TypeError(f"simulations: {n!r}; allowed: an int")
         self._native.simulations = n
+
+    @property
+    def seed(self) -> int:
+        """The master seed: simulation i's task depends on (seed, i) only."""
+        return self._native.seed
+
+    @seed.setter
+    @_translated(python_keys=True)
+    def seed(self, seed: int) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed: {seed!r}; allowed: an int of at least 0")
+        self._native.seed = seed
+
+    @property
+    def timeout_s(self) -> float:
+        """Simulated time after which an unfinished run is a timeout [s]."""
+        return self._native.timeout_s
+
+    @timeout_s.setter
+    @_translated(python_keys=True)
+    def timeout_s(self, t: float) -> None:
+        self._native.timeout_s = float(t)
 
     @_translated
     def add_approach(self, name: str, strategy: Any, params: Optional[dict] = None) -> None:
@@ -133,22 +238,74 @@ class Experiment:
 
 @_translated
 def load(path) -> Experiment:
-    """Loads an experiment file (with or without [sweep]); SafezonesError if it is invalid."""
+    """Loads an experiment file (with or without [sweep]); SafezonesError if it is invalid,
+    FileNotFoundError (SafezonesFileNotFoundError) if it does not exist."""
     return Experiment(_native.load(str(path)))
+
+
+def _progress(progress: Union[bool, Callable[[int, int], Any], None]) -> Optional[Callable[[int, int], Any]]:
+    """The callback ``run`` reports to: a tqdm bar on sys.stderr when tqdm is installed, else a
+    line through sys.stderr every 10 %; a callable is called itself; False or None: nothing."""
+    if progress is None or progress is False:
+        return None
+    if callable(progress):
+        return progress
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        tqdm = None
+    state: dict = {}
+
+    def report(done: int, total: int) -> None:
+        if tqdm is not None:
+            bar = state.get("bar")
+            if bar is None:
+                bar = state["bar"] = tqdm(total=total, unit="run", file=sys.stderr)
+            bar.update(done - bar.n)
+            if done >= total:
+                bar.close()
+            return
+        step = max(total // 10, 1)
+        if done == total or done // step != state.get("shown", 0) // step:
+            state["shown"] = done
+            print(f"progress: {done}/{total} runs", file=sys.stderr, flush=True)
+
+    return report
 
 
 @_translated
 def run(experiment: Experiment, simulations: Optional[int] = None, threads: Optional[int] = None,
-        out=None, force: bool = False) -> pd.DataFrame:
+        out=None, force: bool = False, resume: bool = False,
+        progress: Union[bool, Callable[[int, int], Any], None] = True) -> pd.DataFrame:
     """Runs every (simulation, approach) of the experiment: one row each, runs.csv's columns.
 
     ``simulations`` overrides the file's count for this call; ``threads`` defaults to all
     cores. Without ``out`` nothing is written; with it the results folder is written as
-    ``safezones run`` writes it (``force`` to overwrite one). A sweep's rows start with its
-    point and swept values.
+    ``safezones run`` writes it (``force`` to overwrite one, ``resume`` to complete one an
+    interrupted batch left). A sweep's rows start with its point and swept values.
+
+    ``progress``: True (a tqdm bar when tqdm is installed, else lines, on sys.stderr), False,
+    or a callable ``progress(done, total)``. Ctrl-C raises ``Interrupted`` with the finished
+    rows on its ``runs``.
     """
-    return _frame(_native.run(experiment._native, simulations, threads,
-                              None if out is None else str(out), force))
+    try:
+        columns = _native.run(experiment._native, simulations, threads,
+                              None if out is None else str(out), force, resume, _progress(progress))
+    except _native.Interrupted as e:
+        raise Interrupted(e.args[0], _frame(e.args[1])) from None
+    return _frame(columns)
+
+
+@_translated
+def read_runs(path) -> pd.DataFrame:
+    """A runs.csv (a committed one, or a folder holding one) with the columns and dtypes ``run``
+    gives: ``approach`` is text (``runs.approach == "1"`` matches on both)."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.is_dir():
+        p = p / "runs.csv"
+    return _frame(_native.read_runs(str(p)))
 
 
 def _columns(runs: pd.DataFrame) -> dict:

@@ -8,14 +8,15 @@
 //! with the GIL held; the batch itself runs with the GIL released, so the built-in approaches
 //! run on every worker thread at once while Python decisions take turns.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rayon::prelude::*;
 
-use safezones::experiment::{run_experiment, run_one, Experiment, Plan, RunOptions};
+use safezones::experiment::{run_experiment, run_one, BatchControl, Experiment, Plan, RunOptions};
 use safezones::metrics::Metric;
 use safezones::report::csv::{approach_order, RunRow, DIVERGED_COLUMN, FAULT_COLUMNS};
 use safezones::report::timeseries::{trace_columns, TraceColumn};
@@ -32,16 +33,67 @@ pyo3::create_exception!(
     "An input the harness refuses: args = (text, file, key, message)."
 );
 
-/// A library error as [`Error`] with (text, file, key, message): the Python layer raises it
-/// as `SafezonesError` with those attributes.
+pyo3::create_exception!(
+    _native,
+    Interrupted,
+    pyo3::exceptions::PyKeyboardInterrupt,
+    "A batch stopped by Ctrl-C: args = (text, columns of the finished runs)."
+);
+
+/// A library error as [`Error`] with (text, file, key, message, kind): the Python layer raises
+/// it as `SafezonesError` with those attributes (`FileNotFoundError` for a missing file). A
+/// parse error's key is the one its message names (``key `a.b` `` or ``field `b` ``).
 fn py_err(e: safezones::Error) -> PyErr {
     let text = e.to_string();
-    let (file, key, message) = match e {
-        safezones::Error::Invalid { file, key, message } => (file, Some(key), message),
-        safezones::Error::Parse { file, message } => (file, None, message),
-        safezones::Error::Io { file, action, source } => (file, None, format!("{action}: {source}")),
+    let (file, key, message, kind) = match e {
+        safezones::Error::Invalid { file, key, message } => (file, Some(key), message, "invalid"),
+        safezones::Error::Parse { file, message } => {
+            let key = named_key(&message);
+            (file, key, message, "parse")
+        }
+        safezones::Error::Io { file, action, source } => {
+            let kind = if source.kind() == std::io::ErrorKind::NotFound { "not-found" } else { "io" };
+            (file, None, format!("{action}: {source}"), kind)
+        }
+        safezones::Error::Interrupted { file, finished } => {
+            (file, None, format!("interrupted with {finished} runs finished"), "interrupted")
+        }
     };
-    Error::new_err((text, file.display().to_string(), key, message))
+    Error::new_err((text, file.display().to_string(), key, message, kind))
+}
+
+/// The key a parser's message names: ``key `a.b` `` or ``field `b` ``.
+fn named_key(message: &str) -> Option<String> {
+    for marker in ["key `", "field `"] {
+        if let Some(at) = message.find(marker) {
+            let rest = &message[at + marker.len()..];
+            if let Some(end) = rest.find('`') {
+                return Some(rest[..end].to_string());
+            }
+        }
+    }
+    None
+}
+
+/// The Python thread identifiers of the worker threads inside a Python `decide` now (a Ctrl-C
+/// raises KeyboardInterrupt in them, so that a decide that hangs ends too).
+static IN_DECIDE: Mutex<Vec<std::os::raw::c_ulong>> = Mutex::new(Vec::new());
+
+extern "C" {
+    // Part of CPython's stable ABI (Python 3.2+).
+    fn PyThread_get_thread_ident() -> std::os::raw::c_ulong;
+}
+
+/// Raises KeyboardInterrupt in every worker thread inside a Python `decide`.
+fn interrupt_decides(_py: Python<'_>) {
+    let threads = IN_DECIDE.lock().unwrap_or_else(|p| p.into_inner()).clone();
+    for id in threads {
+        // SAFETY: called with the GIL held (the `_py` token), with an exception type object
+        // that lives for the interpreter; an identifier no longer running Python is ignored.
+        unsafe {
+            pyo3::ffi::PyThreadState_SetAsyncExc(id as std::os::raw::c_long, pyo3::ffi::PyExc_KeyboardInterrupt);
+        }
+    }
 }
 
 /// The Python strategies registered so far: (name, factory).
@@ -59,7 +111,7 @@ fn registry(py: Python<'_>) -> Registry {
 }
 
 /// A Python strategy built from its `[approach.params]`: `factory(**params)`.
-fn build_python(factory: &Py<PyAny>, name: &str, params: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
+fn build_python(factory: &Arc<Py<PyAny>>, name: &str, params: &toml::Table) -> Result<Box<dyn StopStrategy>, String> {
     Python::attach(|py| {
         let kwargs = PyDict::new(py);
         for (k, v) in params {
@@ -69,14 +121,44 @@ fn build_python(factory: &Py<PyAny>, name: &str, params: &toml::Table) -> Result
         if !obj.bind(py).hasattr("decide").unwrap_or(false) {
             return Err(format!("the Python strategy {name}: its object has no method decide(ctx)"));
         }
-        Ok(Box::new(PyStrategy { name: name.to_string(), obj, cache: Arc::default() }) as Box<dyn StopStrategy>)
+        let made = Made { factory: factory.clone(), kwargs: kwargs.unbind() };
+        Ok(Box::new(PyStrategy { name: name.to_string(), obj, cache: Arc::default(), made: Some(Arc::new(made)) })
+            as Box<dyn StopStrategy>)
     })
+}
+
+/// How a Python strategy was made: its factory and keyword arguments, called again for each
+/// run ([`StopStrategy::for_run`]).
+struct Made {
+    factory: Arc<Py<PyAny>>,
+    kwargs: Py<PyDict>,
+}
+
+/// Ends the run `diverged` with `cause`, without the panic hook's message and backtrace (the
+/// runner catches the unwind; the cause is in runs.csv's `diverged_cause`).
+fn fail_run(cause: String) -> ! {
+    std::panic::resume_unwind(Box::new(cause))
+}
+
+/// A Python exception as the last lines of its traceback, on one line: where it was raised
+/// and what.
+fn traceback_tail(py: Python<'_>, e: &PyErr) -> String {
+    let formatted = (|| -> PyResult<String> {
+        let (kind, value, tb) = (e.get_type(py), e.value(py), e.traceback(py));
+        let lines = py.import("traceback")?.call_method1("format_exception", (kind, value, tb))?;
+        Ok(lines.extract::<Vec<String>>()?.concat())
+    })()
+    .unwrap_or_else(|_| e.to_string());
+    let lines: Vec<&str> = formatted.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    lines[lines.len().saturating_sub(3)..].join(" | ")
 }
 
 /// A stopping strategy written in Python: an object with `decide(ctx) -> Decision`.
 struct PyStrategy {
     name: String,
     obj: Py<PyAny>,
+    /// How to make a fresh instance for each run (None: this is one).
+    made: Option<Arc<Made>>,
     /// `ctx.params` and `ctx.limits` as read-only Python mappings, made once: they are the
     /// same at every tick of a plan (checked).
     cache: Arc<Mutex<Cache>>,
@@ -134,7 +216,40 @@ fn keep_thread_state() {
     });
 }
 
+/// This thread's Python thread identifier (what `threading.get_ident()` gives), read once.
+fn this_thread_ident() -> std::os::raw::c_ulong {
+    thread_local! { static ID: std::os::raw::c_ulong = unsafe { PyThread_get_thread_ident() }; }
+    ID.with(|id| *id)
+}
+
+/// A run whose Python strategy could not be made: every decision ends the run with the cause.
+struct Unmade(String);
+
+impl StopStrategy for Unmade {
+    fn decide(&self, _: &mut DecisionContext<'_>) -> Decision {
+        fail_run(self.0.clone())
+    }
+}
+
 impl StopStrategy for PyStrategy {
+    /// A fresh object per run: `factory(**params)` again, so that nothing a strategy keeps
+    /// leaks from one run into another.
+    fn for_run(&self) -> Option<Box<dyn StopStrategy>> {
+        let made = self.made.as_ref()?;
+        keep_thread_state();
+        Some(Python::attach(|py| {
+            let obj = match made.factory.call(py, (), Some(made.kwargs.bind(py))) {
+                Ok(obj) => obj,
+                Err(e) => {
+                    let cause = format!("the Python strategy {}: its factory raised {}", self.name, traceback_tail(py, &e));
+                    return Box::new(Unmade(cause)) as Box<dyn StopStrategy>;
+                }
+            };
+            Box::new(PyStrategy { name: self.name.clone(), obj, cache: Arc::default(), made: None })
+                as Box<dyn StopStrategy>
+        }))
+    }
+
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
         keep_thread_state();
         Python::attach(|py| {
@@ -143,14 +258,28 @@ impl StopStrategy for PyStrategy {
             let ptr = (ctx as *mut DecisionContext<'_>).cast::<DecisionContext<'static>>();
             let owner = std::thread::current().id();
             let handle = Py::new(py, Context { ptr, owner, cache: self.cache.clone() }).expect("a Context object");
+            let id = this_thread_ident();
+            IN_DECIDE.lock().unwrap_or_else(|p| p.into_inner()).push(id);
             let result = self.obj.call_method1(py, "decide", (handle.clone_ref(py),));
+            {
+                let mut inside = IN_DECIDE.lock().unwrap_or_else(|p| p.into_inner());
+                if let Some(at) = inside.iter().position(|&t| t == id) {
+                    inside.swap_remove(at);
+                }
+            }
             handle.borrow_mut(py).ptr = std::ptr::null_mut();
             // A strategy that raises, or returns no Decision, fails closed: the run ends
-            // `diverged` with the message (the runner catches the panic).
-            let result = result.unwrap_or_else(|e| panic!("the Python strategy {} raised {e}", self.name));
+            // `diverged` with the cause (the runner catches the unwind).
+            let result = result.unwrap_or_else(|e| {
+                fail_run(format!("the Python strategy {} raised {}", self.name, traceback_tail(py, &e)))
+            });
             match result.extract::<PyRef<'_, PyDecision>>(py) {
                 Ok(d) => d.0,
-                Err(_) => panic!("the Python strategy {} returned no Decision (use ctx.decision(…))", self.name),
+                Err(_) => fail_run(format!(
+                    "the Python strategy {} returned {} instead of a Decision (use ctx.decision(…))",
+                    self.name,
+                    result.bind(py).get_type().name().map_or("something".into(), |n| n.to_string())
+                )),
             }
         })
     }
@@ -309,6 +438,28 @@ impl PyExperiment {
     #[setter]
     fn set_simulations(&mut self, n: usize) -> PyResult<()> {
         self.inner.set_simulations(n).map_err(py_err)
+    }
+
+    /// The master seed: simulation i's task depends on (seed, i).
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.plans()[0].1.spec.experiment.seed
+    }
+
+    #[setter]
+    fn set_seed(&mut self, seed: u64) -> PyResult<()> {
+        self.inner.set_seed(seed).map_err(py_err)
+    }
+
+    /// Simulated time after which an unfinished run is a timeout [s].
+    #[getter]
+    fn timeout_s(&self) -> f64 {
+        self.plans()[0].1.spec.experiment.timeout_s
+    }
+
+    #[setter]
+    fn set_timeout_s(&mut self, timeout_s: f64) -> PyResult<()> {
+        self.inner.set_timeout_s(timeout_s).map_err(py_err)
     }
 
     /// The approaches' names, in the experiment's order.
@@ -487,12 +638,18 @@ fn runs_columns(py: Python<'_>, rows: &[PointRow<'_>]) -> PyResult<Columns> {
     Ok(cols)
 }
 
-/// `run(experiment, simulations=None, threads=None, out=None, force=False)`: every run, as
-/// columns. Without `out` the runs are kept in memory only; with it the results folder is
-/// written as `safezones run` writes it (reports and figures included) and the rows are those
-/// of its runs.csv files.
+/// `run(experiment, simulations=None, threads=None, out=None, force=False, resume=False,
+/// progress=None)`: every run, as columns. Without `out` the runs are kept in memory only;
+/// with it the results folder is written as `safezones run` writes it (reports and figures
+/// included) and the rows are those of its runs.csv files; `resume` completes a folder an
+/// interrupted batch left. `progress(done, total)` is called from this thread as runs finish.
+///
+/// Ctrl-C stops the batch: no further run starts, the runs in flight are dropped (a Python
+/// `decide` running then gets KeyboardInterrupt), and [`Interrupted`] is raised with the
+/// finished rows (with `out`, also in its runs.partial.csv, which `resume=True` completes).
 #[pyfunction]
-#[pyo3(signature = (experiment, simulations=None, threads=None, out=None, force=false))]
+#[pyo3(signature = (experiment, simulations=None, threads=None, out=None, force=false, resume=false, progress=None))]
+#[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
     experiment: &mut PyExperiment,
@@ -500,72 +657,230 @@ fn run(
     threads: Option<usize>,
     out: Option<std::path::PathBuf>,
     force: bool,
+    resume: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Columns> {
+    if resume && out.is_none() {
+        return Err(Error::new_err((
+            "resume: needs out, the folder an interrupted batch left".to_string(),
+            String::new(),
+            Some("resume".to_string()),
+            "needs out, the folder an interrupted batch left".to_string(),
+            "invalid",
+        )));
+    }
     let before = experiment.simulations();
     if let Some(n) = simulations {
         experiment.inner.set_simulations(n).map_err(py_err)?;
     }
-    let result = run_rows(py, experiment, threads, out, force);
+    let result = run_rows(py, experiment, threads, out, force, resume, progress);
     if simulations.is_some() {
         experiment.inner.set_simulations(before).map_err(py_err)?;
     }
     result
 }
 
+/// What the batch thread gives back.
+enum Batch {
+    /// Into a folder: the runner's result.
+    Folder(safezones::Result<()>),
+    /// In memory: each job's row, None for a run not finished.
+    Memory(Vec<Option<safezones::Result<RunRow>>>),
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_rows(
     py: Python<'_>,
     experiment: &PyExperiment,
     threads: Option<usize>,
     out: Option<std::path::PathBuf>,
     force: bool,
+    resume: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Columns> {
     let plans = experiment.plans();
-    // The GIL is released for the whole batch: Python strategies take it per decision.
-    let rows: Vec<PointRow<'_>> = match out {
-        Some(out) => {
-            let opts = RunOptions { threads, force, ..RunOptions::new(&out) };
-            let finished = py.detach(|| run_experiment(&experiment.inner, &opts)).map_err(py_err)?;
-            if let Some(e) = finished.divergence() {
-                return Err(py_err(e));
+    let control = Arc::new(BatchControl::new());
+    let jobs: Vec<(usize, usize, usize)> = plans
+        .iter()
+        .enumerate()
+        .flat_map(|(k, (_, p))| {
+            let n = p.approaches.len();
+            (0..p.spec.experiment.simulations * n).map(move |j| (k, j / n, j % n))
+        })
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    // The batch runs on a thread of its own with the GIL released (Python strategies take it
+    // per decision); this thread watches it: progress, and Ctrl-C through Python's handler.
+    let (batch, watched) = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| match &out {
+            Some(out) => {
+                let opts =
+                    RunOptions { threads, force, resume, control: Some(control.clone()), ..RunOptions::new(out) };
+                Batch::Folder(run_experiment(&experiment.inner, &opts).and_then(|finished| match finished.divergence() {
+                    Some(e) => Err(e),
+                    None => Ok(()),
+                }))
             }
-            let folder = safezones::folder::ResultsFolder::new(&out);
-            let mut rows = Vec::new();
-            for (point, _) in &plans {
-                let file = match point {
-                    None => folder.runs(),
-                    Some((k, _)) => safezones::folder::ResultsFolder::new(folder.point(*k).dir()).runs(),
-                };
-                let read = safezones::report::csv::read_runs_exact(&file, false).map_err(py_err)?;
-                rows.extend(read.into_iter().map(|r| (point.as_ref(), r)));
+            None => {
+                control.start(jobs.len());
+                let slots: Vec<Mutex<Option<safezones::Result<RunRow>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+                let next = AtomicUsize::new(0);
+                pool.broadcast(|_| loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= jobs.len() || control.is_cancelled() {
+                        return;
+                    }
+                    let (k, sim, a) = jobs[i];
+                    let row = run_one(plans[k].1, sim, a).map(|o| o.row);
+                    if control.is_cancelled() {
+                        return; // in flight when stopped: interrupted, dropped
+                    }
+                    *slots[i].lock().unwrap_or_else(|p| p.into_inner()) = Some(row);
+                    control.finished_one();
+                });
+                Batch::Memory(slots.into_iter().map(|m| m.into_inner().unwrap_or_else(|p| p.into_inner())).collect())
             }
+        });
+        let watched = watch(py, &worker, &control, progress.as_ref());
+        (worker.join().unwrap_or_else(|p| std::panic::resume_unwind(p)), watched)
+    });
+    let interrupted = match watched {
+        Watched::Finished => None,
+        Watched::Interrupted(e) => Some(e),
+        Watched::Failed(e) => return Err(e),
+    };
+    let rows: Vec<PointRow<'_>> = match (batch, &out) {
+        (Batch::Folder(Err(safezones::Error::Interrupted { .. })), Some(out)) => {
+            // What the folders' runs.partial.csv hold, in runs.csv's order.
+            let mut rows = folder_rows(&plans, out, true)?;
+            rows.sort_by_key(|(p, r)| (p.map(|p| p.0), r.sim, approach_index(&plans, p, &r.approach)));
             rows
         }
-        None => {
-            let jobs: Vec<(usize, usize, usize)> = plans
-                .iter()
-                .enumerate()
-                .flat_map(|(k, (_, p))| {
-                    let n = p.approaches.len();
-                    (0..p.spec.experiment.simulations * n).map(move |j| (k, j / n, j % n))
-                })
-                .collect();
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads.unwrap_or(0))
-                .build()
-                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-            let done: Vec<safezones::Result<RunRow>> = py.detach(|| {
-                pool.install(|| {
-                    jobs.par_iter().map(|&(k, sim, a)| run_one(plans[k].1, sim, a).map(|o| o.row)).collect()
-                })
-            });
+        (Batch::Folder(Err(e)), _) => return Err(py_err(e)),
+        (Batch::Folder(Ok(())), Some(out)) => folder_rows(&plans, out, false)?,
+        (Batch::Folder(Ok(())), None) => unreachable!("a folder batch has a folder"),
+        (Batch::Memory(done), _) => {
             let mut rows = Vec::with_capacity(done.len());
             for ((k, _, _), row) in jobs.iter().zip(done) {
-                rows.push((plans[*k].0.as_ref(), row.map_err(py_err)?));
+                match row {
+                    Some(row) => rows.push((plans[*k].0.as_ref(), row.map_err(py_err)?)),
+                    None if interrupted.is_some() => {}
+                    None => unreachable!("every run of a batch not interrupted finished"),
+                }
             }
             rows
         }
     };
-    runs_columns(py, &rows)
+    let columns = runs_columns(py, &rows)?;
+    match interrupted {
+        None => Ok(columns),
+        Some(_) => {
+            let text = match &out {
+                Some(out) => format!(
+                    "interrupted with {} runs finished: they are in {}'s runs.partial.csv; run(..., out=..., resume=True) completes it",
+                    rows.len(),
+                    out.display()
+                ),
+                None => format!("interrupted with {} runs finished (on this exception's runs)", rows.len()),
+            };
+            let cols = PyList::empty(py);
+            for (name, values) in columns {
+                cols.append((name, values))?;
+            }
+            Err(Interrupted::new_err((text, cols.unbind())))
+        }
+    }
+}
+
+/// How watching a batch ended.
+enum Watched {
+    Finished,
+    /// Ctrl-C (the KeyboardInterrupt Python's handler raised).
+    Interrupted(PyErr),
+    /// The progress callback raised.
+    Failed(PyErr),
+}
+
+/// Waits for `worker` with the GIL released, every 50 ms reporting progress and letting
+/// Python's signal handlers run; on Ctrl-C (or a raising callback) stops the batch and waits
+/// for the runs in flight to be dropped.
+fn watch<T>(
+    py: Python<'_>,
+    worker: &std::thread::ScopedJoinHandle<'_, T>,
+    control: &BatchControl,
+    progress: Option<&Py<PyAny>>,
+) -> Watched {
+    let mut shown = (usize::MAX, usize::MAX);
+    let mut ended = Watched::Finished;
+    loop {
+        let finished = worker.is_finished();
+        if matches!(ended, Watched::Finished) {
+            let now = control.progress();
+            if let Some(callback) = progress.filter(|_| now != shown && now.1 > 0) {
+                shown = now;
+                if let Err(e) = callback.call1(py, now) {
+                    control.cancel();
+                    // Ctrl-C while the callback ran is raised in it.
+                    ended = if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                        Watched::Interrupted(e)
+                    } else {
+                        Watched::Failed(e)
+                    };
+                }
+            }
+            if let Err(e) = py.check_signals() {
+                control.cancel();
+                ended = if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                    Watched::Interrupted(e)
+                } else {
+                    Watched::Failed(e)
+                };
+            }
+        }
+        if !matches!(ended, Watched::Finished) {
+            // Again while they last: a decide may catch the first.
+            interrupt_decides(py);
+        }
+        if finished {
+            return ended;
+        }
+        py.detach(|| std::thread::sleep(Duration::from_millis(50)));
+    }
+}
+
+/// The rows of every plan's folder under `out`: runs.csv, or runs.partial.csv (`partial`).
+fn folder_rows<'a>(
+    plans: &'a [(Option<PointValues>, &Plan)],
+    out: &std::path::Path,
+    partial: bool,
+) -> PyResult<Vec<PointRow<'a>>> {
+    let folder = safezones::folder::ResultsFolder::new(out);
+    let mut rows = Vec::new();
+    for (point, _) in plans {
+        let dir = match point {
+            None => safezones::folder::ResultsFolder::new(out),
+            Some((k, _)) => safezones::folder::ResultsFolder::new(folder.point(*k).dir()),
+        };
+        let file = if partial { dir.partial() } else { dir.runs() };
+        if partial && !file.exists() {
+            continue;
+        }
+        let read = safezones::report::csv::read_runs_exact(&file, partial).map_err(py_err)?;
+        rows.extend(read.into_iter().map(|r| (point.as_ref(), r)));
+    }
+    Ok(rows)
+}
+
+/// The index of `approach` in its plan's order.
+fn approach_index(plans: &[(Option<PointValues>, &Plan)], point: &Option<&PointValues>, approach: &str) -> usize {
+    let plan = match point {
+        Some(p) => plans.iter().find(|(q, _)| q.as_ref().map(|q| q.0) == Some(p.0)).map(|x| x.1),
+        None => plans.first().map(|x| x.1),
+    };
+    plan.and_then(|p| p.approaches.iter().position(|a| a.name == approach)).unwrap_or(usize::MAX)
 }
 
 /// Rows back from columns named as in runs.csv (a DataFrame's, NaN and None for empty cells).
@@ -630,6 +945,15 @@ fn rows_from_columns(cols: &Bound<'_, PyDict>) -> PyResult<Vec<RunRow>> {
         });
     }
     Ok(rows)
+}
+
+/// `read_runs(path)`: a runs.csv (any version's: columns it lacks read empty) as the columns
+/// `run` gives, so that a committed file and a fresh run compare alike.
+#[pyfunction]
+fn read_runs(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Columns> {
+    let rows = safezones::report::csv::read_runs(&path, false).map_err(py_err)?;
+    let rows: Vec<PointRow<'_>> = rows.into_iter().map(|r| (None, r)).collect();
+    runs_columns(py, &rows)
 }
 
 /// `summary(columns)`: summary.csv's table of these runs, as columns.
@@ -812,6 +1136,47 @@ impl Context {
         Ok(mapping)
     }
 
+    /// The tick's time t0 [s] since the run's start (None in a context built without a
+    /// supervisor).
+    #[getter]
+    fn time_s(&mut self) -> PyResult<Option<f64>> {
+        Ok(self.ctx()?.ahead.as_ref().map(|a| a.t0))
+    }
+
+    /// The human as the supervisor perceives him at this tick, in the robot base frame: one row
+    /// (a_x, a_y, a_z, b_x, b_y, b_z, radius) [m] per capsule, six per person, person after
+    /// person (`human_age_s` old).
+    fn human_capsules(&mut self) -> PyResult<Vec<[f64; 7]>> {
+        Ok(self
+            .ctx()?
+            .human
+            .capsules()
+            .iter()
+            .map(|c| {
+                let (a, b) = (c.segment.a, c.segment.b);
+                [a.x, a.y, a.z, b.x, b.y, b.z, c.radius]
+            })
+            .collect())
+    }
+
+    /// The robot's capsules, rows as `human_capsules`, at joint positions `q` (default: the
+    /// stop's start state, where the zones are placed).
+    #[pyo3(signature = (q=None))]
+    fn robot_capsules(&mut self, q: Option<Vec<f64>>) -> PyResult<Vec<[f64; 7]>> {
+        let ctx = self.ctx()?;
+        let robot = ctx.model;
+        let q = match q {
+            Some(q) => joint_vec(&q, robot.dof(), "q")?,
+            None => ctx.stop_start().q,
+        };
+        let segments = capsule_segments(robot, &forward_kinematics(robot, &q));
+        Ok(segments
+            .iter()
+            .zip(&robot.capsules)
+            .map(|(s, c)| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, c.radius])
+            .collect())
+    }
+
     /// How old the perceived human is [s] (0 with perfect perception).
     #[getter]
     fn human_age_s(&mut self) -> PyResult<f64> {
@@ -878,6 +1243,10 @@ struct PyStop(StopTrajectory);
 
 #[pymethods]
 impl PyStop {
+    fn __repr__(&self) -> String {
+        format!("<safezones.Stop t_s={:.4} s>", self.0.duration())
+    }
+
     /// Its duration t_s [s].
     #[getter]
     fn duration(&self) -> f64 {
@@ -891,6 +1260,20 @@ struct PyDecision(Decision);
 
 #[pymethods]
 impl PyDecision {
+    fn __repr__(&self) -> String {
+        let radii: Vec<String> = self.0.radii_m.iter().map(|r| format!("{r:.4}")).collect();
+        let feasible = match self.0.feasible {
+            Some(true) => "True",
+            Some(false) => "False",
+            None => "None",
+        };
+        format!(
+            "<safezones.Decision t_s={:.4} s radii_m=[{}] feasible={feasible}>",
+            self.0.stop_time_s(),
+            radii.join(", ")
+        )
+    }
+
     /// The stop's duration t_s [s].
     #[getter]
     fn stop_time_s(&self) -> f64 {
@@ -913,6 +1296,8 @@ impl PyDecision {
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
+    m.add("Interrupted", m.py().get_type::<Interrupted>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<PyExperiment>()?;
     m.add_class::<Context>()?;
     m.add_class::<PyStop>()?;
@@ -920,6 +1305,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(summary, m)?)?;
+    m.add_function(wrap_pyfunction!(read_runs, m)?)?;
     m.add_function(wrap_pyfunction!(paired, m)?)?;
     m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(register, m)?)?;

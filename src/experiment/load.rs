@@ -84,6 +84,65 @@ impl Experiment {
         Ok(())
     }
 
+    /// Sets the master seed of every run (every point's, for a sweep): simulation i's task then
+    /// depends on (seed, i). Refused for a sweep over `experiment.seed`.
+    pub fn set_seed(&mut self, seed: u64) -> Result<()> {
+        match self {
+            Experiment::Single(plan) => plan.spec.experiment.seed = seed,
+            Experiment::Sweep(sweep) => {
+                if sweep.axes.iter().any(|a| a.key == "experiment.seed") {
+                    return Err(Error::invalid(
+                        &sweep.file,
+                        "experiment.seed",
+                        "is an axis of this sweep; allowed: set it per point in [sweep]".to_string(),
+                    ));
+                }
+                sweep.base.experiment.seed = seed;
+                for p in &mut sweep.points {
+                    p.plan.spec.experiment.seed = seed;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the simulated time after which an unfinished run is a timeout [s]. Only a shorter
+    /// timeout than the file's: the human's v_h contract was checked over the file's.
+    pub fn set_timeout_s(&mut self, timeout_s: f64) -> Result<()> {
+        if let Experiment::Sweep(sweep) = self {
+            if sweep.axes.iter().any(|a| a.key == "experiment.timeout_s") {
+                return Err(Error::invalid(
+                    &sweep.file,
+                    "experiment.timeout_s",
+                    "is an axis of this sweep; allowed: set it per point in [sweep]".to_string(),
+                ));
+            }
+        }
+        let mut plans: Vec<&mut Plan> = match self {
+            Experiment::Single(plan) => vec![plan.as_mut()],
+            Experiment::Sweep(sweep) => sweep.points.iter_mut().map(|p| &mut p.plan).collect(),
+        };
+        let checked = plans.iter().map(|p| p.spec.experiment.timeout_s).fold(f64::INFINITY, f64::min);
+        if !(timeout_s.is_finite() && timeout_s > 0.0 && timeout_s <= checked) {
+            let file = plans.first().map(|p| p.file.clone()).unwrap_or_default();
+            return Err(Error::invalid(
+                file,
+                "experiment.timeout_s",
+                format!(
+                    "is {timeout_s}; allowed: more than 0 and at most {checked} s (the human's v_h contract was \
+                     checked over the file's timeout: a longer one goes in the file)"
+                ),
+            ));
+        }
+        for p in &mut plans {
+            p.spec.experiment.timeout_s = timeout_s;
+        }
+        if let Experiment::Sweep(sweep) = self {
+            sweep.base.experiment.timeout_s = timeout_s;
+        }
+        Ok(())
+    }
+
     /// The warning about a human faster than the supervisor's v_h
     /// ([`Plan::human_faster_than_assumed`]); for a sweep, how many points it holds for and the
     /// fastest of them.

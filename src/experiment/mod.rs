@@ -17,4 +17,4 @@ pub mod trace;
 pub use batch::{run_experiment, Finished};
 pub use load::Experiment;
 pub use plan::Plan;
-pub use runner::{run_one, run_plan, OneRun, RunOptions};
+pub use runner::{run_one, run_plan, BatchControl, OneRun, RunOptions};

@@ -5,8 +5,8 @@
 use std::collections::HashSet;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::plan::Plan;
@@ -34,12 +34,59 @@ pub struct RunOptions {
     pub resume: bool,
     /// Overwrite an existing results folder.
     pub force: bool,
+    /// A caller's hold on the batch (a Python session's Ctrl-C and progress bar): when given,
+    /// the runner reports progress through it instead of printing, and stops when it is
+    /// cancelled.
+    pub control: Option<Arc<BatchControl>>,
 }
 
 impl RunOptions {
     /// Every run of the experiment into `out`, on all cores; `out` must hold no results.
     pub fn new(out: impl Into<PathBuf>) -> Self {
-        RunOptions { out: out.into(), threads: None, shard: None, resume: false, force: false }
+        RunOptions { out: out.into(), threads: None, shard: None, resume: false, force: false, control: None }
+    }
+}
+
+/// A batch watched and stopped from another thread. Cancelled, the workers take no further
+/// run and the runs in flight are *interrupted*: their rows are dropped (a resumed batch runs
+/// them again, to the same bytes), the finished rows stay in each folder's `runs.partial.csv`
+/// and the batch ends with [`Error::Interrupted`].
+#[derive(Debug, Default)]
+pub struct BatchControl {
+    cancelled: AtomicBool,
+    done: AtomicUsize,
+    total: AtomicUsize,
+}
+
+impl BatchControl {
+    /// A control for one batch.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Stops the batch: no run starts after this, and the runs in flight are dropped.
+    pub fn cancel(&self) {
+        self.cancelled.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether [`Self::cancel`] was called.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::SeqCst)
+    }
+
+    /// (runs finished, runs this batch has to do); the total is 0 until the batch starts.
+    pub fn progress(&self) -> (usize, usize) {
+        (self.done.load(Ordering::SeqCst), self.total.load(Ordering::SeqCst))
+    }
+
+    /// Counts `total` runs to do (a batch of several folders calls it once).
+    pub fn start(&self, total: usize) {
+        self.total.store(total, Ordering::SeqCst);
+    }
+
+    /// Counts one finished run.
+    pub fn finished_one(&self) {
+        self.done.fetch_add(1, Ordering::SeqCst);
     }
 }
 
@@ -103,7 +150,9 @@ pub fn run_one(plan: &Plan, sim: usize, approach: usize) -> Result<OneRun> {
     let seed = run_seed(plan.spec.experiment.seed, sim as u64);
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let setup = crate::sim::EpisodeSetup { perception_seed: seed, ..plan.setup() };
-        let trace = run_episode(&setup, &task, a.strategy.as_ref());
+        // A strategy that keeps state between ticks gives a fresh instance for each run.
+        let fresh = a.strategy.for_run();
+        let trace = run_episode(&setup, &task, fresh.as_deref().unwrap_or(a.strategy.as_ref()));
         let clock = Instant::now();
         let metrics = run_metrics(&trace, &plan.robot, &plan.human, &plan.spec.metrics);
         (trace, metrics, clock.elapsed().as_nanos() as u64)
@@ -272,7 +321,12 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
         sinks.push(Mutex::new(RowSink::open(&job.out, job.plan, kept, mine)?));
     }
 
-    let progress = Progress::new(todo.len());
+    let control = opts.control.clone();
+    if let Some(c) = &control {
+        c.start(todo.len());
+    }
+    let cancelled = || control.as_ref().is_some_and(|c| c.is_cancelled());
+    let progress = Progress::new(if control.is_some() { None } else { Some(todo.len()) });
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
@@ -282,7 +336,7 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
     let timing = Mutex::new(BatchTiming::default());
     pool.broadcast(|_| loop {
         let i = next.fetch_add(1, Ordering::SeqCst);
-        if i >= todo.len() || failed.lock().expect("no panic holds it").is_some() {
+        if i >= todo.len() || failed.lock().expect("no panic holds it").is_some() || cancelled() {
             return;
         }
         let (j, sim, a) = todo[i];
@@ -290,6 +344,10 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
         let approach = &plan.approaches[a];
         let clock = Instant::now();
         let done = run_one(plan, sim, a).and_then(|one| {
+            if cancelled() {
+                // In flight when the batch was stopped: interrupted, its row dropped.
+                return Ok(());
+            }
             timing.lock().expect("no panic holds it").add(RunRecord {
                 approach: &approach.name,
                 strategy: &approach.strategy_name,
@@ -305,12 +363,22 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
             failed.lock().expect("no panic holds it").get_or_insert(e);
             return;
         }
+        if let Some(c) = &control {
+            c.finished_one();
+        }
         let point = plan.point.as_ref().map_or(String::new(), |p| format!("point {} ", p.index));
         progress.tick(&format!("{point}sim {sim} approach {}", approach.name));
     });
     progress.finish();
     if let Some(e) = failed.into_inner().expect("no panic holds it") {
         return Err(e);
+    }
+    if cancelled() {
+        let mut finished = 0;
+        for sink in sinks {
+            finished += sink.into_inner().expect("no panic holds it").abandon();
+        }
+        return Err(Error::Interrupted { file: opts.out.clone(), finished });
     }
     let mut rows = Vec::with_capacity(sinks.len());
     for sink in sinks {
@@ -384,6 +452,15 @@ impl RowSink {
         Ok(())
     }
 
+    /// Leaves an interrupted folder as a killed batch leaves it: `runs.partial.csv` with every
+    /// finished row (what a resumed batch reads), no `runs.csv`; returns the rows finished.
+    fn abandon(self) -> usize {
+        let finished = self.slots.iter().filter(|s| s.is_some()).count() + self.written;
+        drop(self.sorted);
+        let _ = std::fs::remove_file(&self.sorted_tmp);
+        finished
+    }
+
     /// Renames the complete sorted file to `runs.csv` and removes the partial file; returns the
     /// rows written.
     fn finish(mut self) -> Result<usize> {
@@ -401,10 +478,15 @@ struct Progress {
     bar: Option<indicatif::ProgressBar>,
     total: usize,
     done: std::sync::atomic::AtomicUsize,
+    silent: bool,
 }
 
 impl Progress {
-    fn new(total: usize) -> Self {
+    /// `None`: silent (the caller reports progress).
+    fn new(total: Option<usize>) -> Self {
+        let Some(total) = total else {
+            return Progress { bar: None, total: 0, done: 0.into(), silent: true };
+        };
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(total as u64);
             b.set_style(
@@ -416,10 +498,13 @@ impl Progress {
             );
             b
         });
-        Progress { bar, total, done: 0.into() }
+        Progress { bar, total, done: 0.into(), silent: false }
     }
 
     fn tick(&self, msg: &str) {
+        if self.silent {
+            return;
+        }
         let n = self.done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
         match &self.bar {
             Some(b) => {

@@ -240,6 +240,14 @@ impl DecisionContext<'_> {
 pub trait StopStrategy: Send + Sync {
     /// The decision at one tick.
     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision;
+
+    /// A fresh instance for one run, for a strategy that keeps state between ticks (a Python
+    /// strategy's factory is called per run): the runner decides every tick of that run with
+    /// it. `None` (the default): this instance decides every run; it is shared by the worker
+    /// threads, so whatever state it keeps is behind `&self`.
+    fn for_run(&self) -> Option<Box<dyn StopStrategy>> {
+        None
+    }
 }
 
 /// One registered strategy.
