@@ -27,7 +27,7 @@ class SpeedTime:
             raise ValueError(f"key `peak_factor`: is {peak_factor}, allowed: a finite value > 0")
         self.peak_factor = peak_factor
 
-    def decide(self, ctx):
+    def decide(self, ctx: safezones.Context) -> safezones.Decision:
         params = ctx.params
         t_min, t_wc = params["stop_time_min_s"], params["stop_time_worst_case_s"]
         _, dq, _ = ctx.stop_start()

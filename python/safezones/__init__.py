@@ -20,15 +20,17 @@ runs.partial.csv and ``run(..., out=..., resume=True)`` completes it.
 
 from __future__ import annotations
 
+import errno
 import functools
 import sys
-from typing import Any, Callable, Optional, Sequence, Union
+from typing import Any, Callable, Optional, Sequence, TypeVar, Union, cast
 
 import numpy as np
 import pandas as pd
 
 from . import _native
 from ._native import Context, Decision, Stop
+from ._native import Experiment as _NativeExperiment
 
 __version__: str = _native.__version__
 
@@ -74,7 +76,10 @@ class SafezonesFileNotFoundError(SafezonesError, FileNotFoundError):
     def __init__(self, text: str, file: Optional[str] = None, key: Optional[str] = None,
                  message: Optional[str] = None):
         SafezonesError.__init__(self, text, file, key, message)
-        self.filename = file
+        self.errno, self.strerror, self.filename = errno.ENOENT, message, file
+
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 class Interrupted(KeyboardInterrupt):
@@ -119,23 +124,40 @@ def _error(args: tuple, python_keys: bool) -> SafezonesError:
     return cls(text, file or None, key, message)
 
 
-def _translated(f: Callable = None, *, python_keys: bool = False) -> Callable:
-    """Raises the library's errors as SafezonesError, keys named as the Python arguments."""
-    if f is None:
-        return functools.partial(_translated, python_keys=python_keys)
+_F = TypeVar("_F", bound=Callable[..., Any])
 
+
+def _translating(f: _F, python_keys: bool) -> _F:
     @functools.wraps(f)
-    def call(*args, **kwargs):
+    def call(*args: Any, **kwargs: Any) -> Any:
         try:
             return f(*args, **kwargs)
         except _native.Error as e:
             raise _error(e.args, python_keys) from None
 
-    return call
+    return cast(_F, call)
 
 
-def _frame(columns) -> pd.DataFrame:
-    return pd.DataFrame({name: values for name, values in columns})
+def _translated(f: _F) -> _F:
+    """Raises the library's errors as SafezonesError (FileNotFoundError for a missing file)."""
+    return _translating(f, python_keys=False)
+
+
+def _setter(f: _F) -> _F:
+    """_translated for an attribute's setter: the error's key is the attribute's name."""
+    return _translating(f, python_keys=True)
+
+
+# The dtype pandas gives a column of text (str in pandas 3, object before), also given to a
+# text column that holds no value (all None): a runs.csv without a fault reads as one with.
+_TEXT_DTYPE = pd.Series(["text"]).dtype
+_TEXT_COLUMNS = {"approach", "strategy", "status", "fault_reason", "diverged_cause", "first", "second",
+                 "metric", "better"}
+
+
+def _frame(columns: Any) -> pd.DataFrame:
+    return pd.DataFrame({name: pd.Series(values, dtype=_TEXT_DTYPE) if name in _TEXT_COLUMNS else values
+                         for name, values in columns})
 
 
 class Experiment:
@@ -146,8 +168,9 @@ class Experiment:
     """
 
     __slots__ = ("_native",)
+    _native: _NativeExperiment
 
-    def __init__(self, native: _native.Experiment):
+    def __init__(self, native: _NativeExperiment):
         object.__setattr__(self, "_native", native)
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -171,7 +194,7 @@ class Experiment:
         return self._native.simulations
 
     @simulations.setter
-    @_translated(python_keys=True)
+    @_setter
     def simulations(self, n: int) -> None:
         if isinstance(n, bool) or not isinstance(n, int):
             raise TypeError(f"simulations: {n!r}; allowed: an int")
@@ -183,7 +206,7 @@ class Experiment:
         return self._native.seed
 
     @seed.setter
-    @_translated(python_keys=True)
+    @_setter
     def seed(self, seed: int) -> None:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seed: {seed!r}; allowed: an int of at least 0")
@@ -195,7 +218,7 @@ class Experiment:
         return self._native.timeout_s
 
     @timeout_s.setter
-    @_translated(python_keys=True)
+    @_setter
     def timeout_s(self, t: float) -> None:
         self._native.timeout_s = float(t)
 
@@ -251,7 +274,7 @@ def _progress(progress: Union[bool, Callable[[int, int], Any], None]) -> Optiona
     if callable(progress):
         return progress
     try:
-        from tqdm.auto import tqdm
+        from tqdm.auto import tqdm  # type: ignore[import-untyped,unused-ignore]
     except ImportError:
         tqdm = None
     state: dict = {}

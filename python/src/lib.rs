@@ -149,7 +149,12 @@ fn traceback_tail(py: Python<'_>, e: &PyErr) -> String {
         Ok(lines.extract::<Vec<String>>()?.concat())
     })()
     .unwrap_or_else(|_| e.to_string());
-    let lines: Vec<&str> = formatted.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    // Python 3.11's caret lines (`~~^^^`) under the code say nothing in one line.
+    let lines: Vec<&str> = formatted
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.chars().all(|c| matches!(c, '^' | '~' | ' ')))
+        .collect();
     lines[lines.len().saturating_sub(3)..].join(" | ")
 }
 
