@@ -346,7 +346,7 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
         let done = run_one(plan, sim, a).and_then(|one| {
             if cancelled() {
                 // In flight when the batch was stopped: interrupted, its row dropped.
-                return Ok(());
+                return Ok(false);
             }
             timing.lock().expect("no panic holds it").add(RunRecord {
                 approach: &approach.name,
@@ -357,11 +357,15 @@ pub fn run_jobs(jobs: &[Job], opts: &RunOptions) -> Result<Outcome> {
                 wall_s: clock.elapsed().as_secs_f64(),
                 metrics_ns: one.metrics_ns,
             });
-            sinks[j].lock().expect("no panic holds it").push(one.row)
+            sinks[j].lock().expect("no panic holds it").push(one.row).map(|()| true)
         });
-        if let Err(e) = done {
-            failed.lock().expect("no panic holds it").get_or_insert(e);
-            return;
+        match done {
+            Err(e) => {
+                failed.lock().expect("no panic holds it").get_or_insert(e);
+                return;
+            }
+            Ok(false) => return,
+            Ok(true) => {}
         }
         if let Some(c) = &control {
             c.finished_one();
