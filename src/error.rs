@@ -35,7 +35,7 @@ pub enum Error {
         /// The value found and what is allowed.
         message: String,
     },
-    /// A batch was stopped before its end ([`crate::experiment::runner::BatchControl::cancel`]):
+    /// A batch was stopped before its end (a caller cancelled its `BatchControl`):
     /// its finished rows are in the folders' `runs.partial.csv`, and a resumed batch completes it.
     #[error("{file}: interrupted with {finished} runs finished (kept in runs.partial.csv); resume to complete the batch")]
     Interrupted {
