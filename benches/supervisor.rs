@@ -32,17 +32,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 let mut previous = None;
                 for (reaction, human) in &states {
-                    let mut ctx = DecisionContext {
-                        model: &robot,
-                        params: &params,
-                        reaction,
-                        human,
-                        human_age_s: 0.0,
-                        previous: previous.as_ref(),
-                        rnea: &mut rnea,
-                        ahead: None,
-                        speed: 1.0,
-                    };
+                    let mut ctx = DecisionContext::new(&robot, &params, reaction, human, &mut rnea).with_previous(previous.as_ref());
                     previous = Some(black_box(strategy.decide(&mut ctx)));
                 }
             })
@@ -74,17 +64,7 @@ fn bench(c: &mut Criterion) {
                 let mut previous = None;
                 for (t, reaction) in &reactions {
                     let human = person.state_at(*t);
-                    let mut ctx = DecisionContext {
-                        model: &robot,
-                        params: &params,
-                        reaction,
-                        human: &human,
-                        human_age_s: 0.0,
-                        previous: previous.as_ref(),
-                        rnea: &mut rnea,
-                        ahead: None,
-                        speed: 1.0,
-                    };
+                    let mut ctx = DecisionContext::new(&robot, &params, reaction, &human, &mut rnea).with_previous(previous.as_ref());
                     previous = Some(black_box(strategy.decide(&mut ctx)));
                 }
             })

@@ -22,14 +22,8 @@
 
 use std::path::PathBuf;
 
-use safezones::experiment::spec::{ApproachSpec, ExperimentFile};
-use safezones::experiment::{run_experiment, Experiment, Plan, RunOptions};
-use safezones::folder::ResultsFolder;
-use safezones::report::csv::read_runs;
-use safezones::report::paired::{pair_rows, paired_markdown};
-use safezones::safety::stop::StopFamily;
-use safezones::safety::strategies::{parse_params, Decision, DecisionContext, StopStrategy, StrategyEntry};
-use safezones::safety::Registry;
+// Only the prelude: a change to it that breaks a user's crate breaks this example in CI.
+use safezones::prelude::*;
 
 /// The registry entry: its name, what it is, its parameters and how to build it.
 pub const SPEED_TIME: StrategyEntry = StrategyEntry {
@@ -104,7 +98,7 @@ fn main() -> anyhow::Result<()> {
     // is added as a fourth approach, so it runs on exactly Table 2's tasks.
     let registry = Registry::builtin().with(SPEED_TIME);
     let file = std::path::Path::new("experiments/table2.toml");
-    let mut spec: ExperimentFile = safezones::error::read_toml(file)?;
+    let mut spec: ExperimentFile = read_toml(file)?;
     if let Some(robot) = &robot {
         // The experiment's paths are relative to its folder; an absolute one is taken as it is.
         spec.experiment.robot = std::fs::canonicalize(robot)?.display().to_string();

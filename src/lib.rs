@@ -53,4 +53,55 @@ pub mod sim;
 pub mod trajectory;
 
 pub use error::{Error, Result};
+
+/// What a crate that uses the harness needs, in one import: `use safezones::prelude::*;`.
+/// Loading and running experiments (with a hold on the batch), the strategy registry, the
+/// strategy trait with what it sees and decides, the stop families, the results folder and
+/// the paired comparison of runs. `examples/own_strategy.rs` uses nothing else, so CI shows a
+/// change that breaks it.
+///
+/// A strategy is a type with [`StopStrategy::decide`]; registered by name, an experiment file's
+/// `[[approach]]` may name it and it runs on exactly the tasks of approaches 1–3:
+///
+/// ```
+/// use safezones::prelude::*;
+/// use std::sync::Arc;
+///
+/// /// The paper's approach (1), decided by the built-in `optimal`, with twice its zones.
+/// struct Wider(Box<dyn StopStrategy>);
+///
+/// impl StopStrategy for Wider {
+///     fn decide(&self, ctx: &mut DecisionContext<'_>) -> Decision {
+///         let paper = self.0.decide(ctx);
+///         let radii = paper.radii_m.map(|r| 2.0 * r);
+///         ctx.decision(paper.stop, radii, paper.feasible)
+///     }
+/// }
+///
+/// let registry = Registry::builtin().with_builder(
+///     "wider",
+///     Arc::new(|_params: &toml::Table| {
+///         let optimal = Registry::builtin().build("optimal", &toml::Table::new())?;
+///         Ok(Box::new(Wider(optimal)) as Box<dyn StopStrategy>)
+///     }),
+/// );
+/// assert!(registry.knows("wider"));
+/// // Experiment::load_with("my-experiment.toml".as_ref(), &registry)? then run_experiment.
+/// ```
+pub mod prelude {
+    pub use crate::error::{read_toml, Error, Result};
+    #[cfg(feature = "harness")]
+    pub use crate::experiment::spec::{ApproachSpec, ExperimentFile};
+    #[cfg(feature = "harness")]
+    pub use crate::experiment::{run_experiment, run_one, BatchControl, Experiment, Plan, RunOptions};
+    pub use crate::folder::ResultsFolder;
+    pub use crate::math::JointVec;
+    #[cfg(feature = "harness")]
+    pub use crate::report::csv::{read_runs, RunRow};
+    #[cfg(feature = "harness")]
+    pub use crate::report::paired::{pair_rows, paired_markdown};
+    pub use crate::safety::stop::{StopFamily, StopTrajectory};
+    pub use crate::safety::strategies::{parse_params, StrategyEntry};
+    pub use crate::safety::{Decision, DecisionContext, Registry, StopStrategy, SupervisorParams};
+}
 pub use math::{JointMat, JointVec, Vec3, MAX_JOINTS};

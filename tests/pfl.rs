@@ -256,17 +256,7 @@ fn decide_with(
     let reaction = [state; 3];
     let h = human.state_at(0.0);
     let mut rnea = safezones::robot::RneaData::default();
-    let mut ctx = safezones::safety::DecisionContext {
-        model: &robot,
-        params,
-        reaction: &reaction,
-        human: &h,
-        human_age_s: 0.0,
-        previous: None,
-        rnea: &mut rnea,
-        ahead: None,
-        speed: 1.0,
-    };
+    let mut ctx = safezones::safety::DecisionContext::new(&robot, params, &reaction, &h, &mut rnea);
     common::strategy(name).decide(&mut ctx)
 }
 

@@ -22,17 +22,7 @@ fn worst_dense_ratio(samples: usize) -> f64 {
         for k in 0..50 {
             let t = nominal.duration() * k as f64 / 50.0;
             let reaction = [nominal.eval(t), nominal.eval(t + 0.0025), nominal.eval(t + 0.005)];
-            let mut ctx = DecisionContext {
-                model: &robot,
-                params: &params,
-                reaction: &reaction,
-                human: &human,
-                human_age_s: 0.0,
-                previous: None,
-                rnea: &mut rnea,
-                ahead: None,
-                speed: 1.0,
-            };
+            let mut ctx = DecisionContext::new(&robot, &params, &reaction, &human, &mut rnea);
             if let Some(t_s) = Optimal::default().minimise(&mut ctx, 0.4) {
                 let load = stop_load(&robot, &mut rnea, &stop_trajectory(&reaction[2], t_s), 2000);
                 worst = worst.max(load.torque_ratio);

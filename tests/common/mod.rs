@@ -168,17 +168,7 @@ pub fn with_ctx<R>(
     let robot = safezones::robot::RobotModel::panda();
     let human = safezones::human::HumanModel::operator_p95().state_at(t_human);
     let mut rnea = safezones::robot::RneaData::default();
-    let mut ctx = safezones::safety::DecisionContext {
-        model: &robot,
-        params,
-        reaction,
-        human: &human,
-        human_age_s: 0.0,
-        previous: None,
-        rnea: &mut rnea,
-        ahead: None,
-        speed: 1.0,
-    };
+    let mut ctx = safezones::safety::DecisionContext::new(&robot, params, reaction, &human, &mut rnea);
     f(&mut ctx)
 }
 

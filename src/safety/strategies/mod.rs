@@ -71,7 +71,10 @@ impl Decision {
     }
 }
 
-/// Everything a strategy may look at. New fields can be added without breaking strategies.
+/// Everything a strategy may look at. New fields can be added without breaking strategies,
+/// nor programs that build one ([`DecisionContext::new`] and its `with_` setters: the struct
+/// cannot be built by a literal outside this crate).
+#[non_exhaustive]
 pub struct DecisionContext<'a> {
     /// The robot.
     pub model: &'a RobotModel,
@@ -95,6 +98,42 @@ pub struct DecisionContext<'a> {
     pub ahead: Option<Ahead<'a>>,
     /// The path speed commanded under which `reaction` was predicted (1: the task's own).
     pub speed: f64,
+}
+
+impl<'a> DecisionContext<'a> {
+    /// A context for `model` under `params` at the reaction states `reaction` with the human
+    /// perceived as `human`: perfect perception (`human_age_s` 0), no previous decision, no
+    /// motion ahead (only κ = 1 and the quintic stops), path speed 1. The `with_` setters add
+    /// the rest; fields added later get such defaults, so a program that replays stored states
+    /// through a strategy keeps compiling.
+    pub fn new(
+        model: &'a RobotModel,
+        params: &'a SupervisorParams,
+        reaction: &'a [JointState; 3],
+        human: &'a HumanState,
+        rnea: &'a mut RneaData,
+    ) -> Self {
+        DecisionContext { model, params, reaction, human, human_age_s: 0.0, previous: None, rnea, ahead: None, speed: 1.0 }
+    }
+
+    /// The perceived human is `age_s` old.
+    pub fn with_human_age_s(mut self, age_s: f64) -> Self {
+        self.human_age_s = age_s;
+        self
+    }
+
+    /// The previous tick's decision.
+    pub fn with_previous(mut self, previous: Option<&'a Decision>) -> Self {
+        self.previous = previous;
+        self
+    }
+
+    /// The motion ahead, predicted under path speed `speed`.
+    pub fn with_ahead(mut self, ahead: Ahead<'a>, speed: f64) -> Self {
+        self.ahead = Some(ahead);
+        self.speed = speed;
+        self
+    }
 }
 
 impl DecisionContext<'_> {
