@@ -239,7 +239,7 @@ pub enum RobotCommand {
         /// The URDF file.
         #[arg(long)]
         urdf: PathBuf,
-        /// The robot file to write (TOML); its [urdf] file is relative to its folder.
+        /// The robot file to write (TOML); its `[urdf]` file is relative to its folder.
         #[arg(long)]
         out: PathBuf,
         /// The flange link [default: the child link of the last moving joint of the longest chain].
@@ -268,7 +268,7 @@ pub enum RobotCommand {
     /// configurations, to the millimetre) and write them into the robot file, its comments
     /// kept; print each capsule's volume against its meshes'.
     FitCapsules {
-        /// Robot description (TOML) with an [urdf] chain.
+        /// Robot description (TOML) with an `[urdf]` chain.
         #[arg(long)]
         robot: PathBuf,
         /// Only compare: exit 1 when a radius in the file differs from the fit.

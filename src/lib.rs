@@ -60,7 +60,7 @@ pub use error::{Error, Result};
 /// the paired comparison of runs. `examples/own_strategy.rs` uses nothing else, so CI shows a
 /// change that breaks it.
 ///
-/// A strategy is a type with [`StopStrategy::decide`]; registered by name, an experiment file's
+/// A strategy is a type with [`StopStrategy::decide`](crate::safety::StopStrategy::decide); registered by name, an experiment file's
 /// `[[approach]]` may name it and it runs on exactly the tasks of approaches 1–3:
 ///
 /// ```

@@ -235,7 +235,15 @@ class Experiment:
             if not isinstance(strategy, str):
                 raise TypeError("strategy: a name, or a class with a `name` attribute")
             register(strategy, factory)
-        self._native.add_approach(name, strategy, params or {})
+        try:
+            self._native.add_approach(name, strategy, params or {})
+        except _native.Error as e:
+            text, file, key, message, kind = e.args
+            if key is not None and key.startswith("approach[") and key.endswith("].params"):
+                # Added in code, not in the file: name the call and its argument.
+                text = f"add_approach({name!r}, {strategy!r}, params): {message}"
+                raise SafezonesError(text, file or None, "params", message) from None
+            raise _error(e.args, False) from None
 
     def rnea(self, q: Sequence[float], dq: Sequence[float], ddq: Sequence[float], *,
              gravity: bool = True, friction: bool = True, point: Optional[int] = None) -> np.ndarray:

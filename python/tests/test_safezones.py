@@ -190,7 +190,9 @@ def test_bad_strategy_parameters_are_refused_with_the_approach_key():
     e = safezones.load(TABLE2)
     with pytest.raises(safezones.SafezonesError) as caught:
         e.add_approach("speed", example["SpeedTime"], {"peak_factor": -1.0})
-    assert caught.value.key == "approach[3].params" and "peak_factor" in caught.value.message
+    e = caught.value
+    assert e.key == "params" and "peak_factor" in e.message, "the Python argument, not the file's key"
+    assert str(e).startswith("add_approach('speed', 'speed-time', params): ") and "approach[" not in str(e)
 
 
 def test_a_trace_is_the_runs_time_series():

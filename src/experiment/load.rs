@@ -106,7 +106,7 @@ impl Experiment {
         Ok(())
     }
 
-    /// Sets the simulated time after which an unfinished run is a timeout [s]. Only a shorter
+    /// Sets the simulated time after which an unfinished run is a timeout \[s\]. Only a shorter
     /// timeout than the file's: the human's v_h contract was checked over the file's.
     pub fn set_timeout_s(&mut self, timeout_s: f64) -> Result<()> {
         if let Experiment::Sweep(sweep) = self {

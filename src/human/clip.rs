@@ -259,7 +259,7 @@ fn quaternion(path: &Path, key: &str, w: f64, x: f64, y: f64, z: f64) -> Result<
 }
 
 /// DeepMimic's humanoid (`pybullet_data/humanoid/humanoid.urdf` at the 0.25 scale pybullet loads
-/// it with; Y up, x forward, z to the right), joint by joint: (name, parent, offset [m], kind of
+/// it with; Y up, x forward, z to the right), joint by joint: (name, parent, offset \[m\], kind of
 /// its entry in a frame, end sites). The sole below each ankle is the foot box's underside, the
 /// hand's end the wrist sphere's surface (0.04 m): points of the body for its rest height and
 /// reach. `tests/human_recorded.rs` reads the shipped URDF and checks every offset.

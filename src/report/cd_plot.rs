@@ -39,7 +39,7 @@ pub fn cd_groups(ranks: &[f64], cd: f64) -> Vec<(usize, usize)> {
 const TITLE_PX: u32 = 18;
 const TITLE_MIN_PX: u32 = 10;
 
-/// The width [px] of `title` in the figures' font at `size` px (plotters' own estimate, the one
+/// The width \[px\] of `title` in the figures' font at `size` px (plotters' own estimate, the one
 /// it lays the text out by).
 pub fn title_width(title: &str, size: u32) -> u32 {
     super::plot::init_fonts();

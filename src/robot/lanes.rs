@@ -1,4 +1,4 @@
-//! [`rnea`](super::rnea) for several states at once. Each lane runs the scalar routine's
+//! [`rnea`](super::rnea()) for several states at once. Each lane runs the scalar routine's
 //! floating-point operations in the same order with the same operands (IEEE products and sums
 //! commute, so only the grouping matters, and it is nalgebra's), so its torques are those of a
 //! scalar call to the bit (tested below); the lanes only share the instructions, laid out so
@@ -156,7 +156,7 @@ impl Rot {
 /// The states of one call: `LANES` references to each of q, dq and ddq.
 pub type States<'a> = [&'a JointVec; LANES];
 
-/// [`rnea`](super::rnea) at `LANES` states: `tau[l]` becomes `rnea(model, _, q[l], dq[l], ddq[l],
+/// [`rnea`](super::rnea()) at `LANES` states: `tau[l]` becomes `rnea(model, _, q[l], dq[l], ddq[l],
 /// terms)` to the bit. Allocation-free.
 pub fn rnea_lanes(
     model: &RobotModel,
