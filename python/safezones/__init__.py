@@ -22,7 +22,12 @@ from __future__ import annotations
 
 import errno
 import functools
+import hashlib
+import os
+import shutil
 import sys
+import tempfile
+from pathlib import Path
 from typing import Any, Callable, Optional, Sequence, TypeVar, Union, cast
 
 import numpy as np
@@ -43,6 +48,7 @@ __all__ = [
     "SafezonesFileNotFoundError",
     "Stop",
     "__version__",
+    "experiments",
     "load",
     "paired",
     "read_runs",
@@ -267,11 +273,47 @@ class Experiment:
         return repr(self._native)
 
 
+def _shipped_root() -> Path:
+    """The shipped robots, humans and experiments, written out from the extension once per
+    version and contents (under $SAFEZONES_DATA, else $XDG_CACHE_HOME/safezones or
+    ~/.cache/safezones), so that an installed wheel needs no checkout."""
+    files = _native.bundled()
+    digest = hashlib.sha256(b"".join(n.encode() + b"\0" + d for n, d in files)).hexdigest()[:16]
+    base = Path(os.environ.get("SAFEZONES_DATA")
+                or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "safezones")
+    root = base / f"{__version__}-{digest}"
+    if not (root / ".complete").exists():
+        base.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=base, prefix=".partial-"))
+        for name, data in files:
+            target = tmp / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+        (tmp / ".complete").write_text("")
+        try:
+            os.rename(tmp, root)
+        except OSError:  # another process wrote it first
+            shutil.rmtree(tmp, ignore_errors=True)
+    return root
+
+
+def experiments() -> list:
+    """The shipped experiments ``load`` takes by name (their paths under experiments/, without
+    ``.toml``): ``load("table2")`` is experiments/table2.toml."""
+    names = [n[len("experiments/"):-len(".toml")] for n, _ in _native.bundled()
+             if n.startswith("experiments/") and n.endswith(".toml")]
+    return sorted(names)
+
+
 @_translated
-def load(path) -> Experiment:
-    """Loads an experiment file (with or without [sweep]); SafezonesError if it is invalid,
+def load(path: Union[str, "os.PathLike[str]"]) -> Experiment:
+    """Loads an experiment file (with or without [sweep]), or a shipped one by name
+    (``load("table2")``, see ``experiments()``); SafezonesError if it is invalid,
     FileNotFoundError (SafezonesFileNotFoundError) if it does not exist."""
-    return Experiment(_native.load(str(path)))
+    text = os.fspath(path)
+    if not Path(text).exists() and not text.endswith(".toml") and text in experiments():
+        text = str(_shipped_root() / "experiments" / f"{text}.toml")
+    return Experiment(_native.load(text))
 
 
 def _progress(progress: Union[bool, Callable[[int, int], Any], None]) -> Optional[Callable[[int, int], Any]]:
@@ -331,8 +373,6 @@ def run(experiment: Experiment, simulations: Optional[int] = None, threads: Opti
 def read_runs(path) -> pd.DataFrame:
     """A runs.csv (a committed one, or a folder holding one) with the columns and dtypes ``run``
     gives: ``approach`` is text (``runs.approach == "1"`` matches on both)."""
-    from pathlib import Path
-
     p = Path(path)
     if p.is_dir():
         p = p / "runs.csv"

@@ -961,6 +961,18 @@ fn read_runs(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Columns> {
     runs_columns(py, &rows)
 }
 
+mod shipped {
+    include!(concat!(env!("OUT_DIR"), "/bundled.rs"));
+}
+
+/// `bundled()`: the shipped robots, humans and experiments the wheel carries, as (path from the
+/// repository's root, contents) pairs (the Python layer writes them out once and loads from
+/// there).
+#[pyfunction]
+fn bundled(py: Python<'_>) -> PyResult<Vec<(String, Py<pyo3::types::PyBytes>)>> {
+    Ok(shipped::FILES.iter().map(|(name, data)| (name.to_string(), pyo3::types::PyBytes::new(py, data).unbind())).collect())
+}
+
 /// `summary(columns)`: summary.csv's table of these runs, as columns.
 #[pyfunction]
 fn summary(py: Python<'_>, columns: &Bound<'_, PyDict>) -> PyResult<Columns> {
@@ -1311,6 +1323,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(summary, m)?)?;
     m.add_function(wrap_pyfunction!(read_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(bundled, m)?)?;
     m.add_function(wrap_pyfunction!(paired, m)?)?;
     m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(register, m)?)?;

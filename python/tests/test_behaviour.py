@@ -264,3 +264,17 @@ def test_version_and_read_runs_dtypes():
     assert (committed.approach == "1").sum() == 100 and (fresh.approach == "1").sum() == 2
     assert committed.head(6).equals(fresh) or committed.head(6).fillna(0).equals(fresh.fillna(0))
     assert len(safezones.read_runs(COMMITTED.parent)) == 300
+
+
+def test_a_shipped_experiment_loads_by_name(tmp_path, monkeypatch):
+    monkeypatch.setenv("SAFEZONES_DATA", str(tmp_path / "data"))
+    assert "table2" in safezones.experiments() and "identify-contract/stage5" in safezones.experiments()
+    by_name = safezones.load("table2")
+    assert Path(by_name.file).is_relative_to(tmp_path / "data")
+    assert by_name.approaches == safezones.load(TABLE2).approaches
+    runs = safezones.run(by_name, simulations=1, progress=False)
+    assert runs.equals(safezones.read_runs(COMMITTED).head(3))
+    written = (tmp_path / "data").iterdir().__next__()
+    assert (written / "robots/panda.toml").read_bytes() == (ROOT / "robots/panda.toml").read_bytes()
+    with pytest.raises(FileNotFoundError):
+        safezones.load("table3")
