@@ -108,13 +108,13 @@ fn main() -> anyhow::Result<()> {
     }
     let mut experiment = Experiment::Single(Box::new(Plan::from_spec(file, spec, None, None, &registry)?));
     let Experiment::Single(plan) = &mut experiment else { unreachable!("built as one experiment") };
-    let mine = ApproachSpec { name: "speed".into(), strategy: SPEED_TIME.name.into(), params: toml::Table::new() };
+    let mine = ApproachSpec::new("speed", SPEED_TIME.name, toml::Table::new());
     plan.add_approach(mine, &registry)?;
     if let Some(n) = simulations {
         experiment.set_simulations(n)?;
     }
 
-    let opts = RunOptions { threads, force: true, ..RunOptions::new(&out) };
+    let opts = RunOptions::new(&out).threads(threads).force(true);
     let finished = run_experiment(&experiment, &opts)?;
     eprintln!("{} runs in {:.1} s wall; results in {}", finished.timing.runs(), finished.wall_s, out.display());
     if let Some(e) = finished.divergence() {

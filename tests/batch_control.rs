@@ -19,7 +19,7 @@ fn a_cancelled_batch_keeps_its_finished_rows_and_resumes_to_the_same_bytes() {
     let mut experiment = Experiment::load(SMOKE.as_ref()).unwrap();
     experiment.set_simulations(4).unwrap();
     let whole = dir.join("whole");
-    run_experiment(&experiment, &RunOptions { threads: Some(1), ..RunOptions::new(&whole) }).unwrap();
+    run_experiment(&experiment, &RunOptions::new(&whole).threads(Some(1))).unwrap();
 
     let out = dir.join("cut");
     let control = Arc::new(BatchControl::new());
@@ -32,7 +32,7 @@ fn a_cancelled_batch_keeps_its_finished_rows_and_resumes_to_the_same_bytes() {
             control.cancel();
         })
     };
-    let opts = RunOptions { threads: Some(1), control: Some(control.clone()), ..RunOptions::new(&out) };
+    let opts = RunOptions::new(&out).threads(Some(1)).control(control.clone());
     let err = run_experiment(&experiment, &opts).err().expect("a cancelled batch is an error");
     watcher.join().unwrap();
     let safezones::Error::Interrupted { finished, .. } = err else { panic!("not Interrupted: {err}") };
@@ -42,7 +42,7 @@ fn a_cancelled_batch_keeps_its_finished_rows_and_resumes_to_the_same_bytes() {
     assert_eq!(read(&out.join("runs.partial.csv")).lines().count(), 1 + finished);
     assert!(!out.join("runs.csv").exists() && !out.join("summary.csv").exists());
 
-    run_experiment(&experiment, &RunOptions { resume: true, ..RunOptions::new(&out) }).unwrap();
+    run_experiment(&experiment, &RunOptions::new(&out).resume(true)).unwrap();
     assert_eq!(read(&out.join("runs.csv")), read(&whole.join("runs.csv")));
 }
 

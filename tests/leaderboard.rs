@@ -67,7 +67,7 @@ fn an_approach_added_in_code_joins_every_point_and_the_leaderboard() {
     let mut experiment = Experiment::load_with(&file, &registry).unwrap();
     let params: toml::Table = toml::from_str("stop_time_s = 0.3").unwrap();
     experiment
-        .add_approach(ApproachSpec { name: "mine".into(), strategy: "fixed-time".into(), params }, &registry)
+        .add_approach(ApproachSpec::new("mine", "fixed-time", params), &registry)
         .unwrap();
     let out = dir.join("out");
     let finished = run_experiment(&experiment, &RunOptions::new(&out)).unwrap();

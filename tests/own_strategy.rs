@@ -27,7 +27,7 @@ fn the_examples_strategy_reproduces_its_committed_rows() {
     let Experiment::Single(mut plan) = Experiment::load_with(&file, &registry).unwrap() else {
         panic!("one experiment")
     };
-    let mine = ApproachSpec { name: "speed".into(), strategy: "speed-time".into(), params: toml::Table::new() };
+    let mine = ApproachSpec::new("speed", "speed-time", toml::Table::new());
     plan.add_approach(mine, &registry).unwrap();
     common::assert_reproduces(&plan, "results/own-strategy/runs.csv", &[(0, 3), (57, 3), (99, 3)]);
 }

@@ -182,8 +182,8 @@ fn a_user_strategy_runs_beside_the_papers_approaches_on_the_same_tasks() {
     let mut experiment = Experiment::load_with(&smoke, &registry).unwrap();
     let Experiment::Single(plan) = &mut experiment else { panic!("smoke is one experiment") };
     let params: toml::Table = toml::from_str("stop_time_s = 0.2\ndirected = true").unwrap();
-    let fixed = ApproachSpec { name: "fixed".into(), strategy: "fixed-time".into(), params };
-    let twice = ApproachSpec { name: "fixed".into(), ..fixed.clone() };
+    let fixed = ApproachSpec::new("fixed", "fixed-time", params);
+    let twice = ApproachSpec::new("fixed", fixed.strategy.clone(), fixed.params.clone());
     plan.add_approach(fixed, &registry).unwrap();
     let err = plan.add_approach(twice, &registry).unwrap_err().to_string();
     assert!(err.contains("approach[4].name") && err.contains("used twice"), "{err}");

@@ -60,7 +60,7 @@ fn kappa_one_reproduces_table_2s_first_simulations_byte_for_byte() {
     let Experiment::Single(mut plan) = Experiment::load_with(&file, &registry).unwrap() else {
         panic!("one experiment")
     };
-    let spec = ApproachSpec { name: "full".into(), strategy: "full-speed".into(), params: toml::Table::new() };
+    let spec = ApproachSpec::new("full", "full-speed", toml::Table::new());
     plan.add_approach(spec, &registry).unwrap();
     let committed = common::read_rel("results/table2/runs.csv");
     for sim in 0..3 {
@@ -329,7 +329,7 @@ fn the_path_speed_is_recorded_in_the_trace() {
     let mut plan = table2();
     let registry = Registry::builtin();
     let spec =
-        ApproachSpec { name: "opt-scaling".into(), strategy: "optimal-scaling".into(), params: toml::Table::new() };
+        ApproachSpec::new("opt-scaling", "optimal-scaling", toml::Table::new());
     plan.add_approach(spec, &registry).unwrap();
     let one = run_one(&plan, 0, 3).unwrap();
     let trace = &one.trace;

@@ -507,7 +507,7 @@ impl PyExperiment {
             None => toml::Table::new(),
         };
         let approach =
-            safezones::experiment::spec::ApproachSpec { name: name.into(), strategy: strategy.into(), params };
+            safezones::experiment::spec::ApproachSpec::new(name, strategy, params);
         self.inner.add_approach(approach, &registry(py)).map_err(py_err)
     }
 
@@ -723,7 +723,7 @@ fn run_rows(
         let worker = scope.spawn(|| match &out {
             Some(out) => {
                 let opts =
-                    RunOptions { threads, force, resume, control: Some(control.clone()), ..RunOptions::new(out) };
+                    RunOptions::new(out).threads(threads).force(force).resume(resume).control(control.clone());
                 Batch::Folder(run_experiment(&experiment.inner, &opts).and_then(|finished| match finished.divergence() {
                     Some(e) => Err(e),
                     None => Ok(()),

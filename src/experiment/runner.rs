@@ -21,8 +21,11 @@ use crate::rng::run_seed;
 use crate::sim::{run_episode, Trace};
 use crate::trajectory::{random_task, Task};
 
-/// Command-line choices of `safezones run`.
+/// How a batch runs: `safezones run`'s choices. Built with [`RunOptions::new`] and the
+/// setters (`RunOptions::new(out).threads(Some(2)).force(true)`); the struct is
+/// `#[non_exhaustive]`, so options added later break no caller.
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct RunOptions {
     /// Results folder.
     pub out: PathBuf,
@@ -44,6 +47,36 @@ impl RunOptions {
     /// Every run of the experiment into `out`, on all cores; `out` must hold no results.
     pub fn new(out: impl Into<PathBuf>) -> Self {
         RunOptions { out: out.into(), threads: None, shard: None, resume: false, force: false, control: None }
+    }
+
+    /// Worker threads (None: all cores).
+    pub fn threads(mut self, threads: Option<usize>) -> Self {
+        self.threads = threads;
+        self
+    }
+
+    /// Runs only shard (k, n), 1-based.
+    pub fn shard(mut self, shard: Option<(usize, usize)>) -> Self {
+        self.shard = shard;
+        self
+    }
+
+    /// Completes an interrupted batch in the folder.
+    pub fn resume(mut self, resume: bool) -> Self {
+        self.resume = resume;
+        self
+    }
+
+    /// Overwrites a folder that holds results.
+    pub fn force(mut self, force: bool) -> Self {
+        self.force = force;
+        self
+    }
+
+    /// Watches and may stop the batch through `control`.
+    pub fn control(mut self, control: Arc<BatchControl>) -> Self {
+        self.control = Some(control);
+        self
     }
 }
 

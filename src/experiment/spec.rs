@@ -96,9 +96,11 @@ impl crate::error::Validate for ExperimentSection {
     }
 }
 
-/// `[[approach]]`: a named stopping strategy with its parameters.
+/// `[[approach]]`: a named stopping strategy with its parameters ([`ApproachSpec::new`] outside
+/// this crate: the struct is `#[non_exhaustive]`).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ApproachSpec {
     /// Name in results (`1`, `2`, `3` for the paper's approaches).
     pub name: String,
@@ -107,6 +109,13 @@ pub struct ApproachSpec {
     /// The strategy's parameters.
     #[serde(default)]
     pub params: toml::Table,
+}
+
+impl ApproachSpec {
+    /// The approach `name` running `strategy` with `params` (its `[approach.params]`).
+    pub fn new(name: impl Into<String>, strategy: impl Into<String>, params: toml::Table) -> Self {
+        ApproachSpec { name: name.into(), strategy: strategy.into(), params }
+    }
 }
 
 /// `[sweep]`: axes of values, each replacing one key of the experiment, an approach's
