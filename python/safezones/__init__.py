@@ -10,10 +10,11 @@ A strategy is any object with ``decide(ctx)`` returning ``ctx.decision(...)``; r
 factory for it by name (``safezones.register("mine", Mine)``) and add it beside the file's
 approaches (``exp.add_approach("m", "mine", {"param": 1.0})``) or name it in an experiment file
 loaded afterwards. It runs on exactly the tasks of the other approaches. The factory is called
-once per run (``factory(**params)``), so whatever an instance keeps stays within its run. Its
+once per run (``factory(**params)``; and once when the approach is added, to check the
+parameters), so whatever an instance keeps stays within its run. Its
 decisions take the GIL one at a time; the built-in approaches run on every thread meanwhile.
 
-Ctrl-C stops a batch within a second: the runs in flight are dropped and ``Interrupted`` (a
+Ctrl-C stops a batch: no run starts after it, the runs in flight are dropped and ``Interrupted`` (a
 KeyboardInterrupt) carries the finished rows; with ``out=`` they are also in the folder's
 runs.partial.csv and ``run(..., out=..., resume=True)`` completes it.
 """
