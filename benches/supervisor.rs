@@ -32,7 +32,8 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 let mut previous = None;
                 for (reaction, human) in &states {
-                    let mut ctx = DecisionContext::new(&robot, &params, reaction, human, &mut rnea).with_previous(previous.as_ref());
+                    let mut ctx = DecisionContext::new(&robot, &params, reaction, human, &mut rnea)
+                        .with_previous(previous.as_ref());
                     previous = Some(black_box(strategy.decide(&mut ctx)));
                 }
             })
@@ -64,7 +65,8 @@ fn bench(c: &mut Criterion) {
                 let mut previous = None;
                 for (t, reaction) in &reactions {
                     let human = person.state_at(*t);
-                    let mut ctx = DecisionContext::new(&robot, &params, reaction, &human, &mut rnea).with_previous(previous.as_ref());
+                    let mut ctx = DecisionContext::new(&robot, &params, reaction, &human, &mut rnea)
+                        .with_previous(previous.as_ref());
                     previous = Some(black_box(strategy.decide(&mut ctx)));
                 }
             })

@@ -37,7 +37,9 @@ pub enum Error {
     },
     /// A batch was stopped before its end (a caller cancelled its `BatchControl`):
     /// its finished rows are in the folders' `runs.partial.csv`, and a resumed batch completes it.
-    #[error("{file}: interrupted with {finished} runs finished (kept in runs.partial.csv); resume to complete the batch")]
+    #[error(
+        "{file}: interrupted with {finished} runs finished (kept in runs.partial.csv); resume to complete the batch"
+    )]
     Interrupted {
         /// The results folder.
         file: PathBuf,

@@ -66,9 +66,7 @@ fn an_approach_added_in_code_joins_every_point_and_the_leaderboard() {
     std::fs::write(&file, text).unwrap();
     let mut experiment = Experiment::load_with(&file, &registry).unwrap();
     let params: toml::Table = toml::from_str("stop_time_s = 0.3").unwrap();
-    experiment
-        .add_approach(ApproachSpec::new("mine", "fixed-time", params), &registry)
-        .unwrap();
+    experiment.add_approach(ApproachSpec::new("mine", "fixed-time", params), &registry).unwrap();
     let out = dir.join("out");
     let finished = run_experiment(&experiment, &RunOptions::new(&out)).unwrap();
     assert_eq!(finished.timing.runs(), 2 * 2 * 4, "two points, two tasks, four approaches");

@@ -328,8 +328,7 @@ fn iso_speed_scaling_commands_the_iso_allowed_speed_at_every_tick_of_a_traced_ru
 fn the_path_speed_is_recorded_in_the_trace() {
     let mut plan = table2();
     let registry = Registry::builtin();
-    let spec =
-        ApproachSpec::new("opt-scaling", "optimal-scaling", toml::Table::new());
+    let spec = ApproachSpec::new("opt-scaling", "optimal-scaling", toml::Table::new());
     plan.add_approach(spec, &registry).unwrap();
     let one = run_one(&plan, 0, 3).unwrap();
     let trace = &one.trace;

@@ -246,7 +246,8 @@ impl StopStrategy for PyStrategy {
             let obj = match made.factory.call(py, (), Some(made.kwargs.bind(py))) {
                 Ok(obj) => obj,
                 Err(e) => {
-                    let cause = format!("the Python strategy {}: its factory raised {}", self.name, traceback_tail(py, &e));
+                    let cause =
+                        format!("the Python strategy {}: its factory raised {}", self.name, traceback_tail(py, &e));
                     return Box::new(Unmade(cause)) as Box<dyn StopStrategy>;
                 }
             };
@@ -506,8 +507,7 @@ impl PyExperiment {
             },
             None => toml::Table::new(),
         };
-        let approach =
-            safezones::experiment::spec::ApproachSpec::new(name, strategy, params);
+        let approach = safezones::experiment::spec::ApproachSpec::new(name, strategy, params);
         self.inner.add_approach(approach, &registry(py)).map_err(py_err)
     }
 
@@ -722,16 +722,18 @@ fn run_rows(
     let (batch, watched) = std::thread::scope(|scope| {
         let worker = scope.spawn(|| match &out {
             Some(out) => {
-                let opts =
-                    RunOptions::new(out).threads(threads).force(force).resume(resume).control(control.clone());
-                Batch::Folder(run_experiment(&experiment.inner, &opts).and_then(|finished| match finished.divergence() {
-                    Some(e) => Err(e),
-                    None => Ok(()),
-                }))
+                let opts = RunOptions::new(out).threads(threads).force(force).resume(resume).control(control.clone());
+                Batch::Folder(run_experiment(&experiment.inner, &opts).and_then(
+                    |finished| match finished.divergence() {
+                        Some(e) => Err(e),
+                        None => Ok(()),
+                    },
+                ))
             }
             None => {
                 control.start(jobs.len());
-                let slots: Vec<Mutex<Option<safezones::Result<RunRow>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+                let slots: Vec<Mutex<Option<safezones::Result<RunRow>>>> =
+                    jobs.iter().map(|_| Mutex::new(None)).collect();
                 let next = AtomicUsize::new(0);
                 pool.broadcast(|_| loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
@@ -970,7 +972,10 @@ mod shipped {
 /// there).
 #[pyfunction]
 fn bundled(py: Python<'_>) -> PyResult<Vec<(String, Py<pyo3::types::PyBytes>)>> {
-    Ok(shipped::FILES.iter().map(|(name, data)| (name.to_string(), pyo3::types::PyBytes::new(py, data).unbind())).collect())
+    Ok(shipped::FILES
+        .iter()
+        .map(|(name, data)| (name.to_string(), pyo3::types::PyBytes::new(py, data).unbind()))
+        .collect())
 }
 
 /// `summary(columns)`: summary.csv's table of these runs, as columns.

@@ -89,7 +89,8 @@ pub fn draw_sweep_lines(
     let n_points = cells.len() / approaches.len().max(1);
     write_png(path, (1500, 1000), |root| {
         let (top, body) = root.split_vertically(36);
-        let title = format!("Sweep over {x_label}: mean per point with its 95 % bootstrap band; {}", legend(approaches));
+        let title =
+            format!("Sweep over {x_label}: mean per point with its 95 % bootstrap band; {}", legend(approaches));
         let size = super::cd_plot::fitted_size(&title, 1500 - 24, 19);
         top.draw(&Text::new(title, (12, 8), (FONT, size))).map_err(err)?;
         for (area, (metric, title, y_label)) in body.split_evenly((2, 3)).iter().zip(LINE_PANELS) {

@@ -113,7 +113,17 @@ impl<'a> DecisionContext<'a> {
         human: &'a HumanState,
         rnea: &'a mut RneaData,
     ) -> Self {
-        DecisionContext { model, params, reaction, human, human_age_s: 0.0, previous: None, rnea, ahead: None, speed: 1.0 }
+        DecisionContext {
+            model,
+            params,
+            reaction,
+            human,
+            human_age_s: 0.0,
+            previous: None,
+            rnea,
+            ahead: None,
+            speed: 1.0,
+        }
     }
 
     /// The perceived human is `age_s` old.
