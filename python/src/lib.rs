@@ -415,6 +415,25 @@ fn joint_vec(values: &[f64], dof: usize, what: &str) -> PyResult<JointVec> {
     Ok(v)
 }
 
+/// The robot's capsules at `q` in the base frame: one row (a_x, a_y, a_z, b_x, b_y, b_z, r) [m]
+/// each (`Experiment.robot_capsules` and `Context.robot_capsules`).
+fn robot_rows(robot: &safezones::robot::RobotModel, q: &JointVec) -> Vec<[f64; 7]> {
+    let segments = capsule_segments(robot, &forward_kinematics(robot, q));
+    segments.iter().zip(&robot.capsules).map(|(s, c)| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, c.radius]).collect()
+}
+
+/// Every person's capsules of `human`, rows as [`robot_rows`].
+fn human_rows(human: &safezones::human::HumanState) -> Vec<[f64; 7]> {
+    human
+        .capsules()
+        .iter()
+        .map(|c| {
+            let (a, b) = (c.segment.a, c.segment.b);
+            [a.x, a.y, a.z, b.x, b.y, b.z, c.radius]
+        })
+        .collect()
+}
+
 #[pymethods]
 impl PyExperiment {
     /// The experiment's name.
@@ -535,28 +554,13 @@ impl PyExperiment {
     #[pyo3(signature = (q, point=None))]
     fn robot_capsules(&self, q: Vec<f64>, point: Option<usize>) -> PyResult<Vec<[f64; 7]>> {
         let robot = &self.plan(point)?.robot;
-        let q = joint_vec(&q, robot.dof(), "q")?;
-        let segments = capsule_segments(robot, &forward_kinematics(robot, &q));
-        Ok(segments
-            .iter()
-            .zip(&robot.capsules)
-            .map(|(s, c)| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, c.radius])
-            .collect())
+        Ok(robot_rows(robot, &joint_vec(&q, robot.dof(), "q")?))
     }
 
     /// The human's capsules at time t [s] in the robot base frame, rows as [`Self::robot_capsules`].
     #[pyo3(signature = (t, point=None))]
     fn human_capsules(&self, t: f64, point: Option<usize>) -> PyResult<Vec<[f64; 7]>> {
-        let human = &self.plan(point)?.human;
-        Ok(human
-            .state_at(t)
-            .capsules()
-            .iter()
-            .map(|c| {
-                let (a, b) = (c.segment.a, c.segment.b);
-                [a.x, a.y, a.z, b.x, b.y, b.z, c.radius]
-            })
-            .collect())
+        Ok(human_rows(&self.plan(point)?.human.state_at(t)))
     }
 
     /// The names of the robot's capsules and of the human's.
@@ -1169,16 +1173,7 @@ impl Context {
     /// (a_x, a_y, a_z, b_x, b_y, b_z, radius) [m] per capsule, six per person, person after
     /// person (`human_age_s` old).
     fn human_capsules(&mut self) -> PyResult<Vec<[f64; 7]>> {
-        Ok(self
-            .ctx()?
-            .human
-            .capsules()
-            .iter()
-            .map(|c| {
-                let (a, b) = (c.segment.a, c.segment.b);
-                [a.x, a.y, a.z, b.x, b.y, b.z, c.radius]
-            })
-            .collect())
+        Ok(human_rows(self.ctx()?.human))
     }
 
     /// The robot's capsules, rows as `human_capsules`, at joint positions `q` (default: the
@@ -1186,17 +1181,11 @@ impl Context {
     #[pyo3(signature = (q=None))]
     fn robot_capsules(&mut self, q: Option<Vec<f64>>) -> PyResult<Vec<[f64; 7]>> {
         let ctx = self.ctx()?;
-        let robot = ctx.model;
         let q = match q {
-            Some(q) => joint_vec(&q, robot.dof(), "q")?,
+            Some(q) => joint_vec(&q, ctx.model.dof(), "q")?,
             None => ctx.stop_start().q,
         };
-        let segments = capsule_segments(robot, &forward_kinematics(robot, &q));
-        Ok(segments
-            .iter()
-            .zip(&robot.capsules)
-            .map(|(s, c)| [s.a.x, s.a.y, s.a.z, s.b.x, s.b.y, s.b.z, c.radius])
-            .collect())
+        Ok(robot_rows(ctx.model, &q))
     }
 
     /// How old the perceived human is [s] (0 with perfect perception).
