@@ -262,7 +262,7 @@ def test_version_and_read_runs_dtypes():
     assert list(committed.columns) == list(fresh.columns)
     assert dict(committed.dtypes) == dict(fresh.dtypes)
     assert (committed.approach == "1").sum() == 100 and (fresh.approach == "1").sum() == 2
-    assert committed.head(6).equals(fresh) or committed.head(6).fillna(0).equals(fresh.fillna(0))
+    assert committed.head(6).equals(fresh), "the first two tasks read back as run() gives them"
     assert len(safezones.read_runs(COMMITTED.parent)) == 300
 
 
