@@ -233,7 +233,7 @@ pub enum PflCommand {
 pub enum RobotCommand {
     /// Write a complete robot file from a URDF: its chain and limits, the limits it lacks
     /// derived by written rules (each marked in the file), four fitted capsules, the
-    /// self-collision pairs, the table and the reach (README "Other robots"). The file is
+    /// self-collision pairs, the table and the reach (docs/src/robots.md). The file is
     /// checked as `validate` checks a robot before it is written.
     New {
         /// The URDF file.

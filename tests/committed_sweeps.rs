@@ -1,5 +1,5 @@
-//! The committed `results/recorded/` (README "Recorded humans"), `results/pfl/` (README
-//! "Power and force limiting") and `results/robots/` (README "Other robots"): sampled runs of every point re-simulated from their experiment
+//! The committed `results/recorded/` (docs/src/humans.md), `results/pfl/` (docs/src/pfl.md)
+//! and `results/robots/` (docs/src/robots.md): sampled runs of every point re-simulated from their experiment
 //! files byte for byte, so the folders are what the committed code produces.
 mod common;
 
@@ -35,7 +35,7 @@ fn sampled_runs_of_every_pfl_scenario_reproduce_their_committed_rows() {
     assert_points_reproduce("experiments/pfl.toml", "results/pfl");
 }
 
-/// results/robots (README "Other robots"): two runs of every arm, each in its cell.
+/// results/robots (docs/src/robots.md): two runs of every arm, each in its cell.
 #[test]
 fn sampled_runs_of_every_robot_reproduce_their_committed_rows() {
     assert_points_reproduce("experiments/robots.toml", "results/robots");

@@ -343,7 +343,7 @@ fn random_tasks_keep_the_human_safe_under_every_strategy_and_restart_rule() {
                 // 11.6 ms stop that eq. (7) certifies with its 5 % torque margin and that the
                 // controller's feedback on the restart's tracking error then clips for one step at
                 // 100.65 % of tau_max on joint 3 (the margin is headroom, not a bound on the
-                // feedback; README "Fidelity to the paper").
+                // feedback; docs/src/fidelity.md).
                 let params = SupervisorParams { restart: rule, restart_dwell_s: 0.15, ..SupervisorParams::default() };
                 let (trace, m) = run_params(&human, &task, strategy, 120.0, params, &MetricsSpec::default());
                 // A run may time out (lookahead can keep approach 3's static zones waiting for a

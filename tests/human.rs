@@ -395,8 +395,8 @@ fn an_offset_moves_the_whole_path_and_nothing_else() {
 
 #[test]
 fn the_carrying_human_is_the_literal_one_with_the_first_identifications_values() {
-    // Exactly the three values the first identification chose (README "What was identified,
-    // from what"; tests/identify.rs reads them back from results/identify); the staged
+    // Exactly the three values the first identification chose (docs/src/identification.md;
+    // tests/identify.rs reads them back from results/identify); the staged
     // identification's default is checked in tests/identify_staged.rs.
     let text = P95
         .replace("preset = \"custom\"", "preset = \"carrying\"")

@@ -1,5 +1,5 @@
-//! Stage 4 of the identification (`results/identify-contract/`, README "What was identified, from
-//! what") read back: each stage's J is recomputed from its points' runs and its protocol file and
+//! Stage 4 of the identification (`results/identify-contract/`, docs/src/identification.md)
+//! read back: each stage's J is recomputed from its points' runs and its protocol file and
 //! the flagged points are its minima (per value of `per`); each stage runs the points its
 //! `[sweep.from]` keeps; every combination the v_h contract filtered out has a human faster than
 //! v_h or a turn that cannot keep within it, and every point kept obeys it; the default human and

@@ -1,5 +1,5 @@
 //! The staged identification before the v_h contract (`experiments/identify-staged/`; its
-//! results are in git at revision 7a2b11b, README "What was identified, from what"): its scenarios
+//! results are in git at revision 7a2b11b, docs/src/identification.md): its scenarios
 //! move the human faster than v_h, which this version refuses, so it is neither re-simulated nor
 //! kept in the tree (its runs.csv counted contacts in classes this version no longer has; stage 4,
 //! tests/identify_contract.rs, is re-simulated).

@@ -51,15 +51,12 @@ fn no_module_imports_from_a_layer_above_it() {
     assert!(upward.is_empty(), "imports from a layer above:\n{}", upward.join("\n"));
 }
 
-/// README "Layout" names every source file (by its name in its folder's row, or its path), every
+/// docs/src/layout.md names every source file (by its name in its folder's row, or its path), every
 /// folder at the top of the repository that git tracks, and nothing that does not exist.
 #[test]
-fn the_readme_layout_matches_the_tree() {
+fn the_book_layout_matches_the_tree() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let start = readme.find("\n## Layout\n").expect("README has a Layout section");
-    let section = &readme[start..];
-    let section = &section[..section[1..].find("\n## ").map_or(section.len(), |e| e + 1)];
+    let section = std::fs::read_to_string(root.join("docs/src/layout.md")).unwrap();
     let rows: Vec<&str> = section.lines().filter(|l| l.starts_with("| `")).collect();
     let mut missing = Vec::new();
     let all = common::files_with_extension(&root.join("src"), "rs");
@@ -81,17 +78,17 @@ fn the_readme_layout_matches_the_tree() {
             missing.push(rel);
         }
     }
-    for dir in ["benches", "examples", "experiments", "humans", "results", "robots", "src", "tests"] {
+    for dir in ["benches", "docs", "examples", "experiments", "humans", "results", "robots", "src", "tests"] {
         if !section.contains(&format!("`{dir}/")) {
             missing.push(format!("{dir}/"));
         }
     }
-    assert!(missing.is_empty(), "README Layout does not name: {missing:?}");
+    assert!(missing.is_empty(), "docs/src/layout.md does not name: {missing:?}");
     // Every path a row starts with exists.
     for r in &rows {
         for path in r.trim_start_matches("| ").split(" |").next().unwrap().split(", ") {
             let path = path.trim().trim_matches('`');
-            assert!(root.join(path).exists(), "README Layout names {path}, which does not exist");
+            assert!(root.join(path).exists(), "docs/src/layout.md names {path}, which does not exist");
         }
     }
 }

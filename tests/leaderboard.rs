@@ -1,4 +1,4 @@
-//! The committed `results/leaderboard/` (README "Leaderboard"): sampled runs of its scenarios
+//! The committed `results/leaderboard/` (docs/src/leaderboard.md): sampled runs of its scenarios
 //! re-simulated from experiments/leaderboard.toml byte for byte, and leaderboard.md what its
 //! points' runs.csv give.
 mod common;

@@ -1,4 +1,4 @@
-//! The committed `results/own-strategy/` (the README's "Adding a stopping strategy"): written by
+//! The committed `results/own-strategy/` (docs/src/strategy-rust.md): written by
 //! `examples/own_strategy.rs`, whose strategy lives outside the crate. Approaches 1–3 ran
 //! exactly Table 2's tasks (their rows are results/table2's), and the example's strategy
 //! reproduces its committed rows through the library.

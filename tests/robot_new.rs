@@ -33,8 +33,8 @@ fn committed(file: &str) -> (PathBuf, String, RobotModel) {
     (path, text, model)
 }
 
-/// The four arms shipped from `robot new` (README "Other robots") are what it writes, byte for
-/// byte (README "Other robots" gives the commands): a rule change shows here.
+/// The four arms shipped from `robot new` (docs/src/robots.md) are what it writes, byte for
+/// byte (docs/src/robots.md gives the commands): a rule change shows here.
 #[test]
 fn the_shipped_robot_new_arms_are_what_it_writes() {
     let cases: [(&str, &str, &[(&str, f64)], &str); 4] = [

@@ -1,4 +1,4 @@
-//! Speed scaling and path-consistent stops (README "Speed scaling and stops along the path"):
+//! Speed scaling and path-consistent stops (docs/src/beyond.md):
 //! κ ≡ 1 is the unscaled supervisor to the last bit; a commanded path speed keeps its rate limit
 //! and the torque limits and the arm on its path; a path stop ends at rest on the path within the
 //! torque limits and the restart resumes the path; `iso-speed-scaling` commands the ISO/TS 15066

@@ -90,7 +90,7 @@ pub fn write_folder_readme(dir: &Path) -> Result<()> {
     let objective = if dir.join(F::OBJECTIVE_CSV).exists() { read_objective(dir)? } else { None };
     let entries: Vec<(&str, String)> = vec![
         (F::MANIFEST, "what was run: provenance, the experiment as resolved (paths, every default), and for a sweep its grid".into()),
-        (F::RUNS, "one row per (simulation, approach): its seed, status (ok, timeout, diverged, fault), a fault's reflex, joint and time, and metrics (README of the project, \"Fidelity to the paper\", Metrics); empty cells where a value does not exist".into()),
+        (F::RUNS, "one row per (simulation, approach): its seed, status (ok, timeout, diverged, fault), a fault's reflex, joint and time, and metrics (the book, docs/src/metrics.md); empty cells where a value does not exist".into()),
         (F::SUMMARY, "per approach and metric: the approach's runs and how many timed out, diverged or faulted, then n, mean, sample std, min and max over the ok runs".into()),
         (F::TABLE2, "the summary in the paper's Table 2 format, its rows beside the paper's, and the paired comparison".into()),
         (F::FIG10, "box plots of stop time, zone radii and fluency metrics (the paper's Fig. 10)".into()),

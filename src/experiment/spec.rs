@@ -71,8 +71,8 @@ pub struct ExperimentSection {
     /// The robot reach the human's cell is drawn for \[m\] (0.855, the Panda's r_ws, for the
     /// shipped humans): the path's corners and offset are scaled by the robot's `reach_m` over
     /// it, so the paper's scenario means the same on a small and a large arm; a larger cell's
-    /// lap lasts longer (the walk keeps its peak speed), a smaller one's walk slows (README
-    /// "Other robots"). Absent: the cell as drawn.
+    /// lap lasts longer (the walk keeps its peak speed), a smaller one's walk slows
+    /// (docs/src/robots.md). Absent: the cell as drawn.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_drawn_for_reach_m: Option<f64>,
 }

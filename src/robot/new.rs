@@ -1,5 +1,5 @@
 //! `safezones robot new`: a complete robot file from a URDF, every value the URDF lacks derived
-//! by a written rule and marked so in the file (README "Other robots").
+//! by a written rule and marked so in the file (docs/src/robots.md).
 //!
 //! The rules, in the order the file is made:
 //! - **Chain**: `base` the URDF's root link unless given; `flange` the child link of the last
@@ -86,7 +86,7 @@ impl Draft {
         let w = &mut s;
         let _ = writeln!(
             w,
-            "# {}: written by `safezones robot new` from {} (README \"Other robots\").",
+            "# {}: written by `safezones robot new` from {} (docs/src/robots.md).",
             self.name, self.source
         );
         let _ =

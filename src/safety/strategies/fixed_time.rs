@@ -1,4 +1,4 @@
-//! A worked example of a user strategy (README "Adding a strategy"): dynamic zones around a
+//! A worked example of a user strategy (docs/src/strategy-rust.md): dynamic zones around a
 //! stop of one fixed duration, directed or not. A baseline between approaches (2) and (3).
 
 use serde::Deserialize;
