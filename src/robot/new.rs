@@ -84,11 +84,8 @@ impl Draft {
         let n = self.ddq.len();
         let mut s = String::new();
         let w = &mut s;
-        let _ = writeln!(
-            w,
-            "# {}: written by `safezones robot new` from {} (docs/src/robots.md).",
-            self.name, self.source
-        );
+        let _ =
+            writeln!(w, "# {}: written by `safezones robot new` from {} (docs/src/robots.md).", self.name, self.source);
         let _ =
             writeln!(w, "# Marks: [U] from the URDF; [D] derived by the rule beside it; [C] a choice the URDF leaves");
         let _ =
