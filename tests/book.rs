@@ -340,3 +340,199 @@ fn the_books_run_commands_succeed() {
     assert!(ran >= 10, "only {ran} commands marked run");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// One table of docs/src/reference.md: the file kind, the TOML paths its heading names
+/// (`[capsule.a]`, `[[task.pinned]]`; "" for the top level), an optional `where k = "v"`, and
+/// the keys of its rows.
+struct RefTable {
+    kind: String,
+    heading: String,
+    paths: Vec<(String, bool)>,
+    assign: Option<(String, String)>,
+    keys: BTreeSet<String>,
+}
+
+fn code_spans(s: &str) -> Vec<String> {
+    s.split('`').skip(1).step_by(2).map(String::from).collect()
+}
+
+fn reference_tables() -> (Vec<RefTable>, Vec<String>) {
+    let text = common::read_rel("docs/src/reference.md");
+    let (mut tables, mut no_params) = (Vec::<RefTable>::new(), Vec::new());
+    let mut kind = String::new();
+    for line in text.lines() {
+        if let Some(h) = line.strip_prefix("## ") {
+            kind = h.split(" (").next().unwrap().to_string();
+        } else if let Some(h) = line.strip_prefix("### ") {
+            let (names, assign) = match h.split_once(" where ") {
+                Some((n, a)) => {
+                    let a = code_spans(a).remove(0);
+                    let (k, v) = a.split_once(" = ").expect("where `k = \"v\"`");
+                    (n, Some((k.to_string(), v.trim_matches('"').to_string())))
+                }
+                None => (h, None),
+            };
+            let paths = if names == "Top level" {
+                vec![(String::new(), false)]
+            } else {
+                code_spans(names)
+                    .iter()
+                    .map(|s| {
+                        let array = s.starts_with("[[");
+                        (s.trim_matches(|c| c == '[' || c == ']').to_string(), array)
+                    })
+                    .collect()
+            };
+            assert!(!paths.is_empty(), "reference.md: heading {h:?} names no table");
+            tables.push(RefTable { kind: kind.clone(), heading: h.to_string(), paths, assign, keys: BTreeSet::new() });
+        } else if line.starts_with("| `") {
+            let key = code_spans(line).remove(0);
+            tables.last_mut().expect("a row before any table").keys.insert(key);
+        } else if line.starts_with("Strategies without parameters") {
+            no_params = code_spans(line.split(':').nth(1).unwrap().split('.').next().unwrap());
+        }
+    }
+    (tables, no_params)
+}
+
+/// The table at `path` in `doc`, made if missing: a dotted path, each step into a table or into
+/// the first table of an array of tables; `array` makes a missing last step an array of tables.
+fn table_at<'a>(doc: &'a mut toml::Table, path: &str, array: bool) -> &'a mut toml::Table {
+    let mut t = doc;
+    let steps: Vec<&str> = if path.is_empty() { Vec::new() } else { path.split('.').collect() };
+    for (i, step) in steps.iter().enumerate() {
+        let last = i + 1 == steps.len();
+        let entry = t.entry(step.to_string()).or_insert_with(|| {
+            if last && array {
+                toml::Value::Array(vec![toml::Value::Table(toml::Table::new())])
+            } else {
+                toml::Value::Table(toml::Table::new())
+            }
+        });
+        t = match entry {
+            toml::Value::Table(x) => x,
+            toml::Value::Array(a) => a[0].as_table_mut().unwrap_or_else(|| panic!("{path}: {step} is not tables")),
+            other => panic!("{path}: {step} is {other}, not a table"),
+        };
+    }
+    t
+}
+
+/// The keys a loader's "unknown field" message says it allows.
+fn allowed_in(message: &str) -> Option<BTreeSet<String>> {
+    if message.contains("there are no fields") {
+        return Some(BTreeSet::new());
+    }
+    let tail = &message[message.find("unknown field `")?..];
+    let tail = &tail[tail.find(", expected ")? + ", expected ".len()..];
+    let tail = tail.lines().next().unwrap();
+    Some(code_spans(tail).into_iter().collect())
+}
+
+/// What the loader of `kind` says about the base file of that kind with `zzz_probe = 1` in the
+/// table at `path`.
+fn probe(kind: &str, path: &str, array: bool, assign: Option<&(String, String)>, dir: &Path) -> String {
+    let root = Path::new(ROOT);
+    let base = match kind {
+        "Experiment files" => "experiments/table2.toml",
+        "Robot files" => "robots/panda.toml",
+        "Human files" => "humans/operator-p95.toml",
+        "Baseline files" => "results/baseline/ci.toml",
+        "Body-region files" => "data/pfl-regions.toml",
+        other => panic!("reference.md: no loader for the file kind {other:?}"),
+    };
+    let text = common::read_rel(base)
+        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
+        .replace("\"../humans/", &format!("\"{ROOT}/humans/"));
+    let mut doc: toml::Table = text.parse().unwrap();
+    match assign {
+        // a strategy's parameters: the approach names the strategy, its params get the probe
+        Some((k, v)) if path.ends_with(".params") => {
+            let parent = table_at(&mut doc, path.trim_end_matches(".params"), false);
+            parent.insert(k.clone(), toml::Value::String(v.clone()));
+            parent.insert("params".into(), toml::Value::Table(toml::Table::new()));
+        }
+        // a tagged table (`[motion] type = ...`): only the tag and the probe
+        Some((k, v)) => {
+            let t = table_at(&mut doc, path, array);
+            t.clear();
+            t.insert(k.clone(), toml::Value::String(v.clone()));
+        }
+        None => {}
+    }
+    table_at(&mut doc, path, array).insert("zzz_probe".into(), toml::Value::Integer(1));
+    let text = toml::to_string(&doc).unwrap();
+    let file = dir.join(format!("probe-{}.toml", kind.split(' ').next().unwrap().to_lowercase()));
+    std::fs::write(&file, &text).unwrap();
+    let result = match kind {
+        "Experiment files" => safezones::experiment::Experiment::load(&file).map(|_| ()),
+        "Robot files" => safezones::robot::RobotModel::from_toml_str(&root.join(base), &text).map(|_| ()),
+        "Human files" => safezones::human::HumanModel::from_toml_str(&root.join(base), &text).map(|_| ()),
+        "Baseline files" => safezones::check::read_baseline(&file).map(|_| ()),
+        _ => safezones::safety::pfl::PflLimits::from_toml_str(&root.join(base), &text).map(|_| ()),
+    };
+    match result {
+        Ok(()) => "accepted".into(),
+        Err(e) => format!("{e:#}"),
+    }
+}
+
+/// docs/src/reference.md lists, for every table of every input file, exactly the keys the
+/// loaders accept there; and every registered strategy, with its parameters or as one without.
+#[test]
+fn the_reference_lists_every_key_the_loaders_accept() {
+    let dir = common::temp_dir("book-reference");
+    let (tables, no_params) = reference_tables();
+    assert!(tables.len() >= 50, "reference.md has only {} tables", tables.len());
+    let mut wrong = Vec::new();
+    for t in &tables {
+        for (path, array) in &t.paths {
+            let message = probe(&t.kind, path, *array, t.assign.as_ref(), &dir);
+            match allowed_in(&message) {
+                Some(allowed) if allowed == t.keys => {}
+                Some(allowed) => wrong.push(format!(
+                    "{} / {}: the loader allows {:?} (missing here: {:?}; not read: {:?})",
+                    t.kind,
+                    t.heading,
+                    allowed,
+                    allowed.difference(&t.keys).collect::<Vec<_>>(),
+                    t.keys.difference(&allowed).collect::<Vec<_>>()
+                )),
+                None => wrong.push(format!("{} / {} ({path}): no list of keys in: {message}", t.kind, t.heading)),
+            }
+        }
+    }
+    // Every registered strategy has its section or is one without parameters (probed as such).
+    let registry = safezones::safety::Registry::builtin();
+    for name in registry.names().split(", ") {
+        let with = tables.iter().any(|t| t.assign.as_ref().is_some_and(|(k, v)| k == "strategy" && v == name));
+        if with == no_params.iter().any(|n| n == name) {
+            wrong.push(format!(
+                "strategy {name}: listed {} times (a section, or among those without parameters)",
+                if with { 2 } else { 0 }
+            ));
+        }
+        if !with {
+            let assign = ("strategy".to_string(), name.to_string());
+            let message = probe("Experiment files", "approach.params", false, Some(&assign), &dir);
+            if allowed_in(&message) != Some(BTreeSet::new()) {
+                wrong.push(format!("strategy {name} is listed without parameters, but: {message}"));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "docs/src/reference.md disagrees with the loaders:\n{}", wrong.join("\n"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The probe catches what it should: an invented row, a missing one.
+#[test]
+fn the_reference_check_sees_a_wrong_row() {
+    let dir = common::temp_dir("book-reference-probe");
+    let message = probe("Experiment files", "supervisor", false, None, &dir);
+    let allowed = allowed_in(&message).expect(&message);
+    assert!(allowed.contains("reaction_time_s") && !allowed.contains("zzz_probe"), "{allowed:?}");
+    let assign = ("type".to_string(), "stationary".to_string());
+    let stationary = allowed_in(&probe("Human files", "motion", false, Some(&assign), &dir)).unwrap();
+    assert!(!stationary.contains("corners_m"), "{stationary:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
