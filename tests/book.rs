@@ -125,7 +125,7 @@ fn heading_ids_are_mdbooks() {
         heading_id(" Beyond the paper: `free-final` and `iso-dynamic`"),
         "beyond-the-paper-free-final-and-iso-dynamic"
     );
-    assert_eq!(heading_id(" Stage 5 — (1)'s means"), "stage-5--1s-means");
+    assert_eq!(heading_id(" What was identified, from what"), "what-was-identified-from-what");
 }
 
 /// Every relative link of every page names a file that exists, and an anchor its headings give.
