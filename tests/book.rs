@@ -215,7 +215,8 @@ fn commands(lines: &[String]) -> Vec<String> {
     let mut pending = String::new();
     for line in lines {
         let line = match line.find(" #") {
-            Some(i) if !line[..i].contains('"') || line[..i].matches('"').count() % 2 == 0 => &line[..i],
+            // a ` #` outside quotes starts a comment
+            Some(i) if line[..i].matches('"').count() % 2 == 0 => &line[..i],
             _ => line.as_str(),
         };
         let line = line.trim();
@@ -441,9 +442,7 @@ fn probe(kind: &str, path: &str, array: bool, assign: Option<&(String, String)>,
         "Body-region files" => "data/pfl-regions.toml",
         other => panic!("reference.md: no loader for the file kind {other:?}"),
     };
-    let text = common::read_rel(base)
-        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
-        .replace("\"../humans/", &format!("\"{ROOT}/humans/"));
+    let text = common::with_absolute_model_paths(&common::read_rel(base));
     let mut doc: toml::Table = text.parse().unwrap();
     match assign {
         // a strategy's parameters: the approach names the strategy, its params get the probe

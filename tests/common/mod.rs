@@ -141,10 +141,12 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
 
 /// The smoke experiment with absolute model paths, so that a copy can live anywhere.
 pub fn smoke_text() -> String {
-    std::fs::read_to_string(std::path::Path::new(ROOT).join("experiments/smoke.toml"))
-        .unwrap()
-        .replace("\"../robots/", &format!("\"{ROOT}/robots/"))
-        .replace("\"../humans/", &format!("\"{ROOT}/humans/"))
+    with_absolute_model_paths(&read_rel("experiments/smoke.toml"))
+}
+
+/// An experiment file's text with its `../robots/` and `../humans/` paths made absolute.
+pub fn with_absolute_model_paths(text: &str) -> String {
+    text.replace("\"../robots/", &format!("\"{ROOT}/robots/")).replace("\"../humans/", &format!("\"{ROOT}/humans/"))
 }
 
 /// The smallest t_s in [lo, hi] at which `feasible` holds, on a 1 ms grid refined in 0.05 ms
